@@ -1,0 +1,45 @@
+# reachavoid: make synth SPEC=example1 | make test
+SPEC ?= example1
+PY := .venv/bin/python
+RA := $(PY) -m reachavoid.cli
+STAMP := .venv/.installed
+
+.PHONY: setup synth matrix games simulate notebooks test lint pytest bench bench-quick clean
+
+$(STAMP): pyproject.toml scripts/setup.sh
+	bash scripts/setup.sh
+
+setup: $(STAMP)
+
+synth: $(STAMP)
+	$(RA) synth specs/$(SPEC).py --out build/$(SPEC)
+
+matrix: $(STAMP)
+	$(RA) matrix specs/$(SPEC).py
+
+games: $(STAMP)
+	$(RA) games specs/$(SPEC).py --table build/$(SPEC)/games.csv
+
+simulate: $(STAMP)
+	$(RA) simulate specs/$(SPEC).py --out build/$(SPEC)
+
+notebooks: $(STAMP)
+	$(PY) -m reachavoid.notebooks notebooks build/notebooks
+
+lint: $(STAMP)
+	$(PY) -m ruff check reachavoid tests specs bench
+	$(PY) -m mypy
+
+pytest: $(STAMP)
+	$(PY) -m pytest -q
+
+test: lint pytest
+
+bench: $(STAMP)
+	$(PY) bench/run.py
+
+bench-quick: $(STAMP)
+	$(PY) bench/run.py --quick
+
+clean:
+	rm -rf build

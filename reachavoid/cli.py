@@ -1,0 +1,136 @@
+"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``.
+
+Bad input (a malformed spec, an unknown cell or option) prints one line
+``reachavoid: error: ...`` and exits with status 2; results are written to a
+temporary file and renamed, so an interrupted run leaves no half-written file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from reachavoid.errors import ReachAvoidError, SpecError
+from reachavoid.scenario import OPTIONS, Scenario, load_spec
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise SpecError(f"{message} (see '{self.prog} --help')", source="<command line>")
+
+
+def _semantic_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("semantics (override the spec file; see docs/SEMANTICS.md)")
+    for opt in ("objective", "capture", "encoding"):
+        g.add_argument(f"--{opt}", choices=OPTIONS[opt])
+    g.add_argument("--defender-moves", dest="defender_moves", choices=OPTIONS["defender_moves"])
+    g.add_argument("--neighbours", type=int, choices=OPTIONS["neighbours"])
+    g.add_argument("--stay", action=argparse.BooleanOptionalAction, default=None)
+    g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    sc = load_spec(args.spec)
+    changes = {k: getattr(args, k) for k in OPTIONS if getattr(args, k, None) is not None}
+    if changes.get("stay") is False and "game_stay" not in changes:
+        changes["game_stay"] = False
+    try:
+        return sc.with_options(**changes)
+    except SpecError as exc:
+        raise exc.located("<command line>") from None
+
+
+def _print_json(obj: Any) -> None:
+    json.dump(obj, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+def _cmd_games(args: argparse.Namespace) -> int:
+    from reachavoid.abstraction import build_abstraction
+    from reachavoid.games import build_games
+
+    sc = _scenario(args)
+    table = build_games(build_abstraction(sc))
+    if args.table:
+        out = Path(args.table)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rows = table.write_csv(out)
+        print(f"{table.count_note()}\nwrote {rows} rows (defender, attacker, security moves) to {out}")
+    if args.defender or args.attacker:
+        if not (args.defender and args.attacker):
+            raise SpecError("give both --defender and --attacker", source="<command line>")
+        try:
+            game = table.game(args.defender, args.attacker, mixed=args.mixed)
+        except SpecError as exc:
+            raise exc.located("<command line>") from None
+        except ValueError as exc:
+            raise SpecError(str(exc), source="<command line>") from None
+        if args.json:
+            _print_json(game.to_json())
+        else:
+            print(_format_game(game))
+    elif not args.table:
+        print(table.count_note())
+    return 0
+
+
+def _format_game(game: Any) -> str:
+    def cell(x: float) -> str:
+        return "+inf" if x == float("inf") else f"{x:.3f}"
+
+    width = max(8, *(len(c) for c in game.cols))
+    head = " " * 10 + "".join(f"{c:>{width + 2}}" for c in game.cols)
+    lines = [
+        f"game: defender {game.defender}, attacker {game.attacker} "
+        "(rows: defender moves, columns: attacker moves; defender maximises)",
+        head,
+    ]
+    for name, row in zip(game.rows, game.matrix):
+        lines.append(f"{name:>10}" + "".join(f"{cell(x):>{width + 2}}" for x in row))
+    lines.append(f"maximin {cell(game.maximin)}, minimax {cell(game.minimax)}, "
+                 f"saddle point: {'yes' if game.saddle_point else 'no'}")
+    lines.append(f"security moves: {', '.join(game.security_moves) or '(none)'}")
+    if game.mixed_value is not None:
+        lines.append(f"mixed value: {cell(game.mixed_value)}")
+    return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="reachavoid", description="Symbolic motion planning for the reach-avoid game.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    g = sub.add_parser("games", help="the matrix games of eq. (7) and the decision table (17)")
+    g.add_argument("spec", help="a spec file, e.g. specs/example1.py")
+    g.add_argument("--defender", help="defender cell of the game to print")
+    g.add_argument("--attacker", help="attacker cell of the game to print")
+    g.add_argument("--json", action="store_true", help="print the game as JSON")
+    g.add_argument("--mixed", action="store_true", help="also the mixed-strategy value (LP)")
+    g.add_argument("--table", metavar="CSV", help="write the whole decision table to CSV")
+    _semantic_options(g)
+    g.set_defaults(func=_cmd_games)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for bad input)."""
+    try:
+        args = _parser().parse_args(argv)
+        return int(args.func(args))
+    except SpecError as exc:
+        print(f"reachavoid: error: {exc}", file=sys.stderr)
+        return 2
+    except ReachAvoidError as exc:
+        print(f"reachavoid: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("reachavoid: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

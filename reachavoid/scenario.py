@@ -1,0 +1,226 @@
+"""What the user writes: arenas, scenarios, and loading them from ``specs/*.py``.
+
+A spec file is plain Python that binds a module-level ``scenario``
+(:class:`Scenario`). It may also bind ``expected_realizable`` (bool), an outcome
+the tests confirm with an independent solver.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import traceback
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from reachavoid.errors import SpecError
+
+__all__ = [
+    "GridArena",
+    "PolygonArena",
+    "Arena",
+    "Scenario",
+    "OPTIONS",
+    "load_spec",
+    "load_module",
+]
+
+#: The semantic options of a scenario and their valid values (DESIGN.md, Semantics).
+OPTIONS: dict[str, tuple[Any, ...]] = {
+    "neighbours": (4, 8),
+    "stay": (True, False),
+    "game_stay": (True, False),
+    "capture": ("same-cell", "swap"),
+    "objective": ("reach-avoid", "paper", "capture"),
+    "defender_moves": ("game", "free"),
+    "encoding": ("integer", "onehot"),
+    "input_set": ("box", "disk"),
+}
+
+
+@dataclass(frozen=True)
+class GridArena:
+    """An ``rows`` x ``cols`` grid of unit squares; cell (i, j) is centred at (j, -i).
+
+    ``obstacles`` are cell names removed from both players' graphs.
+    """
+
+    rows: int
+    cols: int
+    obstacles: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("rows", "cols"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 4096:
+                raise SpecError(f"must be an integer from 1 to 4096, got {v!r}", field=f"arena.{name}")
+        if self.rows * self.cols < 2:
+            raise SpecError("a grid needs at least 2 cells", field="arena")
+        object.__setattr__(self, "obstacles", _names(self.obstacles, "arena.obstacles"))
+
+
+@dataclass(frozen=True)
+class PolygonArena:
+    """Convex polygons (name -> vertices in order) that tile a convex domain.
+
+    ``obstacles`` name polygons that are removed from both players' graphs.
+    """
+
+    polygons: tuple[tuple[str, tuple[tuple[float, float], ...]], ...]
+    obstacles: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "obstacles", _names(self.obstacles, "arena.obstacles"))
+
+
+class Arena:
+    """Constructors for arenas that are not grids."""
+
+    @staticmethod
+    def from_polygons(
+        polygons: Mapping[str, Sequence[Sequence[float]]], obstacles: Iterable[str] = ()
+    ) -> PolygonArena:
+        """Named convex polygons, each a sequence of (x, y) vertices in order."""
+        if not isinstance(polygons, Mapping) or len(polygons) < 2:
+            raise SpecError("give a mapping of at least 2 cell names to vertex lists", field="arena")
+        items = []
+        for name, verts in polygons.items():
+            if not isinstance(name, str) or not name:
+                raise SpecError(f"cell names must be non-empty strings, got {name!r}", field="arena")
+            try:
+                pts = tuple((float(x), float(y)) for x, y in verts)
+            except (TypeError, ValueError):
+                raise SpecError(
+                    f"cell {name}: vertices must be (x, y) pairs of numbers", field="arena"
+                ) from None
+            if len(pts) < 3:
+                raise SpecError(f"cell {name}: a polygon needs at least 3 vertices", field="arena")
+            items.append((name, pts))
+        return PolygonArena(tuple(items), tuple(obstacles))
+
+
+def _names(value: Any, fname: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        return (value,)
+    try:
+        out = tuple(value)
+    except TypeError:
+        raise SpecError(f"must be a cell name or a collection of names, got {value!r}", field=fname) from None
+    if not all(isinstance(v, str) for v in out):
+        raise SpecError(f"cell names must be strings, got {value!r}", field=fname)
+    return tuple(sorted(set(out)))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A reach-avoid scenario: arena, target, initial cells and the semantic options.
+
+    See ``docs/SEMANTICS.md`` for the exact meaning of every option. ``attacker``
+    and ``defender`` may be one cell name or a collection of names. ``dt``,
+    ``horizon``, ``umax``, ``input_set`` and ``margin`` configure the continuous
+    controller (single integrators, x' = u, u in U).
+    """
+
+    arena: GridArena | PolygonArena
+    target: str
+    attacker: Any
+    defender: Any
+    neighbours: int = 4
+    stay: bool = True
+    game_stay: bool = False
+    capture: str = "same-cell"
+    objective: str = "reach-avoid"
+    defender_moves: str = "game"
+    encoding: str = "integer"
+    dt: float = 0.1
+    horizon: int = 40
+    umax: float = 1.0
+    input_set: str = "box"
+    margin: float = 0.05
+    name: str = field(default="scenario", compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.arena, (GridArena, PolygonArena)):
+            raise SpecError(
+                "must be GridArena(rows=..., cols=...) or Arena.from_polygons({...})",
+                field="arena",
+            )
+        if not isinstance(self.target, str):
+            raise SpecError(f"must be one cell name, got {self.target!r}", field="target")
+        for who in ("attacker", "defender"):
+            names = _names(getattr(self, who), who)
+            if not names:
+                raise SpecError("needs at least one initial cell", field=who)
+            object.__setattr__(self, who, names)
+        for opt, valid in OPTIONS.items():
+            v = getattr(self, opt)
+            if not any(v == w and type(v) is type(w) for w in valid):
+                raise SpecError(
+                    f"{v!r} is not valid; choose one of {', '.join(map(repr, valid))}", field=opt
+                )
+        if self.game_stay and not self.stay:
+            raise SpecError("game_stay=True needs stay=True", field="game_stay")
+        for opt in ("dt", "umax", "margin"):
+            v = getattr(self, opt)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
+                raise SpecError(f"must be a positive number, got {v!r}", field=opt)
+        if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 2:
+            raise SpecError(f"must be an integer >= 2, got {self.horizon!r}", field="horizon")
+
+    def with_options(self, **changes: Any) -> "Scenario":
+        """A copy with some fields changed (validated again); unknown names are errors."""
+        known = {f.name for f in fields(self)}
+        for key in changes:
+            if key not in known:
+                raise SpecError(
+                    f"unknown option {key!r}; valid: {', '.join(sorted(known))}", field=key
+                )
+        return replace(self, **changes)
+
+    def semantics(self) -> dict[str, Any]:
+        """The semantic options, as a JSON-ready dict."""
+        return {k: getattr(self, k) for k in OPTIONS if k != "input_set"}
+
+
+def load_module(path: str | Path) -> dict[str, Any]:
+    """Execute a spec file and return its namespace; errors become :class:`SpecError`."""
+    p = Path(path)
+    src = str(p)
+    if not p.is_file():
+        raise SpecError("no such spec file (give a path like specs/example1.py)", source=src)
+    try:
+        code = compile(p.read_text(), src, "exec")
+    except SyntaxError as exc:
+        raise SpecError(f"syntax error at line {exc.lineno}: {exc.msg}", source=src) from None
+    namespace: dict[str, Any] = {"__file__": src, "__name__": f"reachavoid_spec_{p.stem}"}
+    try:
+        exec(code, namespace)
+    except SpecError as exc:
+        raise exc.located(src) from None
+    except Exception as exc:  # user code failed: report where, without a traceback
+        tb = traceback.extract_tb(exc.__traceback__)
+        line = next((f.lineno for f in reversed(tb) if f.filename == src), None)
+        at = f" at line {line}" if line else ""
+        raise SpecError(f"{type(exc).__name__}{at}: {exc}", source=src) from None
+    return namespace
+
+
+def load_spec(path: str | Path) -> Scenario:
+    """Load the ``scenario`` of a spec file, named after the file, and validate its cells."""
+    ns = load_module(path)
+    src = str(path)
+    sc = ns.get("scenario")
+    if not isinstance(sc, Scenario):
+        raise SpecError(
+            "the file must bind a module-level `scenario = Scenario(...)`", source=src, field="scenario"
+        )
+    sc = replace(sc, name=Path(path).stem)
+    from reachavoid.partition import build_partition  # validates cells, target, initial sets
+
+    try:
+        build_partition(sc)
+    except SpecError as exc:
+        raise exc.located(src) from None
+    return sc
+

@@ -32,9 +32,9 @@ facet and ``[lo, hi] = [t.v1 + margin, t.v2 - margin]`` (the facet shrunk by
 the program is convex.
 
 Soundness of the gate. Let ``n`` be the unit normal of the facet line
-``L = {n.x = c}`` pointing from ``P`` to ``Q``; the constructor *checks* that
-every vertex of ``P`` satisfies ``n.x <= c`` and every vertex of ``Q``
-``n.x >= c`` (``L`` separates the cells). As ``x_j in P`` and ``x_{j+1} in Q``,
+``L = {n.x = c}`` pointing from ``P`` to ``Q``; the controller *checks* (when
+the pair is first used) that every vertex of ``P`` satisfies ``n.x <= c`` and
+every vertex of ``Q`` ``n.x >= c`` (``L`` separates the cells). As ``x_j in P`` and ``x_{j+1} in Q``,
 the segment ``[x_j, x_{j+1}]`` meets ``L`` at a point ``y`` (if both ends are on
 ``L`` take any point of the segment). ``t.y`` is a convex combination of
 ``t.x_j`` and ``t.x_{j+1}``, both in ``[lo, hi]``, so ``t.y in [lo, hi]``: ``y``
@@ -42,17 +42,21 @@ lies in the facet shrunk by ``margin``, hence in the relative interior of ``F``
 when ``margin > 0``. ``F`` is a subset of ``P`` and of ``Q``, so by convexity
 ``[x_j, y]`` is in ``P`` and ``[y, x_{j+1}]`` in ``Q``. Altogether the continuous
 trajectory stays in ``P`` up to the crossing point ``y``, passes through the
-shrunk facet, and stays in ``Q`` afterwards: it never enters a third cell.
+shrunk facet, and stays in ``Q`` afterwards: if the cells have disjoint
+interiors (a partition), it never enters the interior of a third cell.
 
-The entry step ``j`` is chosen as the smallest feasible one: ``j`` starts at a
-lower bound that no input sequence can beat (the distance from ``x0`` to the
-facet line and to the corridor, divided by the reach ``dt * umax`` per step in
-that direction) and increases until the program is feasible. The program of a
+The entry step ``j`` is the smallest feasible one: ``j`` starts at a lower
+bound that no input sequence can beat (the distance from ``x0`` to the facet
+line and to the corridor, divided by the reach ``dt * umax`` per step in that
+direction) and increases until the solver returns a solution that passes the
+checks below. (A barely infeasible ``j`` may end with the iteration limit
+instead of a certificate; it is skipped like an infeasible one.) The program of a
 transition is built once, with ``x0``, the goal and the entry step as
 :class:`cvxpy.Parameter` s (DPP): the constraints that do not apply to a sample
 for the current ``j`` are relaxed by a constant ``M`` larger than any violation
-a point of ``P`` or ``Q`` can have, which leaves exactly the feasible set of the
-program for that ``j``. Re-solving costs a few milliseconds.
+a point of ``P`` or ``Q`` can have; as every sample is constrained to ``P`` or
+to ``Q`` anyway, a relaxed row is never active and the feasible set is exactly
+that of the program written above for that ``j``. Re-solving costs a few milliseconds.
 
 A *stay* (``destination == source``) keeps ``x_1 .. x_H`` in ``P`` and ends in
 ``P`` shrunk by ``margin``.
@@ -257,8 +261,9 @@ class TransitionController:
         settings: ControlSettings = ControlSettings(),
     ) -> None:
         if not isinstance(settings, ControlSettings):
-            raise SpecError(f"must be a ControlSettings, got {type(settings).__name__}",
-                            field="settings")
+            raise SpecError(
+                f"must be a ControlSettings, got {type(settings).__name__}", field="settings"
+            )
         self.settings = settings
         self._cells: dict[str, _Cell] = {
             str(name): _make_cell(str(name), cell) for name, cell in cells.items()
@@ -306,7 +311,8 @@ class TransitionController:
         continuous trajectory crosses from ``source`` to ``destination`` through
         the facet shrunk by ``margin`` and visits no other cell); the final
         position is in ``destination`` at distance >= ``margin`` from its
-        boundary. ``j`` is the smallest feasible entry step. For a stay
+        boundary. ``j`` is the smallest feasible entry step (see the module
+        docstring for the one exception). For a stay
         (``destination == source``) all positions are in ``source`` and the last
         one at the margin.
 
@@ -366,12 +372,12 @@ class TransitionController:
             )
 
         f = self._facet(source, destination)
-        j = self._entry_lower_bound(f, x0)
+        j_min = self._entry_lower_bound(f, x0)
         tried: list[str] = []
         M = prog.big_m
         assert prog.relax_p is not None and prog.relax_q is not None
         assert prog.relax_g is not None
-        for j in range(j, H):
+        for j in range(j_min, H):
             # Sample k (1..H) is row k-1 of relax_p/relax_q; sample k (0..H) row k of relax_g.
             rp = np.full(prog.relax_p.shape, M)
             rp[:j] = 0.0
@@ -429,8 +435,10 @@ class TransitionController:
         if n @ P.centre > n @ v1:
             n = -n
         c = float(n @ v1)
-        if np.max(np.abs(pts @ n - c)) > tol * 10 or np.max(P.vertices @ n) > c + 10 * tol or (
-            np.min(Q.vertices @ n) < c - 10 * tol
+        if (
+            np.max(np.abs(pts @ n - c)) > tol * 10
+            or np.max(P.vertices @ n) > c + 10 * tol
+            or (np.min(Q.vertices @ n) < c - 10 * tol)
         ):
             raise PartitionError(
                 f"cells {source} and {destination} overlap (their intersection is not a segment)",

@@ -2,8 +2,9 @@
 
 The centre ``H`` is a hexagon of radius 1; around it an inner ring ``I1..I6`` and
 an outer ring ``O1..O6`` of trapezoids (radii 1-2 and 2-3). Cell ``Ik`` touches
-``O(k-1)`` and ``O(k+1)`` at a corner only, so ``neighbours=8`` adds those moves.
-Centres are the cells' Chebyshev centres. ``O6`` is an obstacle.
+``O(k-1)`` and ``O(k+1)`` at a corner only; with ``neighbours=8`` those would be
+moves too, but the continuous controller drives robots through facets only, so
+this scenario keeps 4-neighbour (facet) moves. Centres are the cells' Chebyshev centres. ``O6`` is an obstacle.
 """
 
 import math
@@ -26,7 +27,7 @@ scenario = Scenario(
     target="O1",
     attacker={"O4", "O3"},
     defender={"H", "I1"},
-    neighbours=8,
+    neighbours=4,
     stay=True,
     capture="same-cell",
     objective="reach-avoid",

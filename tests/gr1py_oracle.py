@@ -35,8 +35,10 @@ How gr1py's semantics were mapped (read from ``gr1py/solve.py`` and
 * **Environment deadlock.** gr1py's ``forallexists_pre`` mis-handles a state with
   no environment successor (a loop variable is read before assignment), so the
   spec never lets the environment deadlock: a stuck attacker (step 3) moves to the
-  sink ``a = N``, where both players stay forever and the defender's goal holds.
-  This realises "the defender wins from s".
+  sink ``a = N``; on that round the defender just stays (step 3 comes before
+  step 4, so this holds even when it has no allowed move), and at the sink both
+  players stay forever and the defender's goal holds. This realises "the defender
+  wins from s".
 * **System deadlock.** A state with no SYSTRANS edge for some legal ``a'`` is
   losing (not in any ``forallexists_pre``): that is step 4's stuck defender.
 * **Goals.** ``reach-avoid``: no goal (``[]<>True``), safety ``!on_target`` in
@@ -255,9 +257,13 @@ def emit_spec(
                     per_a.append(_and([_is("a", av), _member("d'", sec)]))
             cases.append(_and([_is("d", dv), _or(per_a)]))
         allowed = _or(cases)
+    to_sink = _is("a'", sink)
     sys_trans = [
         _implies(_or([cap, at_sink]), d_stays),
-        _implies(_and([live, _not(on_target)]), allowed),
+        # Step 3 before step 4: a stuck attacker (a' = sink) wins the game for the
+        # defender even when the defender has no allowed move; it just stays.
+        _implies(to_sink, d_stays),
+        _implies(_and([live, _not(on_target), _not(to_sink)]), allowed),
     ]
     if objective == "paper":
         # eq. (12): the attacker stays on the target, the defender moves freely.

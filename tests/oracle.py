@@ -442,9 +442,7 @@ def _build_graph(
     for d in range(n):
         for a in range(n):
             if a != d and a != target:
-                game = matrix_game(
-                    arena, target, d, a, neighbours=neighbours, game_stay=game_stay
-                )
+                game = matrix_game(arena, target, d, a, neighbours=neighbours, game_stay=game_stay)
                 security[(d, a)] = game.security
 
     states: list[tuple[int, int]] = []
@@ -639,12 +637,26 @@ def solve(
         The winning pairs, realizability and the security moves.
     """
     a0, d0 = _validate(
-        arena, target, attacker_init, defender_init,
-        neighbours, stay, game_stay, capture, objective, defender_moves,
+        arena,
+        target,
+        attacker_init,
+        defender_init,
+        neighbours,
+        stay,
+        game_stay,
+        capture,
+        objective,
+        defender_moves,
     )
     graph = _build_graph(
-        arena, target, neighbours=neighbours, stay=stay, game_stay=game_stay,
-        capture=capture, objective=objective, defender_moves=defender_moves,
+        arena,
+        target,
+        neighbours=neighbours,
+        stay=stay,
+        game_stay=game_stay,
+        capture=capture,
+        objective=objective,
+        defender_moves=defender_moves,
     )
     if objective == "reach-avoid":
         lost = _attacker_attractor(graph)
@@ -675,12 +687,26 @@ def solve_naive(
     every ``a'`` some allowed ``d'`` leads to ``CAPTURED`` or into ``X``.
     """
     a0, d0 = _validate(
-        arena, target, attacker_init, defender_init,
-        neighbours, stay, game_stay, capture, objective, defender_moves,
+        arena,
+        target,
+        attacker_init,
+        defender_init,
+        neighbours,
+        stay,
+        game_stay,
+        capture,
+        objective,
+        defender_moves,
     )
     graph = _build_graph(
-        arena, target, neighbours=neighbours, stay=stay, game_stay=game_stay,
-        capture=capture, objective=objective, defender_moves=defender_moves,
+        arena,
+        target,
+        neighbours=neighbours,
+        stay=stay,
+        game_stay=game_stay,
+        capture=capture,
+        objective=objective,
+        defender_moves=defender_moves,
     )
 
     def cpre(x: set[tuple[int, int]], s: tuple[int, int]) -> bool:
@@ -688,9 +714,7 @@ def solve_naive(
         if k == _ATTACKER_STUCK:
             return True
         if k == _MOVE:
-            return all(
-                any(t == CAPTURED or t in x for t in succ) for succ in graph.branches[s]
-            )
+            return all(any(t == CAPTURED or t in x for t in succ) for succ in graph.branches[s])
         if k == _ABSORBING_ON_TARGET:
             return s in x
         return False  # defender stuck
@@ -709,11 +733,7 @@ def solve_naive(
     else:
         y: set[tuple[int, int]] = set()
         while True:
-            new = {
-                s
-                for s in graph.states
-                if (objective == "paper" or safe(s)) and cpre(y, s)
-            }
+            new = {s for s in graph.states if (objective == "paper" or safe(s)) and cpre(y, s)}
             if new == y:
                 break
             y = new

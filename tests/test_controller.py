@@ -97,8 +97,13 @@ INPUT_SETS = ("box", "disk")
 
 def chebyshev_centre(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     norms = np.linalg.norm(A, axis=1)
-    res = linprog([0, 0, -1], A_ub=np.column_stack([A, norms]), b_ub=b,
-                  bounds=[(None, None)] * 3, method="highs")
+    res = linprog(
+        [0, 0, -1],
+        A_ub=np.column_stack([A, norms]),
+        b_ub=b,
+        bounds=[(None, None)] * 3,
+        method="highs",
+    )
     assert res.status == 0
     return res.x[:2]
 

@@ -1,0 +1,130 @@
+"""BDD helpers over ``dd.cudd``: build from numpy truth tables, evaluate on arrays.
+
+These let the relations of the game be built from the vectorized tables of
+earlier stages without one BDD operation per pair of cells, and let explicit
+checks evaluate a BDD on millions of assignments at numpy speed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["require_cudd", "from_table", "evaluate", "int_table_bits"]
+
+
+def require_cudd(bdd) -> None:
+    """Fail loudly unless ``bdd`` is a CUDD manager (``dd.cudd``): 70x faster than autoref."""
+    if type(bdd).__module__ != "dd.cudd":
+        raise ImportError(
+            f"the BDD manager is {type(bdd).__module__}.{type(bdd).__name__}, not dd.cudd; "
+            "install dd with its CUDD backend (the dd 0.6.0 wheels ship it)"
+        )
+
+
+def int_table_bits(bitnames: Sequence[str]) -> list[str]:
+    """Axis variables of an integer-indexed table reshaped to ``(2,) * width``.
+
+    omega's bit names are little-endian (``x_0`` is the least significant bit);
+    ``table.reshape((2,) * w)`` puts the most significant bit on axis 0.
+    """
+    return list(reversed(bitnames))
+
+
+def from_table(bdd, axis_vars: Sequence[str], table: np.ndarray):
+    """The BDD of a Boolean function given as a truth table with one axis per variable.
+
+    Parameters
+    ----------
+    axis_vars
+        ``axis_vars[j]`` is the BDD variable of axis ``j`` of ``table``.
+    table
+        Boolean array of shape ``(2,) * len(axis_vars)``.
+    """
+    table = np.asarray(table, dtype=bool)
+    if table.shape != (2,) * len(axis_vars):
+        raise ValueError(f"table shape {table.shape} does not match {len(axis_vars)} variables")
+    if not axis_vars:
+        return bdd.true if bool(table) else bdd.false
+    order = np.argsort([bdd.level_of_var(v) for v in axis_vars], kind="stable")
+    flat = np.transpose(table, order).reshape(-1)
+    names = [axis_vars[i] for i in order]
+    nodes = [bdd.false, bdd.true]
+    ids = flat.astype(np.int64)
+    for v in reversed(names):
+        pair = ids.reshape(-1, 2)
+        lo, hi = pair[:, 0], pair[:, 1]
+        diff = lo != hi
+        if diff.any():
+            key = lo[diff] * len(nodes) + hi[diff]
+            uniq, inv = np.unique(key, return_inverse=True)
+            base = len(nodes)
+            var = bdd.var(v)
+            width = len(nodes)
+            for k in uniq.tolist():
+                nodes.append(bdd.ite(var, nodes[k % width], nodes[k // width]))
+            lo = lo.copy()
+            lo[diff] = base + inv
+        ids = lo
+    return nodes[int(ids[0])]
+
+
+def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Evaluate ``u`` on many assignments at once.
+
+    ``columns`` maps every variable in the support of ``u`` to a Boolean array;
+    all arrays have one length M. Returns a Boolean array of length M.
+    Walks CUDD's graph (complemented else-edges) from arrays dumped once.
+    """
+    one = int(bdd.true)
+    lengths = {len(c) for c in columns.values()}
+    m = lengths.pop() if lengths else 1
+    if int(u) & ~1 == one:
+        return np.full(m, not u.negated)
+    index: dict[int, int] = {}
+    var, low, high = [], [], []
+    stack = [u if not u.negated else ~u]
+    while stack:
+        f = stack.pop()
+        key = int(f)
+        if key in index or key == one:
+            continue
+        index[key] = len(var)
+        var.append(f.var)
+        lo, hi = f.low, f.high
+        low.append(int(lo))
+        high.append(int(hi))
+        for c in (lo, hi):
+            r = ~c if c.negated else c
+            if int(r) != one and int(r) not in index:
+                stack.append(r)
+    names = sorted(set(var))
+    missing = [v for v in names if v not in columns]
+    if missing:
+        raise KeyError(f"no values given for BDD variables {missing}")
+    col_of = {v: k for k, v in enumerate(names)}
+    data = np.stack([np.asarray(columns[v], dtype=bool) for v in names])
+    index[one] = len(var)  # terminal
+    terminal = len(var)
+
+    def compact(ptrs: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        p = np.asarray(ptrs, dtype=np.int64)
+        reg = np.array([index[x & ~1] for x in ptrs], dtype=np.int64)
+        return reg, (p & 1).astype(bool)
+
+    lo_n, lo_c = compact(low)
+    hi_n, hi_c = compact(high)
+    vcol = np.array([col_of[v] for v in var], dtype=np.int64)
+    cur = np.full(m, index[int(u) & ~1], dtype=np.int64)
+    parity = np.full(m, bool(int(u) & 1))
+    rows = np.arange(m)
+    live = cur != terminal
+    while live.any():
+        idx = np.nonzero(live)[0]
+        nd = cur[idx]
+        bit = data[vcol[nd], rows[idx]]
+        cur[idx] = np.where(bit, hi_n[nd], lo_n[nd])
+        parity[idx] ^= np.where(bit, hi_c[nd], lo_c[nd])
+        live[idx] = cur[idx] != terminal
+    return ~parity

@@ -1,0 +1,362 @@
+"""Synthesis of the defender's strategy (section 3.3) over ``dd.cudd`` BDDs.
+
+Two engines on the same omega automaton (:mod:`reachavoid.spec`):
+
+- ``fixpoint`` (default): the game has no attacker liveness (eq. (14)) and one
+  defender goal, so the GR(1) fixpoint of Bloem et al. (2012) collapses to a
+  safety game (``reach-avoid``: nu Z. Safe /\\ CPre(Z)) or a constrained
+  reachability game (``paper``/``capture``: mu Y. Safe /\\ (Goal \\/ CPre(Y))),
+  computed with relational products (``and_exists``). Its layers give a
+  positional strategy (rank-decreasing moves) and, where the defender loses,
+  the attacker's positional counterstrategy.
+- ``omega``: omega's generic ``solve_streett_game`` (nested GR(1) fixpoints);
+  used to confirm the dedicated engine and as a benchmark baseline.
+
+CPre is Mealy: ``CPre(Z) = \\A a'. EnvTrans => \\E d'. SysTrans /\\ Safe' /\\ Z'``.
+Nothing here enumerates states; strategies are BDD relations queried step by step.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import dd.cudd as cudd
+import numpy as np
+
+from reachavoid.abstraction import build_abstraction
+from reachavoid.bddops import evaluate
+from reachavoid.errors import SizeLimitError
+from reachavoid.games import build_games
+from reachavoid.scenario import Scenario
+from reachavoid.spec import GR1Spec, build_spec
+
+__all__ = [
+    "Strategy",
+    "CounterStrategy",
+    "SynthesisResult",
+    "synthesize",
+    "solve",
+    "ENGINES",
+    "ENUMERATION_LIMIT",
+]
+
+ENGINES = ("fixpoint", "omega")
+#: Largest number of cell pairs that is ever enumerated explicitly.
+ENUMERATION_LIMIT = 4_000_000
+
+Progress = Callable[[str, int, int, float], None]
+
+
+@dataclass(frozen=True, eq=False)
+class _Game:
+    """The pieces of the spec as the fixpoints use them, with bit-level variable lists."""
+
+    spec: GR1Spec
+    env_bits: list[str]
+    sys_bits: list[str]
+    env_bits_p: list[str]
+    sys_bits_p: list[str]
+    rename: dict[str, str]
+    sys_eff: Any  # SysTrans /\ Safe'
+
+    @classmethod
+    def of(cls, spec: GR1Spec) -> "_Game":
+        aut = spec.aut
+
+        def bits(names: list[str]) -> list[str]:
+            out: list[str] = []
+            for v in names:
+                info = aut.vars[v]
+                out += list(info["bitnames"]) if info["type"] == "int" else [v]
+            return out
+
+        eb, sb = bits(aut.varlist["env"]), bits(aut.varlist["sys"])
+        ebp, sbp = [b + "'" for b in eb], [b + "'" for b in sb]
+        return cls(
+            spec, eb, sb, ebp, sbp, dict(zip(eb + sb, ebp + sbp)), spec.sys_trans & spec.prime(spec.safe)
+        )
+
+    def primed(self, u: Any) -> Any:
+        return self.spec.encoding.bdd.let(self.rename, u)
+
+    def reply(self, z: Any) -> Any:
+        """\\E d', k'. SysTrans /\\ Safe' /\\ Z' : over (a, d, k, a')."""
+        return cudd.and_exists(self.sys_eff, self.primed(z), self.sys_bits_p)
+
+    def cpre(self, z: Any) -> tuple[Any, Any]:
+        """Mealy controllable predecessor of z, and the defender-reply set used for it."""
+        x = self.reply(z)
+        return ~cudd.and_exists(self.spec.env_trans, ~x, self.env_bits_p), x
+
+
+@dataclass(frozen=True, eq=False)
+class Strategy:
+    """The defender's positional strategy: a BDD over (a, d, k, a', d')."""
+
+    spec: GR1Spec
+    relation: Any
+
+    def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
+        """The defender's next cell after the attacker moved from a to ``a_new``."""
+        out = self.next_many(np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k]))
+        if out[0] < 0:
+            names = self.spec.abstraction.partition.names
+            raise KeyError(
+                f"the strategy has no move at attacker {names[a]} -> {names[a_new]}, defender {names[d]}"
+            )
+        return int(out[0])
+
+    def next_many(self, a: np.ndarray, d: np.ndarray, a_new: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+        """Vectorized :meth:`next`: -1 where the strategy has no move."""
+        ab = self.spec.abstraction
+        enc = self.spec.encoding
+        if k is None:
+            k = a == d
+        cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+        out = np.full(len(a), -1, dtype=np.int64)
+        for c in range(cand.shape[1]):
+            dn = cand[d, c]
+            todo = (out < 0) & (dn >= 0)
+            if not todo.any():
+                continue
+            idx = np.nonzero(todo)[0]
+            cols = {}
+            cols.update(enc.columns("a", a[idx]))
+            cols.update(enc.columns("d", d[idx]))
+            cols.update(enc.columns("a", a_new[idx], primed=True))
+            cols.update(enc.columns("d", dn[idx], primed=True))
+            if enc.with_flag:
+                cols["k"] = np.asarray(k, dtype=bool)[idx]
+            ok = evaluate(enc.bdd, self.relation, cols)
+            out[idx[ok]] = dn[idx[ok]]
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class CounterStrategy:
+    """The attacker's positional winning strategy where the defender loses: BDD over (a, d, k, a')."""
+
+    spec: GR1Spec
+    relation: Any
+
+    def next_many(self, a: np.ndarray, d: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+        """The attacker's next cell from each state (-1 outside the attacker's winning set)."""
+        ab = self.spec.abstraction
+        enc = self.spec.encoding
+        if k is None:
+            k = a == d
+        cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+        out = np.full(len(a), -1, dtype=np.int64)
+        for c in range(cand.shape[1]):
+            an = cand[a, c]
+            todo = (out < 0) & (an >= 0)
+            if not todo.any():
+                continue
+            idx = np.nonzero(todo)[0]
+            cols = {}
+            cols.update(enc.columns("a", a[idx]))
+            cols.update(enc.columns("d", d[idx]))
+            cols.update(enc.columns("a", an[idx], primed=True))
+            if enc.with_flag:
+                cols["k"] = np.asarray(k, dtype=bool)[idx]
+            ok = evaluate(enc.bdd, self.relation, cols)
+            out[idx[ok]] = an[idx[ok]]
+        return out
+
+    def next(self, a: int, d: int, k: bool | None = None) -> int:
+        """The attacker's next cell (raises outside its winning set)."""
+        out = self.next_many(np.array([a]), np.array([d]), None if k is None else np.array([k]))
+        if out[0] < 0:
+            names = self.spec.abstraction.partition.names
+            raise KeyError(f"no winning attacker move at attacker {names[a]}, defender {names[d]}")
+        return int(out[0])
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisResult:
+    """Outcome of synthesis. Unrealizable is a result: ``counter`` then holds the attacker's strategy.
+
+    Attributes
+    ----------
+    realizable
+        For every attacker start some defender start wins (``\\A \\E``).
+    winning
+        BDD of the defender's winning states (typed).
+    witness
+        For each attacker start (cell index): a winning defender start, or -1.
+    """
+
+    spec: GR1Spec
+    engine: str
+    realizable: bool
+    winning: Any
+    strategy: Strategy | None
+    counter: CounterStrategy | None
+    witness: dict[int, int]
+    iterations: int
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def scenario(self) -> Scenario:
+        return self.spec.scenario
+
+    def winning_mask(self) -> np.ndarray:
+        """Boolean ``(N, N)`` array indexed ``[a, d]``: the defender wins from (a, d)."""
+        n = self.spec.abstraction.partition.size
+        if n * n > ENUMERATION_LIMIT:
+            raise SizeLimitError(f"{n * n} pairs: winning sets are enumerated up to {ENUMERATION_LIMIT}")
+        a, d = np.divmod(np.arange(n * n), n)
+        return self.contains(a, d).reshape(n, n)
+
+    def contains(self, a: np.ndarray, d: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+        """Is each state (a, d, k) winning for the defender? (k defaults to a == d.)"""
+        enc = self.spec.encoding
+        cols = {**enc.columns("a", a), **enc.columns("d", d)}
+        if enc.with_flag:
+            cols["k"] = (a == d) if k is None else np.asarray(k, dtype=bool)
+        return evaluate(enc.bdd, self.winning, cols)
+
+    def winning_count(self) -> int:
+        """Number of winning pairs (a, d), with k = (a == d)."""
+        spec = self.spec
+        aut = spec.aut
+        u = self.winning & spec.typed
+        if spec.encoding.with_flag:
+            u &= aut.bdd.apply("<=>", spec.encoding.flag(), spec.encoding.equal(False, False))
+            u = aut.exist(["k"], u)
+        care = spec.encoding.vars_of("a") + spec.encoding.vars_of("d")
+        return int(aut.count(u, care_vars=care))
+
+    def bdd_nodes(self) -> dict[str, int]:
+        """Node counts of the main BDDs."""
+        out = {
+            "env_trans": len(self.spec.env_trans),
+            "sys_trans": len(self.spec.sys_trans),
+            "winning": len(self.winning),
+        }
+        if self.strategy is not None:
+            out["strategy"] = len(self.strategy.relation)
+        if self.counter is not None:
+            out["counterstrategy"] = len(self.counter.relation)
+        out["manager"] = int(self.spec.encoding.bdd.statistics()["n_nodes"])
+        return out
+
+
+def _witness(spec: GR1Spec, win: Any) -> dict[int, int]:
+    """For each attacker start, the first defender start from which the defender wins."""
+    ab = spec.abstraction
+    enc = spec.encoding
+    starts_a = np.array(ab.initial("attacker"))
+    starts_d = np.array(ab.initial("defender"))
+    a = np.repeat(starts_a, len(starts_d))
+    d = np.tile(starts_d, len(starts_a))
+    cols = {**enc.columns("a", a), **enc.columns("d", d)}
+    if enc.with_flag:
+        cols["k"] = a == d
+    ok = evaluate(enc.bdd, win & spec.sys_init, cols).reshape(len(starts_a), len(starts_d))
+    return {
+        int(x): (int(starts_d[np.argmax(ok[i])]) if ok[i].any() else -1) for i, x in enumerate(starts_a)
+    }
+
+
+def _fixpoint(game: _Game, progress: Progress | None):
+    spec = game.spec
+    base = spec.typed & spec.safe
+    bdd = spec.encoding.bdd
+    t0 = time.perf_counter()
+    layers = []
+    if spec.scenario.objective == "reach-avoid":  # safety: nu Z. Safe /\ CPre(Z)
+        z = base
+        while True:
+            pre, reply = game.cpre(z)
+            layers.append((z, reply))
+            znew = z & pre
+            if progress:
+                progress("safety", len(layers), len(znew), time.perf_counter() - t0)
+            if znew == z:
+                break
+            z = znew
+        win = z
+        strat = spec.typed & win & game.sys_eff & game.primed(win)
+        counter = spec.typed & ~spec.safe & spec.env_trans  # on the target: the game is over
+        for (zi, reply), (zj, _) in zip(layers, layers[1:]):
+            counter |= (zi & ~zj) & spec.env_trans & ~reply
+        return win, strat, counter, len(layers)
+    y = base & spec.goal  # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
+    strat = bdd.false
+    while True:
+        pre, reply = game.cpre(y)
+        ynew = y | (base & pre)
+        layers.append(y)
+        if progress:
+            progress("reach", len(layers), len(ynew), time.perf_counter() - t0)
+        if ynew == y:
+            break
+        strat |= (ynew & ~y) & game.sys_eff & game.primed(y)
+        y = ynew
+    win = y
+    strat |= (base & spec.goal) & game.sys_eff & game.primed(win)
+    counter = spec.typed & ~win & spec.env_trans & ~game.reply(win)
+    return win, strat, counter, len(layers)
+
+
+def _omega(game: _Game) -> tuple[Any, int]:
+    from omega.games import gr1
+
+    z, yij, _ = gr1.solve_streett_game(game.spec.aut)
+    return z & game.spec.typed, sum(len(y) for y in yij)
+
+
+def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = None) -> SynthesisResult:
+    """Solve the game of a specification with the chosen engine."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
+    game = _Game.of(spec)
+    aut = spec.aut
+    t0 = time.perf_counter()
+    if engine == "omega":
+        win, iters = _omega(game)
+        strategy = counter = None
+    else:
+        win, strat, ctr, iters = _fixpoint(game, progress)
+        strategy = Strategy(spec, aut.exist(["k'"], strat) if spec.encoding.with_flag else strat)
+        counter = CounterStrategy(spec, ctr)
+    t1 = time.perf_counter()
+    witness = _witness(spec, win)
+    realizable = all(d >= 0 for d in witness.values())
+    if engine == "fixpoint":
+        if realizable:
+            counter = None
+        else:
+            strategy = strategy  # the strategy still wins from the winning set; kept for inspection
+    return SynthesisResult(
+        spec=spec,
+        engine=engine,
+        realizable=realizable,
+        winning=win,
+        strategy=strategy,
+        counter=counter,
+        witness=witness,
+        iterations=iters,
+        timings={"solve": t1 - t0, "initial": time.perf_counter() - t1},
+    )
+
+
+def synthesize(scenario: Scenario, engine: str = "fixpoint", progress: Progress | None = None) -> SynthesisResult:
+    """The whole discrete pipeline: partition, abstraction, games, spec, synthesis (timed)."""
+    times: dict[str, float] = {}
+    t = time.perf_counter()
+    ab = build_abstraction(scenario)
+    times["abstraction"] = time.perf_counter() - t
+    t = time.perf_counter()
+    games = build_games(ab) if scenario.defender_moves == "game" else None
+    times["games"] = time.perf_counter() - t
+    t = time.perf_counter()
+    spec = build_spec(ab, games)
+    times["spec"] = time.perf_counter() - t
+    res = solve(spec, engine, progress)
+    res.timings.update(times)
+    return res

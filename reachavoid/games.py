@@ -52,7 +52,11 @@ def payoff(centres: np.ndarray, target: int, dest_d: np.ndarray, dest_a: np.ndar
 
 
 def _ties(vals: np.ndarray, best: np.ndarray) -> np.ndarray:
-    return (vals == best) | (np.abs(vals - best) <= TIE_RTOL * np.abs(best))
+    """``vals`` equal to ``best`` up to TIE_RTOL (infinities tie only with themselves)."""
+    finite = np.isfinite(vals) & np.isfinite(best)
+    with np.errstate(invalid="ignore"):
+        close = np.abs(np.where(finite, vals - best, 0.0)) <= TIE_RTOL * np.abs(np.where(finite, best, 0.0))
+    return (vals == best) | (finite & close)
 
 
 def _block(centres, moves, target, d_idx):

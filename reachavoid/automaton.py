@@ -1,0 +1,120 @@
+"""The synthesized automaton G = (R, r0, A, D, delta, h) of section 3.3, enumerated.
+
+States are the closed-loop states (attacker cell, defender cell, capture flag)
+reachable from the initial states under the defender's strategy, for every
+legal attacker move; an edge is labelled with the attacker's new cell and
+leads to the state whose output is the defender's answer (the paper's
+``h(r_k) = d_{k-1}``). Enumeration is for small arenas only
+(``AUTOMATON_LIMIT``); the symbolic strategy is never enumerated elsewhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from reachavoid.errors import SizeLimitError
+from reachavoid.synthesis import SynthesisResult
+
+__all__ = ["Automaton", "enumerate_automaton", "AUTOMATON_LIMIT"]
+
+#: Most automaton states enumerated.
+AUTOMATON_LIMIT = 20_000
+
+
+@dataclass(frozen=True)
+class Automaton:
+    """An enumerated Mealy automaton of the defender.
+
+    Attributes
+    ----------
+    states
+        ``(attacker, defender, captured)`` cell names and flag, one per state;
+        state 0.. are the initial states, one per attacker start.
+    initial
+        Indices of the initial states.
+    edges
+        ``(source, attacker_cell, target)``: on the attacker moving to
+        ``attacker_cell``, the defender moves to ``states[target][1]``.
+    """
+
+    states: tuple[tuple[str, str, bool], ...]
+    initial: tuple[int, ...]
+    edges: tuple[tuple[int, str, int], ...]
+
+    @property
+    def size(self) -> int:
+        return len(self.states)
+
+    def run(self, attacker_path: list[str]) -> list[str]:
+        """The defender's cells along an attacker path (first cell = the attacker's start).
+
+        Stops early when the game is over (capture): the rest of the path is never played.
+        """
+        start = [i for i in self.initial if self.states[i][0] == attacker_path[0]]
+        if not start:
+            raise ValueError(f"no initial state with the attacker in {attacker_path[0]}")
+        out = {(s, a): t for s, a, t in self.edges}
+        cur = start[0]
+        cells = [self.states[cur][1]]
+        for a in attacker_path[1:]:
+            if self.states[cur][2]:
+                break
+            if (cur, a) not in out:
+                raise ValueError(f"the attacker cannot move to {a} from state {self.states[cur]}")
+            cur = out[(cur, a)]
+            cells.append(self.states[cur][1])
+        return cells
+
+
+def enumerate_automaton(res: SynthesisResult, limit: int = AUTOMATON_LIMIT) -> Automaton:
+    """Enumerate the closed loop from the initial states (realizable results only)."""
+    if res.strategy is None or not res.realizable:
+        raise ValueError("enumerate_automaton needs a realizable result with a strategy")
+    ab = res.spec.abstraction
+    names = ab.partition.names
+    t = ab.target
+    swap = res.scenario.capture == "swap"
+    index: dict[tuple[int, int, bool], int] = {}
+    order: list[tuple[int, int, bool]] = []
+    for a0, d0 in res.witness.items():
+        key = (a0, d0, a0 == d0)
+        if key not in index:
+            index[key] = len(order)
+            order.append(key)
+    initial = tuple(range(len(order)))
+    edges: list[tuple[int, str, int]] = []
+    frontier = list(order)
+    while frontier:
+        if len(order) > limit:
+            raise SizeLimitError(f"the automaton has more than {limit} states; it is drawn only when small")
+        a = np.array([s[0] for s in frontier])
+        d = np.array([s[1] for s in frontier])
+        k = np.array([s[2] for s in frontier])
+        new: list[tuple[int, int, bool]] = []
+        moves = ab.moves[a]
+        for c in range(moves.shape[1]):
+            frozen = k | (a == t)
+            an = np.where(frozen, a if c == 0 else -1, moves[:, c])
+            has = an >= 0
+            if not has.any():
+                continue
+            idx = np.nonzero(has)[0]
+            dn = res.strategy.next_many(a[idx], d[idx], an[idx], k[idx])
+            for j, i in enumerate(idx):
+                if dn[j] < 0:
+                    raise KeyError(f"the strategy has no move from {names[a[i]]}, {names[d[i]]}")
+                kn = bool(k[i] or an[i] == dn[j] or (swap and an[i] == d[i] and dn[j] == a[i]))
+                key = (int(an[i]), int(dn[j]), kn)
+                if key not in index:
+                    index[key] = len(order)
+                    order.append(key)
+                    new.append(key)
+                edges.append((index[(int(a[i]), int(d[i]), bool(k[i]))], names[an[i]], index[key]))
+        frontier = new
+    return Automaton(
+        states=tuple((names[a], names[d], k) for a, d, k in order),
+        initial=initial,
+        edges=tuple(edges),
+    )

@@ -1,0 +1,102 @@
+"""Random small scenarios for the cross-checks: grids with obstacles and non-grid partitions.
+
+Each generator returns a :class:`reachavoid.Scenario` together with an
+:class:`oracle.OracleArena` whose adjacency is computed here from the cell
+coordinates, independently of :mod:`reachavoid.partition`.
+"""
+
+from __future__ import annotations
+
+import random
+from itertools import combinations
+
+from oracle import OracleArena, grid_arena
+
+from reachavoid import Arena, GridArena, Scenario
+from reachavoid.partition import build_partition
+
+OBJECTIVES = ("reach-avoid", "paper", "capture")
+CAPTURES = ("same-cell", "swap")
+DEFENDER_MOVES = ("game", "free")
+
+
+def options(rng: random.Random) -> dict:
+    stay = rng.random() < 0.6
+    return dict(
+        objective=rng.choice(OBJECTIVES),
+        capture=rng.choice(CAPTURES),
+        defender_moves=rng.choice(DEFENDER_MOVES),
+        stay=stay,
+        game_stay=stay and rng.random() < 0.3,
+        neighbours=rng.choice((4, 8)),
+    )
+
+
+def _pick(rng: random.Random, free: list[str]) -> tuple[str, list[str], list[str]]:
+    target = rng.choice(free)
+    att = rng.sample(free, rng.randint(1, min(3, len(free))))
+    dfd = rng.sample(free, rng.randint(1, min(3, len(free))))
+    return target, att, dfd
+
+
+def random_grid(rng: random.Random, max_side: int = 6) -> tuple[Scenario, OracleArena, tuple[str, ...]]:
+    """A grid of 2x2 .. max_side x max_side with random obstacles."""
+    while True:
+        rows, cols = rng.randint(2, max_side), rng.randint(2, max_side)
+        names = [f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+        obstacles = [n for n in names if rng.random() < 0.15]
+        free = [n for n in names if n not in obstacles]
+        if len(free) >= 2:
+            break
+    target, att, dfd = _pick(rng, free)
+    sc = Scenario(
+        arena=GridArena(rows, cols, obstacles=tuple(obstacles)),
+        target=target,
+        attacker=set(att),
+        defender=set(dfd),
+        **options(rng),
+    )
+    arena, onames = grid_arena(rows, cols, obstacles)
+    return sc, arena, onames
+
+
+def random_bricks(rng: random.Random) -> tuple[Scenario, OracleArena, tuple[str, ...]]:
+    """A box cut into rows of rectangles of random widths (T-junctions: not a grid)."""
+    rects: dict[str, tuple[float, float, float, float]] = {}
+    y = 0.0
+    for r in range(rng.randint(2, 4)):
+        h = rng.choice((0.8, 1.0, 1.3))
+        cuts = sorted(rng.sample([0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5], rng.randint(1, 3)))
+        xs = [0.0, *cuts, 4.0]
+        for c, (x0, x1) in enumerate(zip(xs, xs[1:])):
+            rects[f"R{r}_{c}"] = (x0, x1, y, y + h)
+        y += h
+    names = list(rects)
+    polygons = {n: [(x0, y0), (x1, y0), (x1, y1), (x0, y1)] for n, (x0, x1, y0, y1) in rects.items()}
+    obstacles = [n for n in names if rng.random() < 0.1][:1]
+    free = [n for n in names if n not in obstacles]
+    target, att, dfd = _pick(rng, free)
+    sc = Scenario(
+        arena=Arena.from_polygons(polygons, obstacles=obstacles),
+        target=target,
+        attacker=set(att),
+        defender=set(dfd),
+        **options(rng),
+    )
+    part = build_partition(sc)
+    order = list(part.names)
+    facet: list[set[int]] = [set() for _ in order]
+    corner: list[set[int]] = [set() for _ in order]
+    for i, j in combinations(range(len(order)), 2):
+        ax0, ax1, ay0, ay1 = rects[order[i]]
+        bx0, bx1, by0, by1 = rects[order[j]]
+        ox = min(ax1, bx1) - max(ax0, bx0)
+        oy = min(ay1, by1) - max(ay0, by0)
+        if ox < -1e-12 or oy < -1e-12:
+            continue
+        bucket = facet if (ox > 1e-9) != (oy > 1e-9) else corner
+        bucket[i].add(j)
+        bucket[j].add(i)
+    centres = tuple((float(x), float(y)) for x, y in part.centres)
+    arena = OracleArena(centres, tuple(map(frozenset, facet)), tuple(map(frozenset, corner)))
+    return sc, arena, tuple(order)

@@ -1,0 +1,143 @@
+"""Symbolic synthesis against independent solvers on random scenarios.
+
+The explicit oracle (tests/oracle.py) is written from docs/SEMANTICS.md and
+imports nothing from reachavoid; gr1py is an enumerative GR(1) solver. Every
+result is also passed through the independent strategy checker.
+"""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+from gr1py_oracle import solve_gr1py
+from oracle import graph_distances, solve
+from scenarios import random_bricks, random_grid
+
+from reachavoid import GridArena, Scenario, load_spec
+from reachavoid.synthesis import synthesize
+from reachavoid.verify import check
+
+N_RANDOM = 300
+
+
+def _oracle(sc: Scenario, arena, names):
+    idx = {n: k for k, n in enumerate(names)}
+    return solve(
+        arena,
+        idx[sc.target],
+        [idx[n] for n in sc.attacker],
+        [idx[n] for n in sc.defender],
+        neighbours=sc.neighbours,
+        stay=sc.stay,
+        game_stay=sc.game_stay,
+        capture=sc.capture,
+        objective=sc.objective,
+        defender_moves=sc.defender_moves,
+    ), idx
+
+
+def _mask(winning: frozenset, names, part) -> np.ndarray:
+    n = len(names)
+    perm = [part.cell(x) for x in names]
+    out = np.zeros((n, n), dtype=bool)
+    for a, d in winning:
+        out[perm[a], perm[d]] = True
+    return out
+
+
+@pytest.mark.parametrize("seed", range(N_RANDOM))
+def test_random_scenario_matches_oracle(seed: int) -> None:
+    rng = random.Random(seed)
+    sc, arena, names = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
+    res = synthesize(sc)
+    part = res.spec.abstraction.partition
+    expected, _ = _oracle(sc, arena, names)
+    mask = _mask(expected.winning, names, part)
+    got = res.winning_mask()
+    assert np.array_equal(got, mask), f"{sc}: {np.argwhere(got != mask)[:5]}"
+    assert res.realizable == expected.realizable
+    assert res.winning_count() == int(mask.sum())
+    report = check(res)
+    assert report.method == "explicit"
+    assert report.strategy_checked
+    assert report.counter_checked == (not res.realizable)
+    if seed % 2 == 0 and part.size <= 30:
+        onehot = synthesize(sc.with_options(encoding="onehot"))
+        assert np.array_equal(onehot.winning_mask(), mask)
+    if seed % 3 == 0:
+        generic = synthesize(sc, engine="omega")
+        assert np.array_equal(generic.winning_mask(), mask)
+        assert generic.realizable == res.realizable
+    if seed % 5 == 0 and part.size <= 9:
+        idx = {n: k for k, n in enumerate(names)}
+        g = solve_gr1py(
+            arena,
+            idx[sc.target],
+            [idx[n] for n in sc.attacker],
+            [idx[n] for n in sc.defender],
+            neighbours=sc.neighbours,
+            stay=sc.stay,
+            game_stay=sc.game_stay,
+            capture=sc.capture,
+            objective=sc.objective,
+            defender_moves=sc.defender_moves,
+        )
+        assert g.realizable == res.realizable
+        assert np.array_equal(_mask(g.winning, names, part), mask)
+
+
+def test_random_set_covers_every_combination() -> None:
+    seen = set()
+    for seed in range(N_RANDOM):
+        rng = random.Random(seed)
+        sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
+        seen.add((sc.objective, sc.capture, sc.defender_moves, sc.stay, sc.neighbours))
+    assert len(seen) == 3 * 2 * 2 * 2 * 2
+
+
+@pytest.mark.parametrize("side", [4, 5, 7])
+def test_distance_rule_free_defender(side: int) -> None:
+    """Free defender, reach-avoid, stay, same-cell: a strictly closer attacker wins, a farther one loses."""
+    from oracle import grid_arena
+
+    rng = random.Random(side)
+    rows, cols = side, side + 1
+    target = f"P{rng.randint(1, rows)}{rng.randint(1, cols)}"
+    sc = Scenario(
+        arena=GridArena(rows, cols), target=target, attacker="P11", defender="P11",
+        stay=True, capture="same-cell", objective="reach-avoid", defender_moves="free",
+    )
+    res = synthesize(sc)
+    win = res.winning_mask()
+    part = res.spec.abstraction.partition
+    arena, names = grid_arena(rows, cols)
+    dist = graph_distances(arena, 4, names.index(target))
+    checked = 0
+    for a, an in enumerate(names):
+        for d, dn in enumerate(names):
+            da, dd = dist[a], dist[d]
+            i, j = part.cell(an), part.cell(dn)
+            if da < dd:
+                assert not win[i, j], (an, dn)
+                checked += 1
+            elif da > dd:
+                assert win[i, j], (an, dn)
+                checked += 1
+    assert checked > 0
+
+
+def test_example1_semantics_known_cases() -> None:
+    """Known answers from the independent oracle on the paper's Example 1."""
+    from oracle import grid_arena
+
+    arena, names = grid_arena(3, 3)
+    base = load_spec("specs/example1.py")
+    for obj in ("paper", "reach-avoid", "capture"):
+        for dm in ("game", "free"):
+            for stay in (True, False):
+                sc = base.with_options(objective=obj, defender_moves=dm, stay=stay)
+                expected, _ = _oracle(sc, arena, names)
+                res = synthesize(sc)
+                assert res.realizable == expected.realizable, (obj, dm, stay)

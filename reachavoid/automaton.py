@@ -118,3 +118,50 @@ def enumerate_automaton(res: SynthesisResult, limit: int = AUTOMATON_LIMIT) -> A
         initial=initial,
         edges=tuple(edges),
     )
+
+
+def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds: int = 20) -> list[tuple[str, str]]:
+    """One play of the attacker's counterstrategy against a chasing defender.
+
+    The defender makes legal moves (per the specification) toward the attacker's
+    new cell; the attacker follows its winning strategy. Returns the
+    ``(attacker, defender)`` cells per round, from the start, until the attacker
+    stands on the target or ``rounds`` rounds have passed.
+    """
+    from reachavoid.bddops import evaluate
+
+    if res.counter is None:
+        raise ValueError("counter_play needs an unrealizable result")
+    spec = res.spec
+    ab = spec.abstraction
+    enc = spec.encoding
+    part = ab.partition
+    lost = [a for a, d in res.witness.items() if d < 0]
+    a = lost[0]
+    d = defender_start if defender_start is not None else ab.initial("defender")[0]
+    k = a == d
+    play = [(part.names[a], part.names[d])]
+    swap = res.scenario.capture == "swap"
+    for _ in range(rounds):
+        if a == ab.target and not k:
+            break
+        an = res.counter.next(a, d, k)
+        cand = np.array([c for c in [*ab.moves[d], d] if c >= 0])
+        cols = {
+            **enc.columns("a", np.full(len(cand), a)),
+            **enc.columns("d", np.full(len(cand), d)),
+            **enc.columns("a", np.full(len(cand), an), primed=True),
+            **enc.columns("d", cand, primed=True),
+        }
+        if enc.with_flag:
+            cols["k"] = np.full(len(cand), k)
+            cols["k'"] = np.full(len(cand), k) | (cand == an) | ((an == d) & (cand == a))
+        legal = cand[evaluate(enc.bdd, spec.sys_trans, cols)]
+        if legal.size == 0:
+            break
+        dist = np.hypot(*(part.centres[legal] - part.centres[an]).T)
+        dn = int(legal[np.argmin(dist)])
+        k = bool(k or an == dn or (swap and an == d and dn == a))
+        a, d = int(an), dn
+        play.append((part.names[a], part.names[d]))
+    return play

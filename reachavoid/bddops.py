@@ -83,7 +83,9 @@ def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
     if int(u) & ~1 == one:
         return np.full(m, not u.negated)
     index: dict[int, int] = {}
-    var, low, high = [], [], []
+    var: list[str] = []
+    low: list[int] = []
+    high: list[int] = []
     stack = [u if not u.negated else ~u]
     while stack:
         f = stack.pop()

@@ -101,6 +101,74 @@ def _format_game(game: Any) -> str:
     return "\n".join(lines)
 
 
+def _progress(quiet: bool):
+    """A progress printer for long fixpoints (stderr, terminals only, at most 4 lines a second)."""
+    if quiet or not sys.stderr.isatty():
+        return None
+    last = [0.0]
+
+    def show(kind: str, iteration: int, nodes: int, elapsed: float) -> None:
+        if elapsed - last[0] >= 0.25:
+            last[0] = elapsed
+            sys.stderr.write(f"\r  {kind} fixpoint: iteration {iteration}, {nodes} BDD nodes, {elapsed:.1f} s ")
+            sys.stderr.flush()
+
+    return show
+
+
+def _cmd_synth(args: argparse.Namespace) -> int:
+    from reachavoid.report import write_outputs
+    from reachavoid.synthesis import synthesize
+    from reachavoid.verify import check
+
+    sc = _scenario(args)
+    res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
+    if sys.stderr.isatty() and not (args.quiet or args.json):
+        sys.stderr.write("\r" + " " * 70 + "\r")
+    report = check(res)
+    out = Path(args.out) if args.out else Path("build") / sc.name
+    data, files = write_outputs(res, report, out)
+    if args.json:
+        _print_json(data)
+        return 0
+    verdict = "REALIZABLE: the defender wins" if res.realizable else "UNREALIZABLE: the attacker wins"
+    names = res.spec.abstraction.partition.names
+    print(f"{sc.name}: {verdict} ({data['solved']})")
+    print("  semantics: " + ", ".join(f"{k}={v}" for k, v in sc.semantics().items()))
+    print(f"  winning set: {data['winning_count']} of {data['pairs']} pairs (attacker, defender)")
+    for a, d in res.witness.items():
+        how = f"defender starts in {names[d]} and wins" if d >= 0 else "no defender start wins"
+        print(f"  attacker from {names[a]}: {how}")
+    if not res.realizable and "counterstrategy_play" in data:
+        play = " -> ".join(f"{a}/{d}" for a, d in data["counterstrategy_play"])
+        print(f"  attacker's evasion (attacker/defender cells) against a chasing defender: {play}")
+    print(f"  checked independently ({report.method}): strategy"
+          + (" and counterstrategy" if report.counter_checked else ""))
+    t = data["timings"]
+    print("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
+    print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")
+    return 0
+
+
+def _cmd_matrix(args: argparse.Namespace) -> int:
+    from reachavoid.semantics_table import semantics_table
+
+    sc = _scenario(args)
+    rows = semantics_table(sc)
+    if args.json:
+        _print_json(rows)
+        return 0
+    print(f"{sc.name}: who wins from the initial cells ({', '.join(sc.attacker)} vs {', '.join(sc.defender)})")
+    print(f"{'objective':<12}{'defender':<9}{'stay':<7}{'capture':<11}{'winner':<10}{'winning pairs':>14}  attacker's evasion")
+    for r in rows:
+        who = "defender" if r["realizable"] else "attacker"
+        line = f"{r['objective']:<12}{r['defender_moves']:<9}{str(r['stay']):<7}{r['capture']:<11}{who:<10}{r['winning_count']:>9} / {r['pairs']:<4}"
+        if r.get("evasion"):
+            line += "  " + " -> ".join(f"{a}/{d}" for a, d in r["evasion"][:8])
+        print(line)
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="reachavoid", description="Symbolic motion planning for the reach-avoid game.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -113,6 +181,22 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--table", metavar="CSV", help="write the whole decision table to CSV")
     _semantic_options(g)
     g.set_defaults(func=_cmd_games)
+
+    y = sub.add_parser("synth", help="synthesize the defender's strategy (GR(1), omega on CUDD)")
+    y.add_argument("spec", help="a spec file, e.g. specs/example1.py")
+    y.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
+    y.add_argument("--json", action="store_true", help="print summary.json")
+    y.add_argument("--engine", choices=("fixpoint", "omega"), default="fixpoint",
+                   help="dedicated fixpoints (default) or omega's generic GR(1) solver")
+    y.add_argument("--quiet", action="store_true", help="no progress line")
+    _semantic_options(y)
+    y.set_defaults(func=_cmd_synth)
+
+    m = sub.add_parser("matrix", help="who wins under every objective, defender moves, stay, capture")
+    m.add_argument("spec", help="a spec file, e.g. specs/example1.py")
+    m.add_argument("--json", action="store_true")
+    _semantic_options(m)
+    m.set_defaults(func=_cmd_matrix)
     return p
 
 

@@ -44,7 +44,7 @@ class SpecError(ReachAvoidError, ValueError):
             where += f"field '{field}': "
         super().__init__(where + message)
 
-    def located(self, source: str) -> "SpecError":
+    def located(self, source: str) -> SpecError:
         """The same error, attributed to ``source`` unless it already names one."""
         if self.source:
             return self

@@ -196,7 +196,7 @@ class GameTable:
         rmin = matrix.min(axis=1) if cols else np.full(len(rows), np.inf)
         maximin = float(rmin.max()) if rows else -np.inf
         minimax = float(matrix.max(axis=0).min()) if rows and cols else (np.inf if rows else -np.inf)
-        secure = _ties(rmin, np.float64(maximin)) if rows else np.zeros(0, dtype=bool)
+        secure = _ties(rmin, np.array(maximin)) if rows else np.zeros(0, dtype=bool)
         return Game(
             defender=part.names[d],
             attacker=part.names[a],

@@ -154,7 +154,7 @@ def partition_of(arena: GridArena | PolygonArena) -> Partition:
 def _grid(arena: GridArena) -> Partition:
     rows, cols = arena.rows, arena.cols
     ii, jj = np.meshgrid(np.arange(1, rows + 1), np.arange(1, cols + 1), indexing="ij")
-    names_all = [grid_name(i, j, rows, cols) for i, j in zip(ii.ravel(), jj.ravel())]
+    names_all = [grid_name(int(i), int(j), rows, cols) for i, j in zip(ii.ravel(), jj.ravel())]
     lookup = {n: k for k, n in enumerate(names_all)}
     obst = set()
     for name in arena.obstacles:

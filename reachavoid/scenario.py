@@ -7,7 +7,6 @@ the tests confirm with an independent solver.
 
 from __future__ import annotations
 
-import importlib.util
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
@@ -168,7 +167,7 @@ class Scenario:
         if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 2:
             raise SpecError(f"must be an integer >= 2, got {self.horizon!r}", field="horizon")
 
-    def with_options(self, **changes: Any) -> "Scenario":
+    def with_options(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again); unknown names are errors."""
         known = {f.name for f in fields(self)}
         for key in changes:

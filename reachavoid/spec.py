@@ -104,7 +104,7 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
     part = ab.partition
     swap = sc.capture == "swap"
     enc = make_encoding(sc.encoding, part, with_flag=swap)
-    bdd, aut = enc.bdd, enc.aut
+    bdd = enc.bdd
     n = part.size
     t = ab.target
     init_mask = {p: np.isin(np.arange(n), ab.initial(w)) for p, w in (("a", "attacker"), ("d", "defender"))}

@@ -63,7 +63,7 @@ class _Game:
     sys_eff: Any  # SysTrans /\ Safe'
 
     @classmethod
-    def of(cls, spec: GR1Spec) -> "_Game":
+    def of(cls, spec: GR1Spec) -> _Game:
         aut = spec.aut
 
         def bits(names: list[str]) -> list[str]:

@@ -1,0 +1,164 @@
+"""Matrix games (eq. (7)): the paper's table, hand calculations, and properties of whole tables."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from oracle import grid_arena, matrix_game
+from scenarios import random_bricks
+
+from reachavoid import GridArena, Scenario, load_spec
+from reachavoid.abstraction import build_abstraction
+from reachavoid.games import build_games, mixed_value
+
+
+def _table(sc: Scenario):
+    return build_games(build_abstraction(sc))
+
+
+def test_paper_example1_table() -> None:
+    """Section 3.1: rows Right (P32), Up (P21); columns Right (P12), Down (P21)."""
+    game = _table(load_spec("specs/example1.py")).game("P31", "P11", mixed=True)
+    assert game.rows == ("P32", "P21")
+    assert game.cols == ("P12", "P21")
+    np.testing.assert_allclose(game.matrix[0], [0.707, 1.414], atol=5e-4)
+    assert game.matrix[1, 0] == pytest.approx(1.0)
+    assert game.matrix[1, 1] == math.inf
+    assert game.maximin == pytest.approx(1.0)
+    assert game.minimax == pytest.approx(1.0)
+    assert game.security_moves == ("P21",)
+    assert game.saddle_point
+    assert game.mixed_value == pytest.approx(1.0)
+
+
+def test_hand_calculated_game_with_stay() -> None:
+    """Defender P22, attacker P13 on 3x3, target P23, game_stay: computed by hand.
+
+    Attacker moves: Left P12, Down P23 (target), stay P13. Defender moves: Right P23,
+    Up P12, Left P21, Down P32, stay P22. Entry = |a'-t| / |a'-d'|, 0 on the target
+    unless captured there, inf on capture.
+    """
+    sc = load_spec("specs/example1.py").with_options(game_stay=True)
+    g = _table(sc).game("P22", "P13")
+    assert g.rows == ("P23", "P12", "P21", "P32", "P22")
+    assert g.cols == ("P12", "P23", "P13")
+    s2 = math.sqrt(2)
+    expected = [
+        [s2 / s2, math.inf, 1 / 1],  # d'=P23: a'=P12 |(2,-1)-(3,-2)|=s2, |(2,-1)-(3,-2)|=s2
+        [math.inf, 0.0, 1 / 1],  # d'=P12
+        [s2 / s2, 0.0, 1 / math.hypot(2, 1)],  # d'=P21 (1,-2)
+        [s2 / 2, 0.0, 1 / math.hypot(1, 2)],  # d'=P32 (2,-3)
+        [s2 / 1, 0.0, 1 / s2],  # d'=P22 (2,-2)
+    ]
+    np.testing.assert_allclose(g.matrix, expected)
+    assert g.maximin == pytest.approx(1.0)  # only P23 avoids a zero
+    assert g.security_moves == ("P23",)
+    assert g.minimax == pytest.approx(1.0)  # column P13: max(1, 1, 0.447, 0.447, 0.707)
+    assert g.saddle_point
+
+
+def test_mixed_value_known_game() -> None:
+    """Matching pennies in eq. (7)-like numbers: [[2, 0], [0, 2]] has value 1; inf columns drop."""
+    assert mixed_value(np.array([[2.0, 0.0], [0.0, 2.0]])) == pytest.approx(1.0)
+    assert mixed_value(np.array([[2.0, math.inf], [0.0, 1.0]])) == pytest.approx(2.0)
+    assert mixed_value(np.array([[math.inf], [0.0]])) == math.inf
+
+
+def test_count_note_explains_paper_count() -> None:
+    table = _table(load_spec("specs/example1.py"))
+    assert table.n_games == 64  # 81 pairs - 9 captured - 9 on target + 1 counted twice
+    assert "63" in table.count_note()
+
+
+def _check_table(sc: Scenario, samples: int, rng: random.Random) -> None:
+    table = _table(sc)
+    ab = table.abstraction
+    part = ab.partition
+    n = part.size
+    t = ab.target
+    assert table.maximin is not None and table.minimax is not None
+    live = ~np.isnan(table.maximin)
+    assert live.sum() == table.n_games
+    lo, hi = table.maximin[live], table.minimax[live]
+    assert np.all(lo <= hi * (1 + 1e-6) + 1e-9)  # weak duality of pure values
+    for _ in range(samples):
+        d, a = rng.randrange(n), rng.randrange(n)
+        if a == d or a == t:
+            assert table.security[d, a] == 0
+            continue
+        g = table.game(part.names[d], part.names[a])
+        # entries recomputed directly from the cell centres, eq. (7)
+        for r, dn in enumerate(g.rows):
+            for c, an in enumerate(g.cols):
+                xd, xa, xt = (part.centres[part.cell(x)] for x in (dn, an, sc.target))
+                if dn == an:
+                    want = math.inf
+                elif an == sc.target:
+                    want = 0.0
+                else:
+                    want = math.dist(xa, xt) / math.dist(xa, xd)
+                assert g.matrix[r, c] == pytest.approx(want)
+        rowmin = g.matrix.min(axis=1) if g.cols else np.full(len(g.rows), math.inf)
+        for name in g.security_moves:  # every security move attains the maximin
+            assert rowmin[g.rows.index(name)] == pytest.approx(g.maximin)
+        assert g.saddle_point == (g.maximin == g.minimax)
+        assert set(g.security_moves) == {part.names[x] for x in table.security_cells(d, a)}
+        assert float(table.maximin[d, a]) == pytest.approx(g.maximin, rel=1e-6)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@given(
+    rows=st.integers(2, 7),
+    cols=st.integers(2, 7),
+    neighbours=st.sampled_from([4, 8]),
+    game_stay=st.booleans(),
+    seed=st.integers(0, 10_000),
+)
+def test_table_properties_random_grids(rows, cols, neighbours, game_stay, seed) -> None:
+    rng = random.Random(seed)
+    target = f"P{rng.randint(1, rows)}{rng.randint(1, cols)}"
+    sc = Scenario(
+        arena=GridArena(rows, cols), target=target, attacker="P11", defender="P11",
+        neighbours=neighbours, stay=True, game_stay=game_stay,
+    )
+    _check_table(sc, 30, rng)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@given(seed=st.integers(0, 10_000))
+def test_table_properties_random_partitions(seed) -> None:
+    rng = random.Random(seed)
+    sc, _, _ = random_bricks(rng)
+    _check_table(sc, 30, rng)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_security_moves_match_oracle(seed: int) -> None:
+    """The vectorized table equals the oracle's loop-by-loop games on whole grids."""
+    rng = random.Random(seed)
+    rows, cols = rng.randint(2, 5), rng.randint(2, 5)
+    names = [f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+    obstacles = [x for x in names if rng.random() < 0.15][: len(names) - 2]
+    free = [x for x in names if x not in obstacles]
+    nb, gs = rng.choice([4, 8]), rng.random() < 0.5
+    target = rng.choice(free)
+    sc = Scenario(
+        arena=GridArena(rows, cols, tuple(obstacles)), target=target, attacker=free[0],
+        defender=free[0], neighbours=nb, stay=True, game_stay=gs,
+    )
+    table = _table(sc)
+    part = table.abstraction.partition
+    arena, onames = grid_arena(rows, cols, obstacles)
+    t = onames.index(target)
+    for d in range(arena.n):
+        for a in range(arena.n):
+            if a == d or a == t:
+                continue
+            og = matrix_game(arena, t, d, a, neighbours=nb, game_stay=gs)
+            mine = {part.names[x] for x in table.security_cells(part.cell(onames[d]), part.cell(onames[a]))}
+            assert mine == {onames[x] for x in og.security}, (onames[d], onames[a])

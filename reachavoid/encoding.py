@@ -130,6 +130,7 @@ class IntegerEncoding(Encoding):
         if with_flag:
             order += ["k", "k'"]
         self.bdd.reorder({v: lvl for lvl, v in enumerate(order)})
+        self.bdd.configure(reordering=False)  # the static order beats sifting here (README)
 
     def vars_of(self, player: str, primed: bool = False) -> list[str]:
         return [_prime(player) if primed else player]

@@ -92,16 +92,51 @@ class _Game:
         return ~cudd.and_exists(self.spec.env_trans, ~x, self.env_bits_p), x
 
 
+def _state_columns(spec: GR1Spec, a, d, k=None, primed: bool = False) -> dict[str, np.ndarray]:
+    enc = spec.encoding
+    cols = {**enc.columns("a", a, primed), **enc.columns("d", d, primed)}
+    if enc.with_flag:
+        cols["k'" if primed else "k"] = (np.asarray(a) == np.asarray(d)) if k is None else np.asarray(k, bool)
+    return cols
+
+
+def _rank(spec: GR1Spec, layers: tuple, a, d, k) -> np.ndarray:
+    """Index of the first (nested, growing) layer holding each state; len(layers) if none."""
+    bdd = spec.encoding.bdd
+    lo = np.zeros(len(a), dtype=np.int64)
+    hi = np.full(len(a), len(layers), dtype=np.int64)
+    while (lo < hi).any():
+        mid = (lo + hi) // 2
+        inside = np.zeros(len(a), dtype=bool)
+        todo = lo < hi
+        for m in np.unique(mid[todo]):
+            idx = np.nonzero(todo & (mid == m))[0]
+            inside[idx] = evaluate(bdd, layers[m], _state_columns(spec, a[idx], d[idx], k[idx]))
+        hi = np.where(todo & inside, mid, hi)
+        lo = np.where(todo & ~inside, mid + 1, lo)
+    return lo
+
+
 @dataclass(frozen=True, eq=False)
 class Strategy:
-    """The defender's positional strategy: a BDD over (a, d, k, a', d')."""
+    """The defender's positional strategy, kept symbolic as nested layers.
+
+    ``layers[0] <= layers[1] <= ... <= layers[-1] = W``. From a state of rank
+    r > 0 (first layer holding it) the defender answers with a move allowed by
+    ``SysTrans /\\ Safe'`` into ``layers[r - 1]`` (progress toward the goal);
+    from rank 0 with a move into W (for safety games ``layers = (W,)``).
+    Queries evaluate BDDs on the candidate moves; nothing is enumerated.
+    """
 
     spec: GR1Spec
-    relation: Any
+    sys_eff: Any
+    layers: tuple
 
     def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
         """The defender's next cell after the attacker moved from a to ``a_new``."""
-        out = self.next_many(np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k]))
+        out = self.next_many(
+            np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k])
+        )
         if out[0] < 0:
             names = self.spec.abstraction.partition.names
             raise KeyError(
@@ -109,60 +144,99 @@ class Strategy:
             )
         return int(out[0])
 
-    def next_many(self, a: np.ndarray, d: np.ndarray, a_new: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+    def next_many(self, a, d, a_new, k=None) -> np.ndarray:
         """Vectorized :meth:`next`: -1 where the strategy has no move."""
-        ab = self.spec.abstraction
-        enc = self.spec.encoding
-        if k is None:
-            k = a == d
+        spec = self.spec
+        ab = spec.abstraction
+        bdd = spec.encoding.bdd
+        a, d, a_new = (np.asarray(x, dtype=np.int64) for x in (a, d, a_new))
+        k = (a == d) if k is None else np.asarray(k, dtype=bool)
+        rank = _rank(spec, self.layers, a, d, k)
+        goal_layer = np.where(rank > 0, rank - 1, len(self.layers) - 1)
         cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
         out = np.full(len(a), -1, dtype=np.int64)
+        flags = (False, True) if spec.encoding.with_flag else (None,)
         for c in range(cand.shape[1]):
-            dn = cand[d, c]
-            todo = (out < 0) & (dn >= 0)
+            dn = cand[d, c].astype(np.int64)
+            todo = (out < 0) & (dn >= 0) & (rank < len(self.layers))
             if not todo.any():
                 continue
-            idx = np.nonzero(todo)[0]
-            cols = {}
-            cols.update(enc.columns("a", a[idx]))
-            cols.update(enc.columns("d", d[idx]))
-            cols.update(enc.columns("a", a_new[idx], primed=True))
-            cols.update(enc.columns("d", dn[idx], primed=True))
-            if enc.with_flag:
-                cols["k"] = np.asarray(k, dtype=bool)[idx]
-            ok = evaluate(enc.bdd, self.relation, cols)
-            out[idx[ok]] = dn[idx[ok]]
+            ok = np.zeros(len(a), dtype=bool)
+            for kp in flags:
+                idx = np.nonzero(todo)[0]
+                cols = {**_state_columns(spec, a[idx], d[idx], k[idx])}
+                cols.update(spec.encoding.columns("a", a_new[idx], primed=True))
+                cols.update(spec.encoding.columns("d", dn[idx], primed=True))
+                kn = None if kp is None else np.full(len(idx), kp)
+                if kp is not None:
+                    cols["k'"] = kn
+                legal = evaluate(bdd, self.sys_eff, cols)
+                for m in np.unique(goal_layer[idx[legal]]):
+                    sel = idx[legal][goal_layer[idx[legal]] == m]
+                    ksel = None if kp is None else np.full(len(sel), kp)
+                    ok[sel] |= evaluate(bdd, self.layers[m], _state_columns(spec, a_new[sel], dn[sel], ksel))
+            out[ok] = dn[ok]
         return out
+
+    def relation(self) -> Any:
+        """The strategy as one BDD over (a, d, k, a', d', k') (builds a product: small arenas)."""
+        spec = self.spec
+        rename = _Game.of(spec)
+        u = spec.encoding.bdd.false
+        prev = None
+        for i, layer in enumerate(self.layers):
+            ring = layer if prev is None else layer & ~prev
+            goal = self.layers[i - 1] if i > 0 else self.layers[-1]
+            u |= ring & self.sys_eff & rename.primed(goal)
+            prev = layer
+        return u
 
 
 @dataclass(frozen=True, eq=False)
 class CounterStrategy:
-    """The attacker's positional winning strategy where the defender loses: BDD over (a, d, k, a')."""
+    """The attacker's positional winning strategy where the defender loses.
+
+    ``rings[i]`` are the states of attacker rank i and ``replies[i]`` the set
+    ``\\E d'. SysTrans /\\ Safe' /\\ Target_i'`` over (a, d, k, a'): the
+    attacker picks a legal a' outside it, so that no defender reply reaches
+    ``Target_i`` (the defender's winning region at that rank).
+    """
 
     spec: GR1Spec
-    relation: Any
+    rings: tuple
+    replies: tuple
 
-    def next_many(self, a: np.ndarray, d: np.ndarray, k: np.ndarray | None = None) -> np.ndarray:
+    def next_many(self, a, d, k=None) -> np.ndarray:
         """The attacker's next cell from each state (-1 outside the attacker's winning set)."""
-        ab = self.spec.abstraction
-        enc = self.spec.encoding
-        if k is None:
-            k = a == d
+        spec = self.spec
+        ab = spec.abstraction
+        bdd = spec.encoding.bdd
+        a, d = np.asarray(a, dtype=np.int64), np.asarray(d, dtype=np.int64)
+        k = (a == d) if k is None else np.asarray(k, dtype=bool)
+        ring = np.full(len(a), -1, dtype=np.int64)
+        for i, r in enumerate(self.rings):
+            todo = np.nonzero(ring < 0)[0]
+            if todo.size == 0:
+                break
+            hit = evaluate(bdd, r, _state_columns(spec, a[todo], d[todo], k[todo]))
+            ring[todo[hit]] = i
         cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
         out = np.full(len(a), -1, dtype=np.int64)
         for c in range(cand.shape[1]):
-            an = cand[a, c]
-            todo = (out < 0) & (an >= 0)
+            an = cand[a, c].astype(np.int64)
+            todo = (out < 0) & (an >= 0) & (ring >= 0)
             if not todo.any():
                 continue
             idx = np.nonzero(todo)[0]
-            cols = {}
-            cols.update(enc.columns("a", a[idx]))
-            cols.update(enc.columns("d", d[idx]))
-            cols.update(enc.columns("a", an[idx], primed=True))
-            if enc.with_flag:
-                cols["k"] = np.asarray(k, dtype=bool)[idx]
-            ok = evaluate(enc.bdd, self.relation, cols)
+            cols = _state_columns(spec, a[idx], d[idx], k[idx])
+            cols.update(spec.encoding.columns("a", an[idx], primed=True))
+            legal = evaluate(bdd, spec.env_trans, cols)
+            ok = np.zeros(len(idx), dtype=bool)
+            for i in np.unique(ring[idx]):
+                sel = (ring[idx] == i) & legal
+                if sel.any():
+                    sub = {v: col[sel] for v, col in cols.items()}
+                    ok[sel] = ~evaluate(bdd, self.replies[i], sub)
             out[idx[ok]] = an[idx[ok]]
         return out
 
@@ -238,10 +312,9 @@ class SynthesisResult:
             "winning": len(self.winning),
         }
         if self.strategy is not None:
-            out["strategy"] = len(self.strategy.relation)
-        if self.counter is not None:
-            out["counterstrategy"] = len(self.counter.relation)
-        out["manager"] = int(self.spec.encoding.bdd.statistics()["n_nodes"])
+            out["strategy_layers"] = len(self.strategy.layers)
+            out["strategy_largest_layer"] = max(len(x) for x in self.strategy.layers)
+        out["manager"] = len(self.spec.encoding.bdd)
         return out
 
 
@@ -263,44 +336,36 @@ def _witness(spec: GR1Spec, win: Any) -> dict[int, int]:
 
 
 def _fixpoint(game: _Game, progress: Progress | None):
+    """Returns ``(W, strategy layers, counter rings, counter replies, iterations)``."""
     spec = game.spec
     base = spec.typed & spec.safe
-    bdd = spec.encoding.bdd
     t0 = time.perf_counter()
-    layers = []
     if spec.scenario.objective == "reach-avoid":  # safety: nu Z. Safe /\ CPre(Z)
-        z = base
+        zs, replies = [base], []
         while True:
-            pre, reply = game.cpre(z)
-            layers.append((z, reply))
-            znew = z & pre
+            pre, reply = game.cpre(zs[-1])
+            replies.append(reply)
+            znew = zs[-1] & pre
             if progress:
-                progress("safety", len(layers), len(znew), time.perf_counter() - t0)
-            if znew == z:
+                progress("safety", len(zs), len(znew), time.perf_counter() - t0)
+            if znew == zs[-1]:
                 break
-            z = znew
-        win = z
-        strat = spec.typed & win & game.sys_eff & game.primed(win)
-        counter = spec.typed & ~spec.safe & spec.env_trans  # on the target: the game is over
-        for (zi, reply), (zj, _) in zip(layers, layers[1:]):
-            counter |= (zi & ~zj) & spec.env_trans & ~reply
-        return win, strat, counter, len(layers)
-    y = base & spec.goal  # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
-    strat = bdd.false
+            zs.append(znew)
+        win = zs[-1]
+        # attacker rank i: in Z_i but not Z_{i+1}; it escapes Z_i whatever the defender replies
+        rings = [spec.typed & ~spec.safe] + [zi & ~zj for zi, zj in zip(zs, zs[1:])]
+        return win, (win,), tuple(rings), (spec.encoding.bdd.false, *replies[:-1]), len(zs)
+    ys = [base & spec.goal]  # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
     while True:
-        pre, reply = game.cpre(y)
-        ynew = y | (base & pre)
-        layers.append(y)
+        pre, reply = game.cpre(ys[-1])
+        ynew = ys[-1] | (base & pre)
         if progress:
-            progress("reach", len(layers), len(ynew), time.perf_counter() - t0)
-        if ynew == y:
+            progress("reach", len(ys), len(ynew), time.perf_counter() - t0)
+        if ynew == ys[-1]:
             break
-        strat |= (ynew & ~y) & game.sys_eff & game.primed(y)
-        y = ynew
-    win = y
-    strat |= (base & spec.goal) & game.sys_eff & game.primed(win)
-    counter = spec.typed & ~win & spec.env_trans & ~game.reply(win)
-    return win, strat, counter, len(layers)
+        ys.append(ynew)
+    win = ys[-1]
+    return win, tuple(ys), (spec.typed & ~win,), (reply,), len(ys)
 
 
 def _omega(game: _Game) -> tuple[Any, int]:
@@ -321,17 +386,14 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
         win, iters = _omega(game)
         strategy = counter = None
     else:
-        win, strat, ctr, iters = _fixpoint(game, progress)
-        strategy = Strategy(spec, aut.exist(["k'"], strat) if spec.encoding.with_flag else strat)
-        counter = CounterStrategy(spec, ctr)
+        win, layers, rings, replies, iters = _fixpoint(game, progress)
+        strategy = Strategy(spec, game.sys_eff, layers)
+        counter = CounterStrategy(spec, rings, replies)
     t1 = time.perf_counter()
     witness = _witness(spec, win)
     realizable = all(d >= 0 for d in witness.values())
-    if engine == "fixpoint":
-        if realizable:
-            counter = None
-        else:
-            strategy = strategy  # the strategy still wins from the winning set; kept for inspection
+    if realizable:
+        counter = None  # the strategy also wins from every winning state of an unrealizable game
     return SynthesisResult(
         spec=spec,
         engine=engine,

@@ -255,23 +255,36 @@ def check(res: SynthesisResult) -> CheckReport:
 
 
 def check_symbolic(res: SynthesisResult) -> CheckReport:
-    """Closure and safety of the strategy's invariant, by BDD operations apart from the fixpoints.
+    """The strategy's layers re-checked with omega's own quantifiers (no ``and_exists``).
 
-    Checks ``Inv => Safe`` and ``Inv /\\ EnvTrans => \\E d'. Strat /\\ SysTrans /\\ Inv'``
-    with ``Inv`` the claimed winning set. Liveness is not re-checked here.
+    Checks ``W => Safe``, ``layers[0] => Goal`` and, for every layer ``L_i``
+    (``L_{-1} = W``), ``(L_i \\ L_{i-1}) /\\ EnvTrans => \\E d', k'. SysTrans /\\ Safe' /\\ L_{i-1}'``:
+    the defender can always move toward the goal and never leave W.
     """
     spec = res.spec
     aut = spec.aut
     inv = res.winning & spec.typed
+    name = res.scenario.name
     if (inv & ~spec.safe) != aut.false:
-        raise VerificationError(f"{res.scenario.name}: a claimed winning state is unsafe")
-    if res.strategy is not None:
-        step = res.strategy.relation & spec.sys_trans & spec.prime(inv)
-        sys_p = aut.varlist["sys'"]
-        if spec.encoding.with_flag:
-            step = aut.exist(["k'"], spec.sys_trans & spec.prime(inv)) & res.strategy.relation
-            sys_p = [v for v in sys_p if v != "k'"]
-        ok = aut.exist(sys_p, step)
-        if (inv & spec.env_trans & ~ok) != aut.false:
-            raise VerificationError(f"{res.scenario.name}: the strategy leaves its invariant")
-    return CheckReport("symbolic", 0, 0, res.strategy is not None, False)
+        raise VerificationError(f"{name}: a claimed winning state is unsafe")
+    strat = res.strategy
+    if strat is None:
+        return CheckReport("symbolic", 0, 0, False, False)
+    layers = strat.layers
+    if layers[-1] != res.winning:
+        raise VerificationError(f"{name}: the strategy's last layer is not the winning set")
+    if len(layers) > 1 and (layers[0] & ~spec.goal) != aut.false:
+        raise VerificationError(f"{name}: the strategy's first layer is not inside the goal")
+    svars = aut.varlist["env"] + aut.varlist["sys"]
+    sys_p = [v + "'" for v in aut.varlist["sys"]]
+    env_p = [v + "'" for v in aut.varlist["env"]]
+    sys_eff = spec.sys_trans & aut.replace_with_primed(svars, spec.safe)
+    prev = aut.false
+    for i, layer in enumerate(layers):
+        goal = layers[i - 1] if i > 0 else layers[-1]
+        reply = aut.exist(sys_p, sys_eff & aut.replace_with_primed(svars, goal))
+        ok = aut.forall(env_p, ~spec.env_trans | reply)
+        if (layer & ~prev & spec.typed & ~ok) != aut.false:
+            raise VerificationError(f"{name}: the strategy cannot progress from layer {i}")
+        prev = layer
+    return CheckReport("symbolic", 0, len(layers), True, False)

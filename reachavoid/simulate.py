@@ -243,6 +243,41 @@ def controller_for(result: SynthesisResult) -> TransitionController:
     return TransitionController(cells, settings)
 
 
+def _rows_sorted(v: np.ndarray) -> np.ndarray:
+    """Vertices in lexicographic order (rounded keys, so round-off does not reorder them)."""
+    r = np.round(v, 7)
+    return v[np.lexsort((r[:, 1], r[:, 0]))]
+
+
+def _checked(ctrl: TransitionController, result: SynthesisResult) -> TransitionController:
+    """``ctrl`` if it has the scenario's control settings and every free cell's geometry."""
+    sc = result.scenario
+    part = result.spec.abstraction.partition
+    s = ctrl.settings
+    mine = (sc.dt, sc.horizon, sc.umax, sc.input_set, sc.margin)
+    if (s.dt, s.horizon, s.umax, s.input_set, s.margin) != mine:
+        raise SpecError(
+            "the controller's settings differ from the scenario's (dt, horizon, umax, "
+            "input_set, margin); build it with controller_for(result)",
+            field="controller",
+        )
+    known = set(ctrl.cell_names)
+    for k, name in enumerate(part.names):
+        ok = name in known
+        if ok:
+            mine_v, theirs = np.asarray(part.vertices[k], float), ctrl.vertices(name)
+            ok = mine_v.shape == theirs.shape and np.allclose(
+                _rows_sorted(mine_v), _rows_sorted(theirs), rtol=0.0, atol=1e-9
+            )
+        if not ok:
+            raise SpecError(
+                f"the controller has no cell {name} of the scenario's geometry; "
+                "build it with controller_for(result)",
+                field="controller",
+            )
+    return ctrl
+
+
 # ---------------------------------------------------------------------- graph helpers
 
 
@@ -410,7 +445,7 @@ def simulate(
             field="attacker_policy",
         )
 
-    ctrl = controller if controller is not None else controller_for(result)
+    ctrl = controller_for(result) if controller is None else _checked(controller, result)
     loc = _Locator([part.hrep(k) for k in range(part.size)])
     H = ctrl.settings.horizon
     rng = np.random.default_rng(seed)
@@ -473,14 +508,17 @@ def simulate(
             raise VerificationError(
                 f"policy {policy!r} chose the illegal move {names[a]} -> {names[a_new]}"
             )
-        if bool(result.contains(np.array([a]), np.array([d]), np.array([k]))[0]):
-            try:
-                d_new = result.strategy.next(a, d, a_new, k)
-            except KeyError as exc:
+        d_new = int(
+            result.strategy.next_many(
+                np.array([a]), np.array([d]), np.array([a_new]), np.array([k])
+            )[0]
+        )
+        if d_new < 0:  # no strategy move: only outside the winning set
+            if bool(result.contains(np.array([a]), np.array([d]), np.array([k]))[0]):
                 raise VerificationError(
-                    f"the strategy has no move in its winning set: {exc.args[0]}"
-                ) from None
-        else:
+                    f"the strategy has no move in its winning set: attacker {names[a]} -> "
+                    f"{names[a_new]}, defender {names[d]}"
+                )
             d_new = fallback.move(a, d, k, a_new)
             if d_new < 0:
                 outcome = "defender-stuck"

@@ -16,6 +16,7 @@ target gold, obstacles grey and hatched.
 
 from __future__ import annotations
 
+import html
 import math
 import os
 import subprocess
@@ -58,7 +59,7 @@ __all__ = [
     "plot_trajectory",
     "plot_winning_region",
     "render_dot",
-    "save_figure",
+    "save",
 ]
 
 #: Colour of the attacker (lines, markers, "attacker wins" cells).
@@ -85,8 +86,13 @@ class RenderError(ReachAvoidError, RuntimeError):
 
 
 class TrajectoryLike(Protocol):
-    """What the trajectory figures read from :class:`reachavoid.simulate.Trajectory`."""
+    """What the trajectory figures read from :class:`reachavoid.simulate.Trajectory`.
 
+    ``scenario`` is the scenario's name (or the :class:`Scenario`); ``outcome`` a
+    string; optional attributes read when present: ``policy``, ``plan_violations``.
+    """
+
+    scenario: Any
     times: np.ndarray
     attacker_xy: np.ndarray
     defender_xy: np.ndarray
@@ -106,6 +112,7 @@ def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, dest)
     except BaseException:
         if os.path.exists(tmp):
@@ -114,41 +121,56 @@ def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
     return dest
 
 
-def save_figure(fig: Figure, path: PathLike, dpi: int = 150) -> Path:
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def save(fig: Figure, path: PathLike, dpi: int = 150) -> Path:
     """Write a figure atomically; the format follows the suffix of ``path`` (png, svg, pdf)."""
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    return _atomic(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi))
+    return _atomic(
+        path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
+    )
 
 
 def _maybe_save(fig: Figure, path: PathLike | None) -> Figure:
     if path is not None:
-        save_figure(fig, path)
+        save(fig, path)
     return fig
 
 
 # ---------------------------------------------------------------- figure set-up
 
 
-def _figure(partition: Partition | None = None, ncols: int = 1, width: float = 6.0) -> Figure:
-    """A constrained-layout figure on the Agg canvas, sized to the domain's aspect."""
+def _figure(
+    partition: Partition | None = None, ncols: int = 1, width: float = 6.0, extra: float = 0.0
+) -> Figure:
+    """A constrained-layout figure on the Agg canvas, sized to the domain's aspect.
+
+    ``width`` is per panel; ``extra`` inches are added for a colour bar.
+    """
     aspect = 1.0
     if partition is not None:
         span = np.ptp(partition.domain, axis=0)
         aspect = float(span[1] / span[0]) if span[0] > 0 else 1.0
     height = float(np.clip(width * aspect, 3.0, 9.0)) + 0.8
-    fig = Figure(figsize=(width * ncols, height), layout="constrained")
+    fig = Figure(figsize=(width * ncols + extra, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _axes(ax: Axes | None, partition: Partition | None = None) -> tuple[Figure, Axes]:
+def _axes(
+    ax: Axes | None, partition: Partition | None = None, extra: float = 0.0
+) -> tuple[Figure, Axes]:
     if ax is not None:
         fig = ax.get_figure()
         if not isinstance(fig, Figure):  # a SubFigure: draw into it, return its root figure
             fig = ax.get_figure(root=True)
         assert isinstance(fig, Figure)
         return fig, ax
-    fig = _figure(partition)
+    fig = _figure(partition, extra=extra)
     return fig, fig.add_subplot()
 
 
@@ -173,7 +195,7 @@ def _draw_cells(
 ) -> None:
     """Free cells (optionally coloured), hatched obstacles and the domain outline."""
     faces = CELL if facecolors is None else facecolors
-    lw = 0.8 if partition.size <= LABEL_LIMIT else 0.2
+    lw = 0.8 if partition.size <= LABEL_LIMIT else 0.2 if partition.size <= 2500 else 0.0
     ax.add_collection(
         PolyCollection(
             list(partition.vertices), facecolors=faces, edgecolors=EDGE, linewidths=lw, alpha=alpha
@@ -221,38 +243,76 @@ def _polygon(verts: np.ndarray, **kw: Any) -> Any:
     return Polygon(verts, closed=True, **kw)
 
 
+def _corner_points(partition: Partition, pull: float = 0.62) -> np.ndarray:
+    """A point inside each cell towards its top-left vertex (off the paths through the centres)."""
+    out = np.empty((partition.size, 2))
+    for k, v in enumerate(partition.vertices):
+        c = partition.centres[k]
+        corner = v[np.argmax(v[:, 1] - v[:, 0])]
+        out[k] = c + pull * (corner - c)
+    return out
+
+
 def _labels(
-    ax: Axes, partition: Partition, text: Sequence[str] | None = None, dy: float = 0.0
+    ax: Axes,
+    partition: Partition,
+    text: Sequence[str] | None = None,
+    dy: float = 0.0,
+    corner: bool = False,
 ) -> None:
-    """Cell names (or ``text``) at the centres; nothing on large partitions."""
+    """Cell names (or ``text``) at the centres (shifted by ``dy`` cell sizes) or towards the
+    top-left corners; nothing on large partitions."""
     n = partition.size
     if n > LABEL_LIMIT:
         return
-    scale = _cell_scale(partition)
+    if corner:
+        points = _corner_points(partition)
+    else:
+        points = partition.centres + np.stack([np.zeros(n), dy * _cell_scale(partition)], axis=1)
     fs = _fontsize(n)
-    for k, (x, y) in enumerate(partition.centres):
+    for name, v in zip(partition.obstacles, partition.obstacle_vertices):
+        x, y = v.mean(axis=0)
+        ax.text(x, y, name, ha="center", va="center", fontsize=fs * 0.85, color="white", zorder=5,
+                bbox={"boxstyle": "round,pad=0.15", "facecolor": "#616161", "edgecolor": "none"})
+    for k, (x, y) in enumerate(points):
         ax.text(
             x,
-            y + dy * scale[k],
+            y,
             partition.names[k] if text is None else text[k],
             ha="center",
             va="center",
-            fontsize=fs,
+            fontsize=fs * (0.85 if corner else 1.0),
+            color="#333333" if corner else "black",
             zorder=5,
         )
 
 
+def _toward(partition: Partition, idx: Sequence[int], key: Callable[[np.ndarray], np.ndarray],
+            pull: float) -> np.ndarray:
+    """Points inside cells ``idx``: from the centre towards the vertex maximising ``key``."""
+    out = np.empty((len(idx), 2))
+    for j, k in enumerate(idx):
+        v, c = partition.vertices[k], partition.centres[k]
+        out[j] = c + pull * (v[np.argmax(key(v))] - c)
+    return out
+
+
 def _starts(ax: Axes, partition: Partition, scenario: Scenario) -> list[Any]:
-    """Markers on the initial cells of both players; returns the legend handles."""
-    scale = _cell_scale(partition)
-    ms = 11.0 if partition.size <= 49 else 7.0 if partition.size <= LABEL_LIMIT else 4.0
+    """Markers on the initial cells of both players; returns the legend handles.
+
+    The attacker's marker sits towards the bottom-left vertex of its cells, the
+    defender's towards the bottom-right one (both inside, as cells are convex);
+    on large partitions both sit at the centre.
+    """
+    small = partition.size <= LABEL_LIMIT
+    ms = 11.0 if partition.size <= 49 else 7.0 if small else 6.0
     handles = []
-    for who, names, marker, colour, dx in (
-        ("attacker", scenario.attacker, "^", ATTACKER, -0.17),
-        ("defender", scenario.defender, "s", DEFENDER, 0.17),
+    for who, names, marker, colour, key in (
+        ("attacker", scenario.attacker, "^", ATTACKER, lambda v: -v[:, 0] - v[:, 1]),
+        ("defender", scenario.defender, "s", DEFENDER, lambda v: v[:, 0] - v[:, 1]),
     ):
         idx = [partition.cell(n) for n in names]
-        xy = partition.centres[idx] + np.stack([dx * scale[idx], -0.27 * scale[idx]], axis=1)
+        xy = _toward(partition, idx, key, 0.5) if small else partition.centres[idx]
         ax.plot(xy[:, 0], xy[:, 1], ls="none", marker=marker, ms=ms, color=colour, mec="black", zorder=6)
         label = f"{who} start: {', '.join(names)}" if len(names) <= 4 else f"{who} start ({len(names)} cells)"
         handles.append(
@@ -270,16 +330,22 @@ def _legend_patches(partition: Partition, target: str | None) -> list[Any]:
     return out
 
 
-def _legend(ax: Axes, handles: list[Any], ncol: int | None = None) -> None:
-    if handles:
-        ax.legend(
-            handles=handles,
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.01),
-            ncol=ncol or min(len(handles), 2),
-            fontsize=9,
-            frameon=False,
-        )
+def _legend(ax: Axes, handles: list[Any], ncol: int | None = None, own: bool = True) -> None:
+    """The legend below the drawing: a figure legend on our own figures, else on the axes."""
+    if not handles:
+        return
+    kw: dict[str, Any] = {
+        "handles": handles,
+        "ncol": ncol or min(len(handles), 2),
+        "fontsize": 9,
+        "frameon": False,
+    }
+    if own:
+        fig = ax.get_figure(root=True)
+        assert isinstance(fig, Figure)
+        fig.legend(loc="outside lower center", **kw)
+    else:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.01), **kw)
 
 
 def _semantics(sc: Scenario) -> str:
@@ -311,6 +377,7 @@ def plot_partition(
     path
         Also write the figure there (atomically).
     """
+    own = ax is None
     fig, ax = _axes(ax, partition)
     _draw_cells(ax, partition)
     handles: list[Any] = []
@@ -325,7 +392,7 @@ def plot_partition(
         title += f", {len(partition.obstacles)} obstacle{'s' * (len(partition.obstacles) > 1)}"
     _labels(ax, partition, dy=0.12 if scenario is not None else 0.0)
     ax.set_title(title)
-    _legend(ax, handles)
+    _legend(ax, handles, own=own)
     return _maybe_save(fig, path)
 
 
@@ -386,7 +453,8 @@ def plot_winning_region(
     part, win = _mask(result)
     sc = result.scenario
     values, caption, fixed, cell = _region_values(result, defender_cell, attacker_cell)
-    fig, ax = _axes(ax, part)
+    own = ax is None
+    fig, ax = _axes(ax, part, extra=1.2 if fixed is None else 0.0)
     cmap = colors.LinearSegmentedColormap.from_list("attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"])
     handles: list[Any] = []
     if fixed is None:
@@ -421,7 +489,7 @@ def plot_winning_region(
         f"{caption}\n{_semantics(sc)}",
         fontsize=10,
     )
-    _legend(ax, handles, ncol=min(len(handles), 4))
+    _legend(ax, handles, ncol=min(len(handles), 4), own=own)
     return _maybe_save(fig, path)
 
 
@@ -442,7 +510,7 @@ def compare_regions(
     part = result_game.spec.abstraction.partition
     if result_free.spec.abstraction.partition.names != part.names:
         raise ValueError("compare_regions needs two results on the same arena")
-    fig = _figure(part, ncols=2, width=5.0)
+    fig = _figure(part, ncols=2, width=5.0, extra=1.2)
     axes = fig.subplots(1, 2)
     n = part.size
     cmap = colors.LinearSegmentedColormap.from_list("attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"])
@@ -572,11 +640,13 @@ def plot_game(
 # ---------------------------------------------------------------- automaton (Fig. 3)
 
 
-def _digraph(title: str | None, rankdir: str = "LR") -> graphviz.Digraph:
+def _digraph(title: str | None, note: str, rankdir: str = "LR") -> graphviz.Digraph:
+    """A digraph with the house style; the label is ``title`` over a smaller ``note``."""
     g = graphviz.Digraph("automaton")
     g.attr(rankdir=rankdir, fontname="Helvetica", fontsize="14", labelloc="t", nodesep="0.3")
-    if title:
-        g.attr(label=title)
+    lines = [html.escape(x) for x in (title or "").splitlines()]
+    small = "<BR/>".join(html.escape(x) for x in note.splitlines())
+    g.attr(label=f"<{'<BR/>'.join(lines + [''])}<FONT POINT-SIZE='10'>{small}</FONT>>")
     g.attr("node", fontname="Helvetica", fontsize="12", shape="circle", style="filled",
            fillcolor="#e8f0fb", color=DEFENDER, width="0.6", fixedsize="false")
     g.attr("edge", fontname="Helvetica", fontsize="9", color="#555555", fontcolor=ATTACKER,
@@ -599,7 +669,12 @@ def automaton_dot(automaton: Automaton, title: str | None = None, limit: int = S
     """
     if automaton.size > limit:
         return _summary_dot(automaton, title)
-    g = _digraph(title)
+    g = _digraph(
+        title,
+        f"{automaton.size} states. Node: the defender's cell h(r) (state r below it); "
+        "edge: the attacker's new cell (input);\ndouble circle: captured (absorbing); "
+        "black dot: initial",
+    )
     for k, (a, d, captured) in enumerate(automaton.states):
         label = f"<<B>{d}</B><BR/><FONT POINT-SIZE='8'>r{k}</FONT>>"
         extra = {"shape": "doublecircle", "fillcolor": "#d9f0d3", "color": "#1b7837"} if captured else {}
@@ -620,53 +695,93 @@ def _join(cells: list[str], most: int = 4) -> str:
     return shown + (f", +{len(cells) - most}" if len(cells) > most else "")
 
 
-def _summary_dot(automaton: Automaton, title: str | None) -> str:
-    """Condensed SCCs of a large automaton; beyond ``SUMMARY_NODES`` the small ones are merged."""
+def _summary_groups(automaton: Automaton) -> tuple[dict[int, str], dict[str, list[int]], list[int]]:
+    """Group states for the summary: cyclic SCCs, captured states, transient states by step.
+
+    Returns the group of every state, the members of every group, and the BFS
+    depth (steps from an initial state) of every state.
+    """
     graph = nx.DiGraph()
     graph.add_nodes_from(range(automaton.size))
     graph.add_edges_from((s, t) for s, _, t in automaton.edges)
+    depth = [0] * automaton.size
+    seen = dict(nx.multi_source_dijkstra_path_length(graph, set(automaton.initial)))
+    for k, v in seen.items():
+        depth[k] = int(v)
     cond = nx.condensation(graph)
-    members = {c: sorted(cond.nodes[c]["members"]) for c in cond.nodes}
-    order = sorted(members, key=lambda c: (-len(members[c]), min(members[c])))
-    keep = set(order[: SUMMARY_NODES - 1]) if len(order) > SUMMARY_NODES else set(order)
-    group = {c: (f"c{c}" if c in keep else "rest") for c in order}
-    rest = [c for c in order if c not in keep]
-    init = {cond.graph["mapping"][k] for k in automaton.initial}
-    head = title or "automaton"
+    cyclic = []
+    group: dict[int, str] = {}
+    for c in cond.nodes:
+        members = sorted(cond.nodes[c]["members"])
+        if all(automaton.states[k][2] for k in members):
+            for k in members:
+                group[k] = "captured"
+        elif len(members) == 1 and not graph.has_edge(members[0], members[0]):
+            group[members[0]] = f"step{depth[members[0]]}"
+        else:
+            cyclic.append(members)
+    cyclic.sort(key=lambda m: (-len(m), m[0]))
+    for rank, members in enumerate(cyclic):
+        name = f"scc{rank}" if rank < SUMMARY_NODES else "cycles"
+        for k in members:
+            group[k] = name
+    groups: dict[str, list[int]] = defaultdict(list)
+    for k in range(automaton.size):
+        groups[group[k]].append(k)
+    return group, dict(groups), depth
+
+
+def _summary_dot(automaton: Automaton, title: str | None) -> str:
+    """A large automaton summarised: its strongly connected components condensed.
+
+    Components with a cycle are one node each (labelled with their size and the
+    defender's cells); the captured states, all absorbing, are one node; the
+    remaining (transient, one-state) components are grouped by the number of
+    steps from the initial states. Edges give the number of transitions.
+    """
+    group, groups, depth = _summary_groups(automaton)
+    n_scc = sum(1 for g in groups if g.startswith("scc"))
     g = _digraph(
-        f"{head}\nsummary of {automaton.size} states, {len(automaton.edges)} transitions: "
-        f"{len(order)} strongly connected components",
+        title,
+        f"summary of {automaton.size} states and {len(automaton.edges)} transitions: "
+        f"strongly connected components condensed ({n_scc} with cycles);\n"
+        "edge labels: number of transitions",
         rankdir="TB",
     )
     g.attr("node", shape="box", style="rounded,filled")
-    for c in order:
-        if c not in keep:
-            continue
-        states = [automaton.states[k] for k in members[c]]
-        captured = all(s[2] for s in states)
-        if len(states) == 1:
-            a, d, _ = states[0]
-            label = f"r{members[c][0]}: d={d}, a={a}"
+    init = {group[k] for k in automaton.initial}
+
+    def order(name: str) -> tuple[int, int]:
+        members = groups[name]
+        return (min(depth[k] for k in members), min(members))
+
+    for name in sorted(groups, key=order):
+        members = groups[name]
+        cells = _join(sorted({automaton.states[k][1] for k in members}), 6)
+        n = len(members)
+        plural = "s" * (n > 1)
+        extra: dict[str, str] = {}
+        if name == "captured":
+            label = f"captured: {n} absorbing state{plural}\ndefender in {cells}"
+            extra = {"peripheries": "2", "fillcolor": "#d9f0d3", "color": "#1b7837"}
+        elif name.startswith("step"):
+            label = f"{n} transient state{plural}, step {name[4:]}\ndefender in {cells}"
+            extra = {"fillcolor": "#f4f4f4", "color": "#777777"}
+        elif name == "cycles":
+            label = f"{n} states in smaller cyclic components\ndefender in {cells}"
         else:
-            cells = sorted({s[1] for s in states})
-            label = f"SCC of {len(states)} states\ndefender in {_join(cells, 6)}"
-        extra = {"peripheries": "2", "fillcolor": "#d9f0d3", "color": "#1b7837"} if captured else {}
-        if c in init:
+            label = f"SCC of {n} state{plural} (cycles)\ndefender in {cells}"
+        if name in init:
             label = "initial\n" + label
-        g.node(group[c], label=label, **extra)
-    if rest:
-        n_states = sum(len(members[c]) for c in rest)
-        g.node("rest", label=f"{len(rest)} smaller components\n({n_states} states)", fillcolor="#eeeeee",
-               color="#777777")
-    for c in init:
-        g.edge("__start", group[c], color="black")
+        g.node(name, label=label, **extra)
+    for name in sorted(init):
+        g.edge("__start", name, color="black")
     weight: dict[tuple[str, str], int] = defaultdict(int)
     for s, _, t in automaton.edges:
-        cs, ct = group[cond.graph["mapping"][s]], group[cond.graph["mapping"][t]]
-        if cs != ct:
-            weight[(cs, ct)] += 1
-    for (cs, ct), w in weight.items():
-        g.edge(cs, ct, label=f"{w} transition{'s' * (w > 1)}", fontcolor="#555555")
+        if group[s] != group[t]:
+            weight[(group[s], group[t])] += 1
+    for (src, dst), w in weight.items():
+        g.edge(src, dst, label=str(w), fontcolor="#555555")
     return g.source
 
 
@@ -748,6 +863,15 @@ def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:
                     zorder=7)
 
 
+def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | None, str]:
+    """The scenario to draw (target) and the name for the title."""
+    if scenario is None and isinstance(getattr(traj, "scenario", None), Scenario):
+        scenario = traj.scenario
+    raw = getattr(traj, "scenario", None)
+    name = scenario.name if scenario is not None else (str(raw) if raw else "trajectory")
+    return scenario, name
+
+
 def plot_trajectory(
     traj: TrajectoryLike,
     partition: Partition,
@@ -761,14 +885,15 @@ def plot_trajectory(
     heads along the paths, circles at the starts and crosses at the ends. The
     legend spells out the discrete paths; the title gives the outcome.
     """
-    sc = scenario if scenario is not None else getattr(traj, "scenario", None)
+    sc, name = _traj_scenario(traj, scenario)
+    own = ax is None
     fig, ax = _axes(ax, partition)
     _draw_cells(ax, partition)
     handles: list[Any] = []
     if sc is not None:
         _draw_target(ax, partition, sc.target)
         handles += _legend_patches(partition, sc.target)
-    _labels(ax, partition, dy=0.3)
+    _labels(ax, partition, corner=True)
     for who, xy, cells, colour, style in (
         ("attacker", np.asarray(traj.attacker_xy, float), traj.attacker_cells, ATTACKER, "-"),
         ("defender", np.asarray(traj.defender_xy, float), traj.defender_cells, DEFENDER, ":"),
@@ -785,7 +910,6 @@ def plot_trajectory(
         Line2D([], [], ls="none", marker="o", ms=8, color="#777777", mec="black", label="start"),
         Line2D([], [], ls="none", marker="X", ms=9, color="#777777", mec="black", label="end"),
     ]
-    name = sc.name if sc is not None else "trajectory"
     policy = getattr(traj, "policy", None)
     times = np.asarray(getattr(traj, "times", []), float)
     span = f", t = {times[-1]:.1f} s" if times.size else ""
@@ -794,7 +918,7 @@ def plot_trajectory(
         f"{'attacker policy ' + str(policy) + span if policy is not None else span.lstrip(', ')}",
         fontsize=11,
     )
-    _legend(ax, handles, ncol=2)
+    _legend(ax, handles, ncol=2, own=own)
     return _maybe_save(fig, path)
 
 
@@ -802,8 +926,9 @@ def animate_trajectory(
     traj: TrajectoryLike,
     partition: Partition,
     gif_path: PathLike,
+    scenario: Scenario | None = None,
     fps: int = 20,
-    max_frames: int = 150,
+    max_frames: int = 80,
     dpi: int = 80,
 ) -> Path:
     """An animated GIF of both robots moving (matplotlib.animation, PillowWriter), written atomically.
@@ -818,20 +943,19 @@ def animate_trajectory(
         raise ValueError("the trajectory has no samples")
     times = np.asarray(getattr(traj, "times", np.arange(n)), float)
     frames = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
-    sc = getattr(traj, "scenario", None)
+    sc, name = _traj_scenario(traj, scenario)
     fig = _figure(partition, width=5.0)
     ax = fig.add_subplot()
     _draw_cells(ax, partition)
     if sc is not None:
         _draw_target(ax, partition, sc.target)
-    _labels(ax, partition, dy=0.3)
+    _labels(ax, partition, corner=True)
     (a_line,) = ax.plot([], [], "-", color=ATTACKER, lw=2, zorder=6, label="attacker")
     (d_line,) = ax.plot([], [], ":", color=DEFENDER, lw=2, zorder=6, label="defender")
     (a_dot,) = ax.plot([], [], "o", color=ATTACKER, mec="black", ms=11, zorder=8)
     (d_dot,) = ax.plot([], [], "s", color=DEFENDER, mec="black", ms=10, zorder=8)
     clock = ax.set_title("", fontsize=11)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=2, frameon=False)
-    name = sc.name if sc is not None else "trajectory"
+    fig.legend(loc="outside lower center", ncol=2, frameon=False)
 
     def draw(k: int) -> None:
         for line, dot, xy in ((a_line, a_dot, a_xy), (d_line, d_dot, d_xy)):
@@ -844,13 +968,17 @@ def animate_trajectory(
         last = k == frames[-1]
         clock.set_text(f"{name}: t = {t:.1f} s" + (f"  ({_outcome_text(traj)})" if last else ""))
 
+    draw(int(frames[-1]))  # lay out once with the longest title, then freeze the layout
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+
     def write(tmp: str) -> None:
         writer = animation.PillowWriter(fps=fps)
         with writer.saving(fig, tmp, dpi):
             for k in frames:
                 draw(int(k))
                 writer.grab_frame()
-            for _ in range(fps):  # hold the last frame for a second
+            for _ in range(max(1, fps // 2)):  # hold the last frame for half a second
                 writer.grab_frame()
 
     return _atomic(gif_path, write)

@@ -169,6 +169,73 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
     return 0
 
 
+def _runs(args: argparse.Namespace, sc: Scenario) -> list[dict[str, Any]]:
+    """What to simulate: the command line's path or policy, else the spec's ``figures``."""
+    from reachavoid.scenario import load_module
+
+    if args.attacker_path and args.attacker_policy not in (None, "path"):
+        raise SpecError("give either --attacker-path or --attacker-policy", source="<command line>")
+    if args.attacker_path:
+        path = [x.strip() for x in args.attacker_path.split(",") if x.strip()]
+        return [{"name": "sim", "policy": "path", "attacker_path": path, "options": {}}]
+    if args.attacker_policy:
+        return [{"name": f"sim_{args.attacker_policy}", "policy": args.attacker_policy, "options": {}}]
+    figures = load_module(args.spec).get("figures")
+    if figures is None:
+        return [{"name": "sim", "policy": None, "options": {}}]
+    if not isinstance(figures, list) or not all(isinstance(f, dict) and "name" in f for f in figures):
+        raise SpecError("must be a list of dicts with 'name' and 'attacker_path' or 'policy'",
+                        source=args.spec, field="figures")
+    return [{"policy": "path" if "attacker_path" in f else f.get("policy"), "options": {}, **f} for f in figures]
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from reachavoid import viz
+    from reachavoid.partition import build_partition
+    from reachavoid.report import atomic_write
+    from reachavoid.simulate import simulate
+    from reachavoid.synthesis import synthesize
+    from reachavoid.verify import check
+
+    base = _scenario(args)
+    out = Path(args.out) if args.out else Path("build") / base.name
+    out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for k, run in enumerate(_runs(args, base)):
+        try:
+            sc = base.with_options(**run.get("options", {}))
+        except SpecError as exc:
+            raise exc.located(args.spec) from None
+        res = synthesize(sc)
+        check(res)
+        policy = run["policy"] or ("straight" if res.realizable else "counter")
+        traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
+        part = build_partition(sc)
+        png = out / f"{run['name']}.png"
+        viz.plot_trajectory(traj, part, sc, path=png)
+        files = [png]
+        if k == 0:
+            gif = out / f"{run['name']}.gif"
+            viz.animate_trajectory(traj, part, gif, scenario=sc)
+            files.append(gif)
+        data = {"name": run["name"], "realizable": res.realizable, "semantics": sc.semantics(),
+                **traj.to_json(), "files": [str(p) for p in files]}
+        atomic_write(out / f"{run['name']}.json", json.dumps(data, indent=2) + "\n")
+        results.append(data)
+    if args.json:
+        _print_json(results if len(results) > 1 else results[0])
+        return 0
+    for r in results:
+        ms = sorted(r["step_solve_ms"])
+        med = ms[len(ms) // 2] if ms else 0.0
+        print(f"{r['name']}: {r['policy']} attacker {' -> '.join(r['attacker_cells'])}")
+        print(f"  defender {' -> '.join(r['defender_cells'])}; outcome {r['outcome']}, "
+              f"plan violations {r['plan_violations']}, median controller step {med:.1f} ms")
+        print(f"  semantics: " + ", ".join(f"{k}={v}" for k, v in r["semantics"].items()))
+        print(f"  files: {', '.join(r['files'])}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="reachavoid", description="Symbolic motion planning for the reach-avoid game.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -197,6 +264,18 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true")
     _semantic_options(m)
     m.set_defaults(func=_cmd_matrix)
+
+    from reachavoid.simulate import ATTACKER_POLICIES
+
+    s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
+    s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
+    s.add_argument("--attacker-path", metavar="P11,P12,...", help="a scripted attacker path")
+    s.add_argument("--attacker-policy", choices=ATTACKER_POLICIES, help="an attacker policy")
+    s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
+    s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
+    s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")
+    _semantic_options(s)
+    s.set_defaults(func=_cmd_simulate)
     return p
 
 
@@ -211,6 +290,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ReachAvoidError as exc:
         print(f"reachavoid: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
         return 3
+    except BrokenPipeError:  # e.g. piped into `head`
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("reachavoid: interrupted", file=sys.stderr)
         return 130

@@ -85,7 +85,7 @@ def _solved(objective: str) -> str:
 
 def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple[dict, list[Path]]:
     """Write summary.json, spec.txt, games.csv, strategy.dot/.png, winning_region.png."""
-    from reachavoid import viz
+    from reachavoid import viz  # only here: plotting stays out of the algorithms
 
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

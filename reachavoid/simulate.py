@@ -214,10 +214,10 @@ def _violations(loc: _Locator, positions: np.ndarray, src: int, dst: int) -> int
         labels[i] = phase if ins[i, phase] else -1
     bad = labels < 0
     count = int(bad[0]) + int(np.count_nonzero(bad[1:] & ~bad[:-1]))  # runs outside the plan
-    for i in np.nonzero((labels[:-1] == src) & (labels[1:] == dst) & (src != dst))[0]:
+    for c in np.nonzero((labels[:-1] == src) & (labels[1:] == dst) & (src != dst))[0]:
         # the crossing segment must lie in src union dst
-        _, hi_p = loc.segment(src, positions[i], positions[i + 1])
-        lo_q, _ = loc.segment(dst, positions[i], positions[i + 1])
+        _, hi_p = loc.segment(src, positions[c], positions[c + 1])
+        lo_q, _ = loc.segment(dst, positions[c], positions[c + 1])
         count += int(lo_q > hi_p + _TOL)
     count += int(labels[-1] == src != dst)  # never entered the destination
     return count

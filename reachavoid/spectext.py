@@ -125,7 +125,7 @@ def spec_text(spec: GR1Spec) -> str:
     return "\n".join(out) + "\n"
 
 
-def to_grspec(spec: GR1Spec):
+def to_grspec(spec: GR1Spec, limit: int = 64):
     """The same game as a TuLiP ``spec.GRSpec`` over integers (small arenas; for interchange).
 
     Variables: ``a`` (environment) and ``d`` (system) range over cell indices;
@@ -137,8 +137,8 @@ def to_grspec(spec: GR1Spec):
     ab = spec.abstraction
     sc = ab.scenario
     n = ab.partition.size
-    if n > 64:
-        raise SizeLimitError(f"{n} cells: GRSpec strings are emitted up to 64 cells")
+    if n > limit:
+        raise SizeLimitError(f"{n} cells: GRSpec strings are emitted up to {limit} cells")
     t = ab.target
     swap = sc.capture == "swap"
 

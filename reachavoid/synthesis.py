@@ -167,9 +167,8 @@ class Strategy:
                 cols = {**_state_columns(spec, a[idx], d[idx], k[idx])}
                 cols.update(spec.encoding.columns("a", a_new[idx], primed=True))
                 cols.update(spec.encoding.columns("d", dn[idx], primed=True))
-                kn = None if kp is None else np.full(len(idx), kp)
                 if kp is not None:
-                    cols["k'"] = kn
+                    cols["k'"] = np.full(len(idx), kp)
                 legal = evaluate(bdd, self.sys_eff, cols)
                 for m in np.unique(goal_layer[idx[legal]]):
                     sel = idx[legal][goal_layer[idx[legal]] == m]
@@ -380,7 +379,6 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
     game = _Game.of(spec)
-    aut = spec.aut
     t0 = time.perf_counter()
     if engine == "omega":
         win, iters = _omega(game)

@@ -32,10 +32,11 @@ import numpy as np
 from matplotlib import animation, colors
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch, Rectangle
+from matplotlib.patches import Patch, Polygon, Rectangle
 
 from reachavoid.automaton import Automaton
 from reachavoid.errors import ReachAvoidError
@@ -92,13 +93,20 @@ class TrajectoryLike(Protocol):
     string; optional attributes read when present: ``policy``, ``plan_violations``.
     """
 
-    scenario: Any
-    times: np.ndarray
-    attacker_xy: np.ndarray
-    defender_xy: np.ndarray
-    attacker_cells: Sequence[str]
-    defender_cells: Sequence[str]
-    outcome: Any
+    @property
+    def scenario(self) -> Any: ...
+    @property
+    def times(self) -> np.ndarray: ...
+    @property
+    def attacker_xy(self) -> np.ndarray: ...
+    @property
+    def defender_xy(self) -> np.ndarray: ...
+    @property
+    def attacker_cells(self) -> Sequence[str]: ...
+    @property
+    def defender_cells(self) -> Sequence[str]: ...
+    @property
+    def outcome(self) -> Any: ...
 
 
 # ---------------------------------------------------------------- files
@@ -131,7 +139,8 @@ def save(fig: Figure, path: PathLike, dpi: int = 150) -> Path:
     """Write a figure atomically; the format follows the suffix of ``path`` (png, svg, pdf)."""
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
     return _atomic(
-        path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
+        path,
+        lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", pad_inches=0.15),
     )
 
 
@@ -237,9 +246,7 @@ def _draw_target(ax: Axes, partition: Partition, target: str, fill: bool = True)
     )
 
 
-def _polygon(verts: np.ndarray, **kw: Any) -> Any:
-    from matplotlib.patches import Polygon
-
+def _polygon(verts: np.ndarray, **kw: Any) -> Polygon:
     return Polygon(verts, closed=True, **kw)
 
 
@@ -272,8 +279,17 @@ def _labels(
     fs = _fontsize(n)
     for name, v in zip(partition.obstacles, partition.obstacle_vertices):
         x, y = v.mean(axis=0)
-        ax.text(x, y, name, ha="center", va="center", fontsize=fs * 0.85, color="white", zorder=5,
-                bbox={"boxstyle": "round,pad=0.15", "facecolor": "#616161", "edgecolor": "none"})
+        ax.text(
+            x,
+            y,
+            name,
+            ha="center",
+            va="center",
+            fontsize=fs * 0.85,
+            color="white",
+            zorder=5,
+            bbox={"boxstyle": "round,pad=0.15", "facecolor": "#616161", "edgecolor": "none"},
+        )
     for k, (x, y) in enumerate(points):
         ax.text(
             x,
@@ -287,8 +303,9 @@ def _labels(
         )
 
 
-def _toward(partition: Partition, idx: Sequence[int], key: Callable[[np.ndarray], np.ndarray],
-            pull: float) -> np.ndarray:
+def _toward(
+    partition: Partition, idx: Sequence[int], key: Callable[[np.ndarray], np.ndarray], pull: float
+) -> np.ndarray:
     """Points inside cells ``idx``: from the centre towards the vertex maximising ``key``."""
     out = np.empty((len(idx), 2))
     for j, k in enumerate(idx):
@@ -313,8 +330,14 @@ def _starts(ax: Axes, partition: Partition, scenario: Scenario) -> list[Any]:
     ):
         idx = [partition.cell(n) for n in names]
         xy = _toward(partition, idx, key, 0.5) if small else partition.centres[idx]
-        ax.plot(xy[:, 0], xy[:, 1], ls="none", marker=marker, ms=ms, color=colour, mec="black", zorder=6)
-        label = f"{who} start: {', '.join(names)}" if len(names) <= 4 else f"{who} start ({len(names)} cells)"
+        ax.plot(
+            xy[:, 0], xy[:, 1], ls="none", marker=marker, ms=ms, color=colour, mec="black", zorder=6
+        )
+        label = (
+            f"{who} start: {', '.join(names)}"
+            if len(names) <= 4
+            else f"{who} start ({len(names)} cells)"
+        )
         handles.append(
             Line2D([], [], ls="none", marker=marker, ms=9, color=colour, mec="black", label=label)
         )
@@ -404,10 +427,9 @@ def _mask(result: SynthesisResult) -> tuple[Partition, np.ndarray]:
 
 
 def _region_values(
-    result: SynthesisResult, defender_cell: str | None, attacker_cell: str | None
+    part: Partition, win: np.ndarray, defender_cell: str | None, attacker_cell: str | None
 ) -> tuple[np.ndarray, str, str | None, int | None]:
     """Per-cell values, a caption, and the fixed player and its cell (if any)."""
-    part, win = _mask(result)
     if defender_cell is not None and attacker_cell is not None:
         raise ValueError("give at most one of defender_cell and attacker_cell")
     if defender_cell is not None:
@@ -452,10 +474,12 @@ def plot_winning_region(
     """
     part, win = _mask(result)
     sc = result.scenario
-    values, caption, fixed, cell = _region_values(result, defender_cell, attacker_cell)
+    values, caption, fixed, cell = _region_values(part, win, defender_cell, attacker_cell)
     own = ax is None
     fig, ax = _axes(ax, part, extra=1.2 if fixed is None else 0.0)
-    cmap = colors.LinearSegmentedColormap.from_list("attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"])
+    cmap = colors.LinearSegmentedColormap.from_list(
+        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+    )
     handles: list[Any] = []
     if fixed is None:
         _draw_cells(ax, part, facecolors=cmap(values))
@@ -473,12 +497,19 @@ def plot_winning_region(
         ]
         assert cell is not None
         marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
-        x, y = part.centres[cell]
-        s = _cell_scale(part)[cell]
-        ax.plot(x, y - 0.25 * s, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
+        ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)  # towards the bottom
+        ax.plot(x, y, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
         handles.append(
-            Line2D([], [], ls="none", marker=marker, ms=9, color=colour, mec="black",
-                   label=f"{fixed} in {part.names[cell]}")
+            Line2D(
+                [],
+                [],
+                ls="none",
+                marker=marker,
+                ms=9,
+                color=colour,
+                mec="black",
+                label=f"{fixed} in {part.names[cell]}",
+            )
         )
     _draw_target(ax, part, sc.target, fill=False)
     handles = _legend_patches(part, sc.target) + handles
@@ -493,9 +524,7 @@ def plot_winning_region(
     return _maybe_save(fig, path)
 
 
-def _scalar_mappable(cmap: Any, lo: float, hi: float) -> Any:
-    from matplotlib.cm import ScalarMappable
-
+def _scalar_mappable(cmap: Any, lo: float, hi: float) -> ScalarMappable:
     return ScalarMappable(norm=colors.Normalize(lo, hi), cmap=cmap)
 
 
@@ -513,7 +542,9 @@ def compare_regions(
     fig = _figure(part, ncols=2, width=5.0, extra=1.2)
     axes = fig.subplots(1, 2)
     n = part.size
-    cmap = colors.LinearSegmentedColormap.from_list("attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"])
+    cmap = colors.LinearSegmentedColormap.from_list(
+        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+    )
     for ax, res in zip(axes, (result_game, result_free)):
         counts = res.winning_mask().sum(axis=1)
         _draw_cells(ax, part, facecolors=cmap(counts / n))
@@ -595,18 +626,41 @@ def plot_game(
             v = m[i, j]
             face = "#9ecae1" if v == math.inf else cmap(norm(v))
             ax.add_patch(Rectangle((j, i), 1, 1, facecolor=face, edgecolor="#808080", lw=1))
-            ax.text(j + 0.5, i + 0.5, _num(v), ha="center", va="center", fontsize=13 if v == math.inf else 11)
+            ax.text(
+                j + 0.5,
+                i + 0.5,
+                _num(v),
+                ha="center",
+                va="center",
+                fontsize=13 if v == math.inf else 11,
+            )
         best = game.rows[i] in secure
         ax.add_patch(Rectangle((nc, i), 1, 1, facecolor="#eeeeee", edgecolor="#808080", lw=1))
-        ax.text(nc + 0.5, i + 0.5, _num(rmin[i]), ha="center", va="center", fontsize=11,
-                fontweight="bold" if best else "normal")
+        ax.text(
+            nc + 0.5,
+            i + 0.5,
+            _num(rmin[i]),
+            ha="center",
+            va="center",
+            fontsize=11,
+            fontweight="bold" if best else "normal",
+        )
         if best:
-            ax.add_patch(Rectangle((0, i), nc + 1, 1, facecolor="none", edgecolor=DEFENDER, lw=3, zorder=4))
+            ax.add_patch(
+                Rectangle((0, i), nc + 1, 1, facecolor="none", edgecolor=DEFENDER, lw=3, zorder=4)
+            )
     for j in range(nc):
         low = nr > 0 and cmax[j] == game.minimax
         ax.add_patch(Rectangle((j, nr), 1, 1, facecolor="#eeeeee", edgecolor="#808080", lw=1))
-        ax.text(j + 0.5, nr + 0.5, _num(cmax[j]), ha="center", va="center", fontsize=11,
-                fontweight="bold" if low else "normal")
+        ax.text(
+            j + 0.5,
+            nr + 0.5,
+            _num(cmax[j]),
+            ha="center",
+            va="center",
+            fontsize=11,
+            fontweight="bold" if low else "normal",
+        )
     ax.set_xlim(0, nc + 1)
     ax.set_ylim(nr + 1, 0)
     ax.set_aspect("auto")
@@ -615,7 +669,9 @@ def plot_game(
         word = _direction(partition, src, dst)
         return f"{word} ({dst})" if word else f"→ {dst}"
 
-    ax.set_xticks(np.arange(nc + 1) + 0.5, [move(game.attacker, c) for c in game.cols] + ["row min"])
+    ax.set_xticks(
+        np.arange(nc + 1) + 0.5, [move(game.attacker, c) for c in game.cols] + ["row min"]
+    )
     ax.set_yticks(
         np.arange(nr + 1) + 0.5,
         [("★ " if r in secure else "") + move(game.defender, r) for r in game.rows] + ["col max"],
@@ -647,15 +703,32 @@ def _digraph(title: str | None, note: str, rankdir: str = "LR") -> graphviz.Digr
     lines = [html.escape(x) for x in (title or "").splitlines()]
     small = "<BR/>".join(html.escape(x) for x in note.splitlines())
     g.attr(label=f"<{'<BR/>'.join(lines + [''])}<FONT POINT-SIZE='10'>{small}</FONT>>")
-    g.attr("node", fontname="Helvetica", fontsize="12", shape="circle", style="filled",
-           fillcolor="#e8f0fb", color=DEFENDER, width="0.6", fixedsize="false")
-    g.attr("edge", fontname="Helvetica", fontsize="9", color="#555555", fontcolor=ATTACKER,
-           arrowsize="0.6")
+    g.attr(
+        "node",
+        fontname="Helvetica",
+        fontsize="12",
+        shape="circle",
+        style="filled",
+        fillcolor="#e8f0fb",
+        color=DEFENDER,
+        width="0.6",
+        fixedsize="false",
+    )
+    g.attr(
+        "edge",
+        fontname="Helvetica",
+        fontsize="9",
+        color="#555555",
+        fontcolor=ATTACKER,
+        arrowsize="0.6",
+    )
     g.node("__start", label="", shape="point", width="0.12", color="black", fillcolor="black")
     return g
 
 
-def automaton_dot(automaton: Automaton, title: str | None = None, limit: int = SUMMARY_LIMIT) -> str:
+def automaton_dot(
+    automaton: Automaton, title: str | None = None, limit: int = SUMMARY_LIMIT
+) -> str:
     """Graphviz DOT source of the defender's automaton, drawn like the paper's Fig. 3.
 
     Each state r is labelled with its output h(r), the defender's cell (and
@@ -677,8 +750,17 @@ def automaton_dot(automaton: Automaton, title: str | None = None, limit: int = S
     )
     for k, (a, d, captured) in enumerate(automaton.states):
         label = f"<<B>{d}</B><BR/><FONT POINT-SIZE='8'>r{k}</FONT>>"
-        extra = {"shape": "doublecircle", "fillcolor": "#d9f0d3", "color": "#1b7837"} if captured else {}
-        g.node(f"s{k}", label=label, tooltip=f"attacker {a}, defender {d}, captured={captured}", **extra)
+        extra = (
+            {"shape": "doublecircle", "fillcolor": "#d9f0d3", "color": "#1b7837"}
+            if captured
+            else {}
+        )
+        g.node(
+            f"s{k}",
+            label=label,
+            tooltip=f"attacker {a}, defender {d}, captured={captured}",
+            **extra,
+        )
     for k in automaton.initial:
         g.edge("__start", f"s{k}", color="black")
     merged: dict[tuple[int, int], list[str]] = defaultdict(list)
@@ -807,7 +889,9 @@ def render_dot(dot_source: str, png_path: PathLike, fmt: str | None = None) -> P
             ) from None
         if proc.returncode != 0:
             msg = proc.stderr.decode(errors="replace").strip().splitlines()
-            raise RenderError(f"dot -T{out_fmt} failed: {msg[0] if msg else f'exit {proc.returncode}'}")
+            raise RenderError(
+                f"dot -T{out_fmt} failed: {msg[0] if msg else f'exit {proc.returncode}'}"
+            )
 
     return _atomic(png_path, write)
 
@@ -858,9 +942,13 @@ def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:
             continue
         p = xy[k] + seg[k] * (s - cum[k]) / length[k]
         q = p + seg[k] / length[k] * 1e-3 * max(total, 1.0)
-        ax.annotate("", xy=q, xytext=p,
-                    arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 0, "mutation_scale": 16},
-                    zorder=7)
+        ax.annotate(
+            "",
+            xy=q,
+            xytext=p,
+            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 0, "mutation_scale": 16},
+            zorder=7,
+        )
 
 
 def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | None, str]:
@@ -904,8 +992,9 @@ def plot_trajectory(
         _arrows(ax, xy, colour)
         ax.plot(*xy[0], marker="o", ms=9, color=colour, mec="black", zorder=8)
         ax.plot(*xy[-1], marker="X", ms=11, color=colour, mec="black", zorder=8)
-        handles.append(Line2D([], [], ls=style, lw=2.2, color=colour,
-                              label=f"{who}: {_path_text(cells)}"))
+        handles.append(
+            Line2D([], [], ls=style, lw=2.2, color=colour, label=f"{who}: {_path_text(cells)}")
+        )
     handles += [
         Line2D([], [], ls="none", marker="o", ms=8, color="#777777", mec="black", label="start"),
         Line2D([], [], ls="none", marker="X", ms=9, color="#777777", mec="black", label="end"),
@@ -931,7 +1020,7 @@ def animate_trajectory(
     max_frames: int = 80,
     dpi: int = 80,
 ) -> Path:
-    """An animated GIF of both robots moving (matplotlib.animation, PillowWriter), written atomically.
+    """An animated GIF of both robots (matplotlib.animation's PillowWriter), written atomically.
 
     At most ``max_frames`` frames are drawn (samples are skipped evenly; the last
     one is always shown). Returns the path of the GIF.

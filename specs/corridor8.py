@@ -17,3 +17,5 @@ scenario = Scenario(
     objective="reach-avoid",
     defender_moves="free",
 )
+
+expected_realizable = True  # confirmed by the independent oracle in tests/test_specs.py

@@ -22,3 +22,17 @@ scenario = Scenario(
     defender_moves="game",
     encoding="integer",
 )
+
+# What `make simulate SPEC=example1` reproduces: Fig. 4 (a) and (b), the paper's two
+# attacker paths. The paper's objective with the game-guided defender (17) is
+# unrealizable under our semantics (see README), so the figures use the closest
+# semantics in which the defender wins: the same games, without stay in the
+# transitions either, and the reach-avoid objective.
+figures = [
+    {"name": "fig4a", "attacker_path": ["P11", "P12", "P22", "P32", "P33"],
+     "options": {"objective": "reach-avoid", "stay": False}},
+    {"name": "fig4b", "attacker_path": ["P11", "P21", "P31", "P21", "P22"],
+     "options": {"objective": "reach-avoid", "stay": False}},
+]
+
+expected_realizable = False  # confirmed by the independent oracle in tests/test_specs.py

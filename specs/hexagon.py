@@ -33,3 +33,7 @@ scenario = Scenario(
     objective="reach-avoid",
     defender_moves="game",
 )
+
+# The game-guided defender (17) chases the attacker instead of guarding the target and
+# loses here; with defender_moves="free" it wins (see `reachavoid matrix specs/hexagon.py`).
+expected_realizable = False  # confirmed by the independent oracle in tests/test_specs.py

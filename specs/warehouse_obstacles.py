@@ -1,4 +1,7 @@
-"""A 6x6 floor with two shelves (obstacle cells) between the attacker and the target."""
+"""A 6x6 floor with two shelves (obstacle cells) between the attacker and the target.
+
+Swap capture: the robots also meet when they exchange cells through a shared facet.
+"""
 
 from reachavoid import GridArena, Scenario
 
@@ -11,5 +14,8 @@ scenario = Scenario(
     stay=True,
     capture="swap",
     objective="reach-avoid",
-    defender_moves="game",
+    defender_moves="free",
 )
+
+expected_realizable = True  # confirmed by the independent oracle in tests/test_specs.py
+

@@ -231,7 +231,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"{r['name']}: {r['policy']} attacker {' -> '.join(r['attacker_cells'])}")
         print(f"  defender {' -> '.join(r['defender_cells'])}; outcome {r['outcome']}, "
               f"plan violations {r['plan_violations']}, median controller step {med:.1f} ms")
-        print(f"  semantics: " + ", ".join(f"{k}={v}" for k, v in r["semantics"].items()))
+        print("  semantics: " + ", ".join(f"{k}={v}" for k, v in r["semantics"].items()))
         print(f"  files: {', '.join(r['files'])}")
     return 0
 

@@ -37,9 +37,11 @@ test: lint pytest
 
 bench: $(STAMP)
 	$(PY) bench/run.py
+	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
 
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
+	$(PY) bench/controller.py specs/example1.py
 
 clean:
 	rm -rf build

@@ -59,7 +59,7 @@ def _ties(vals: np.ndarray, best: np.ndarray) -> np.ndarray:
     return (vals == best) | (finite & close)
 
 
-def _block(centres, moves, target, d_idx):
+def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     """Values and security masks of the games at all pairs (d, a), d in ``d_idx``.
 
     Uses that a row minimum depends only on (defender destination, attacker
@@ -80,7 +80,14 @@ def _block(centres, moves, target, d_idx):
         np.minimum(rmin, np.where(cv[:, c], lrows[:, cols[:, c]], np.inf), out=rmin)
     vals = np.where(rv[:, :, None], rmin[pos[np.where(rv, rows, need[0] if need.size else 0)]], -np.inf)
     maximin = vals.max(axis=1)  # (nd, N)
-    sec = rv[:, :, None] & _ties(vals, maximin[:, None, :])
+    # rows tied with the maximin: vals <= maximin always, so one comparison with a threshold
+    # (relative tolerance for finite values; infinities tie only with themselves)
+    fin = np.isfinite(maximin)
+    thr = maximin.copy()
+    thr[fin] -= TIE_RTOL * np.abs(maximin[fin])
+    sec = rv[:, :, None] & (vals >= thr[:, None, :])
+    if not with_minimax:
+        return maximin, None, sec.transpose(0, 2, 1)
     cmax = np.where(rv[:, :, None], lrows[pos[np.where(rv, rows, 0)]], -np.inf).max(axis=1)
     minimax = np.full((len(d_idx), n), np.inf)
     for c in range(k):
@@ -273,10 +280,10 @@ def build_games(abstraction: Abstraction, keep_values: bool | None = None) -> Ga
     a_all = np.arange(n)
     for lo in range(0, n, step):
         d_idx = np.arange(lo, min(n, lo + step))
-        mx, mn, sec = _block(part.centres, moves, t, d_idx)
+        mx, mn, sec = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
         bits = (sec.astype(np.uint16) * weights).sum(axis=-1, dtype=np.uint16)
         security[lo : lo + len(d_idx)] = bits
-        if maximin is not None and minimax is not None:
+        if maximin is not None and minimax is not None and mn is not None:
             maximin[lo : lo + len(d_idx)] = mx
             minimax[lo : lo + len(d_idx)] = mn
     terminal = np.zeros((n, n), dtype=bool)

@@ -51,6 +51,9 @@ class GR1Spec:
         Defender recurrence goal (captured, eq. (20)); TRUE under ``reach-avoid``.
     captured, on_target, typed
         State predicates.
+    security
+        ``security[r]``: BDD over (d, a) of "row r of the game at (d, a) is a
+        security move" (``defender_moves="game"``; empty otherwise).
     """
 
     abstraction: Abstraction
@@ -65,6 +68,7 @@ class GR1Spec:
     captured: Any
     on_target: Any
     typed: Any
+    security: tuple = ()
 
     @property
     def aut(self):
@@ -81,13 +85,21 @@ class GR1Spec:
         return aut.replace_with_primed(aut.varlist["env"] + aut.varlist["sys"], u)
 
 
-def _game_relation(enc: Encoding, ab: Abstraction, games: GameTable) -> Any:
-    """Eq. (17) generated from the decision table: OR over rows r of Sec_r(d, a) /\\ d' = G_r(d)."""
-    u = enc.bdd.false
+def _security(enc: Encoding, ab: Abstraction, games: GameTable) -> tuple:
+    """Sec_r(d, a) for every row r of the games, from the decision table's bit masks."""
+    out = []
     for r in range(ab.game_moves.shape[1]):
         mask = (games.security >> r & 1).astype(bool)
-        if mask.any():
-            u |= enc.pairs(mask) & enc.func("d", ab.game_moves[:, r])
+        out.append(enc.pairs(mask) if mask.any() else enc.bdd.false)
+    return tuple(out)
+
+
+def _game_relation(enc: Encoding, ab: Abstraction, security: tuple) -> Any:
+    """Eq. (17) generated from the decision table: OR over rows r of Sec_r(d, a) /\\ d' = G_r(d)."""
+    u = enc.bdd.false
+    for r, sec in enumerate(security):
+        if sec != enc.bdd.false:
+            u |= sec & enc.func("d", ab.game_moves[:, r])
     return u
 
 
@@ -124,10 +136,12 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
     )
     # defender: (17) or free moves, (18), game over on the target (not under `paper`)
     free = _moves(enc, "d", ab.moves)
+    security: tuple = ()
     if sc.defender_moves == "game":
         if games is None:
             raise ValueError("defender_moves='game' needs the game table")
-        allowed = bdd.ite(at_target, free, _game_relation(enc, ab, games))
+        security = _security(enc, ab, games)
+        allowed = bdd.ite(at_target, free, _game_relation(enc, ab, security))
     else:
         allowed = free
     stop = captured | (at_target if sc.objective != "paper" else bdd.false)
@@ -157,6 +171,7 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
         captured=captured,
         on_target=on_target,
         typed=typed,
+        security=security,
     )
     _configure(spec, swap)
     return spec

@@ -51,20 +51,56 @@ Progress = Callable[[str, int, int, float], None]
 
 
 @dataclass(frozen=True, eq=False)
+class _Shift:
+    """One pair of move slots: attacker slot c, defender slot r (static per spec).
+
+    ``rel`` relates (a, d) to (a', d') = (g_c(a), f_r(d)); ``guard`` is where
+    the defender may use slot r; ``caught`` (swap capture) is where the move
+    ends in a capture, so that k' holds.
+    """
+
+    att: int  # index into _Game.att_rels
+    dfd: int  # index into _Game.def_rels (or the free ones, for the target slots)
+    guard: Any
+    caught: Any
+
+
+@dataclass(frozen=True, eq=False)
 class _Game:
-    """The pieces of the spec as the fixpoints use them, with bit-level variable lists."""
+    """The spec prepared for the fixpoints: move-slot shifts and bit-level variable lists.
+
+    CPre is computed per pair of move slots instead of through the transition
+    relations: with ``Y_{c,r}(a, d) = Z(g_c(a), f_r(d), k')``,
+    ``CPre(Z) = /\\_c (no slot c \\/ \\/_r Guard_r /\\ Y_{c,r})`` on states where the
+    game goes on, and ``Z`` itself on absorbing states. Every ``Y_{c,r}`` is a
+    relational product of Z with a small function relation, and no set over
+    (a, d, a') is ever built. It equals the relational CPre of the spec's
+    ``EnvTrans``/``SysTrans`` (the tests compare both engines with omega's
+    generic solver and with an explicit oracle).
+    """
 
     spec: GR1Spec
-    env_bits: list[str]
-    sys_bits: list[str]
-    env_bits_p: list[str]
-    sys_bits_p: list[str]
+    primed_bits: list[str]
     rename: dict[str, str]
     sys_eff: Any  # SysTrans /\ Safe'
+    live: Any  # typed, game goes on, attacker not on the target
+    live_target: Any  # typed, game goes on, attacker on the target (objective paper only)
+    frozen: Any  # typed and absorbing (captured, or game over on the target)
+    slots: tuple  # per attacker slot c: (valid_c(a), tuple of _Shift per defender slot)
+    target_slots: tuple  # attacker stays on the target: _Shift per free defender slot
+    att_rels: tuple  # a' = g_c(a); the last one is the attacker staying
+    def_rels: tuple  # d' = f_r(d) for the slots of the defender's allowed moves
+    free_rels: tuple  # d' = f_j(d) for its ordinary moves
+    a_bits: tuple  # (unprimed, primed) attacker bits
+    d_bits: tuple  # (unprimed, primed) defender bits
 
     @classmethod
     def of(cls, spec: GR1Spec) -> _Game:
         aut = spec.aut
+        enc = spec.encoding
+        bdd = enc.bdd
+        ab = spec.abstraction
+        sc = spec.scenario
 
         def bits(names: list[str]) -> list[str]:
             out: list[str] = []
@@ -73,23 +109,121 @@ class _Game:
                 out += list(info["bitnames"]) if info["type"] == "int" else [v]
             return out
 
-        eb, sb = bits(aut.varlist["env"]), bits(aut.varlist["sys"])
-        ebp, sbp = [b + "'" for b in eb], [b + "'" for b in sb]
+        state = bits(aut.varlist["env"]) + bits(aut.varlist["sys"])
+        primed = [b + "'" for b in state]
+        at_target = enc.cell("a", ab.target)
+        stop = spec.captured | (at_target if sc.objective != "paper" else bdd.false)
+        live_all = spec.typed & ~stop
+        swap = enc.with_flag
+        if swap:
+            cross = enc.equal(True, True) | (enc.equal(True, False) & enc.equal(False, True))
+        game = sc.defender_moves == "game"
+
+        def shift(c: int, att_rel: Any, r: int, def_rel: Any, guard: Any) -> _Shift:
+            if swap:
+                caught = cudd.and_exists(att_rel & def_rel, cross, [b for b in primed if b != "k'"])
+            else:
+                caught = bdd.false
+            return _Shift(c, r, guard, caught)
+
+        free_rels = [enc.func("d", ab.moves[:, j]) for j in range(ab.moves.shape[1])]
+        if game:
+            def_rels = [enc.func("d", ab.game_moves[:, r]) for r in range(ab.game_moves.shape[1])]
+            guards = list(spec.security)
+        else:
+            def_rels, guards = free_rels, [bdd.true] * len(free_rels)
+        att_rels = [enc.func("a", ab.moves[:, c]) for c in range(ab.moves.shape[1])]
+        slots = []
+        for c, g in enumerate(att_rels):
+            valid = aut.exist(aut.varlist["env'"], g)
+            slots.append(
+                (valid, tuple(shift(c, g, r, f, gd) for r, (f, gd) in enumerate(zip(def_rels, guards))))
+            )
+        att_rels.append(enc.stay("a"))
+        stay = len(att_rels) - 1
+        target_slots = tuple(shift(stay, att_rels[stay], j, f, bdd.true) for j, f in enumerate(free_rels))
+        a_bits = bits(aut.varlist["env"])
+        d_bits = [b for b in bits(aut.varlist["sys"]) if b != "k"]
         return cls(
-            spec, eb, sb, ebp, sbp, dict(zip(eb + sb, ebp + sbp)), spec.sys_trans & spec.prime(spec.safe)
+            spec=spec,
+            primed_bits=[b for b in primed if b != "k'"],
+            rename=dict(zip(state, primed)),
+            sys_eff=spec.sys_trans & spec.prime(spec.safe),
+            live=live_all & ~at_target,
+            live_target=live_all & at_target,
+            frozen=spec.typed & stop,
+            slots=tuple(slots),
+            target_slots=target_slots,
+            att_rels=tuple(att_rels),
+            def_rels=tuple(def_rels),
+            free_rels=tuple(free_rels),
+            a_bits=(a_bits, [b + "'" for b in a_bits]),
+            d_bits=(d_bits, [b + "'" for b in d_bits]),
         )
 
     def primed(self, u: Any) -> Any:
         return self.spec.encoding.bdd.let(self.rename, u)
 
-    def reply(self, z: Any) -> Any:
-        """\\E d', k'. SysTrans /\\ Safe' /\\ Z' : over (a, d, k, a')."""
-        return cudd.and_exists(self.sys_eff, self.primed(z), self.sys_bits_p)
+    def cpre(self, z: Any) -> Any:
+        """Mealy controllable predecessor: the defender can keep the next state in ``z``."""
+        if self.spec.scenario.defender_moves == "free":
+            return self.cpre_relational(z)
+        return self.cpre_shifted(z)
 
-    def cpre(self, z: Any) -> tuple[Any, Any]:
-        """Mealy controllable predecessor of z, and the defender-reply set used for it."""
-        x = self.reply(z)
-        return ~cudd.and_exists(self.spec.env_trans, ~x, self.env_bits_p), x
+    def cpre_relational(self, z: Any) -> Any:
+        """``\\A a'. EnvTrans => \\E d', k'. SysTrans /\\ Safe' /\\ Z'`` by two relational products.
+
+        Fastest when the defender's reply set does not depend on the attacker's
+        current cell (free moves): the inner product is then a set over (a', d).
+        """
+        spec = self.spec
+        sys_p = self.d_bits[1] + (["k'"] if spec.encoding.with_flag else [])
+        reply = cudd.and_exists(self.sys_eff, self.primed(z), sys_p)
+        return ~cudd.and_exists(spec.env_trans, ~reply, self.a_bits[1]) & spec.typed
+
+    def cpre_shifted(self, z: Any) -> Any:
+        """The same predecessor, one pair of move slots at a time (game-guided defender).
+
+        Shifts one player at a time: ``S_r(a', d) = Z(a', f_r(d))`` once per
+        defender slot, then ``Y_{c,r}(a, d) = S_r(g_c(a), d)``.
+        """
+        spec = self.spec
+        bdd = spec.encoding.bdd
+        zs_state = z & spec.safe
+        if spec.encoding.with_flag:
+            parts = (bdd.let({"k": False}, zs_state), bdd.let({"k": True}, zs_state))
+        else:
+            parts = (zs_state,)
+        d_ren = dict(zip(*self.d_bits))
+        a_ren = dict(zip(*self.a_bits))
+        cache: dict[tuple[int, int, bool], tuple] = {}
+
+        def shifted(sh: _Shift, free: bool) -> Any:
+            key = (sh.att, sh.dfd, free)
+            if key not in cache:
+                rel = (self.free_rels if free else self.def_rels)[sh.dfd]
+                outs = []
+                for part in parts:
+                    s_r = cudd.and_exists(rel, bdd.let(d_ren, part), self.d_bits[1])
+                    outs.append(cudd.and_exists(self.att_rels[sh.att], bdd.let(a_ren, s_r), self.a_bits[1]))
+                cache[key] = tuple(outs)
+            outs = cache[key]
+            return outs[0] if len(outs) == 1 else bdd.ite(sh.caught, outs[1], outs[0])
+
+        pre = self.live
+        for valid, shifts in self.slots:
+            some = bdd.false
+            for sh in shifts:
+                if sh.guard != bdd.false:
+                    some |= sh.guard & shifted(sh, False)
+            pre &= ~valid | some
+        out = pre | (self.frozen & zs_state)
+        if self.live_target != bdd.false:
+            some = bdd.false
+            for sh in self.target_slots:
+                some |= shifted(sh, True)
+            out |= self.live_target & some
+        return out & spec.typed
 
 
 def _state_columns(spec: GR1Spec, a, d, k=None, primed: bool = False) -> dict[str, np.ndarray]:
@@ -180,13 +314,12 @@ class Strategy:
     def relation(self) -> Any:
         """The strategy as one BDD over (a, d, k, a', d', k') (builds a product: small arenas)."""
         spec = self.spec
-        rename = _Game.of(spec)
         u = spec.encoding.bdd.false
         prev = None
         for i, layer in enumerate(self.layers):
             ring = layer if prev is None else layer & ~prev
             goal = self.layers[i - 1] if i > 0 else self.layers[-1]
-            u |= ring & self.sys_eff & rename.primed(goal)
+            u |= ring & self.sys_eff & spec.prime(goal)
             prev = layer
         return u
 
@@ -195,21 +328,25 @@ class Strategy:
 class CounterStrategy:
     """The attacker's positional winning strategy where the defender loses.
 
-    ``rings[i]`` are the states of attacker rank i and ``replies[i]`` the set
-    ``\\E d'. SysTrans /\\ Safe' /\\ Target_i'`` over (a, d, k, a'): the
-    attacker picks a legal a' outside it, so that no defender reply reaches
-    ``Target_i`` (the defender's winning region at that rank).
+    ``rings[i]`` are the states of attacker rank i and ``targets[i]`` the set
+    the attacker keeps the defender out of from there: it picks a legal a'
+    such that no legal defender reply (``SysTrans /\\ Safe'``) lands in
+    ``targets[i]``. For safety games the rank drops every round until the
+    attacker stands on the target; for reachability games the attacker stays
+    outside the defender's winning set forever.
     """
 
     spec: GR1Spec
+    sys_eff: Any
     rings: tuple
-    replies: tuple
+    targets: tuple
 
     def next_many(self, a, d, k=None) -> np.ndarray:
         """The attacker's next cell from each state (-1 outside the attacker's winning set)."""
         spec = self.spec
         ab = spec.abstraction
-        bdd = spec.encoding.bdd
+        enc = spec.encoding
+        bdd = enc.bdd
         a, d = np.asarray(a, dtype=np.int64), np.asarray(d, dtype=np.int64)
         k = (a == d) if k is None else np.asarray(k, dtype=bool)
         ring = np.full(len(a), -1, dtype=np.int64)
@@ -220,6 +357,7 @@ class CounterStrategy:
             hit = evaluate(bdd, r, _state_columns(spec, a[todo], d[todo], k[todo]))
             ring[todo[hit]] = i
         cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+        flags = (False, True) if enc.with_flag else (None,)
         out = np.full(len(a), -1, dtype=np.int64)
         for c in range(cand.shape[1]):
             an = cand[a, c].astype(np.int64)
@@ -228,15 +366,28 @@ class CounterStrategy:
                 continue
             idx = np.nonzero(todo)[0]
             cols = _state_columns(spec, a[idx], d[idx], k[idx])
-            cols.update(spec.encoding.columns("a", an[idx], primed=True))
-            legal = evaluate(bdd, spec.env_trans, cols)
-            ok = np.zeros(len(idx), dtype=bool)
-            for i in np.unique(ring[idx]):
-                sel = (ring[idx] == i) & legal
-                if sel.any():
+            cols.update(enc.columns("a", an[idx], primed=True))
+            good = evaluate(bdd, spec.env_trans, cols)
+            for j in range(cand.shape[1]):  # every defender reply must miss the target set
+                dn = cand[d[idx], j].astype(np.int64)
+                has = good & (dn >= 0)
+                if not has.any():
+                    continue
+                sel = np.nonzero(has)[0]
+                for kp in flags:
                     sub = {v: col[sel] for v, col in cols.items()}
-                    ok[sel] = ~evaluate(bdd, self.replies[i], sub)
-            out[idx[ok]] = an[idx[ok]]
+                    sub.update(enc.columns("d", dn[sel], primed=True))
+                    kk = None
+                    if kp is not None:
+                        kk = np.full(len(sel), kp)
+                        sub["k'"] = kk
+                    hits = evaluate(bdd, self.sys_eff, sub)
+                    for i in np.unique(ring[idx[sel]][hits]):
+                        m = hits & (ring[idx[sel]] == i)
+                        nxt = _state_columns(spec, an[idx[sel]][m], dn[sel][m], None if kk is None else kk[m])
+                        hits[m] = evaluate(bdd, self.targets[i], nxt)
+                    good[sel[hits]] = False
+            out[idx[good]] = an[idx[good]]
         return out
 
     def next(self, a: int, d: int, k: bool | None = None) -> int:
@@ -335,36 +486,34 @@ def _witness(spec: GR1Spec, win: Any) -> dict[int, int]:
 
 
 def _fixpoint(game: _Game, progress: Progress | None):
-    """Returns ``(W, strategy layers, counter rings, counter replies, iterations)``."""
+    """Returns ``(W, strategy layers, counter rings, counter targets, iterations)``."""
     spec = game.spec
     base = spec.typed & spec.safe
     t0 = time.perf_counter()
     if spec.scenario.objective == "reach-avoid":  # safety: nu Z. Safe /\ CPre(Z)
-        zs, replies = [base], []
+        zs = [base]
         while True:
-            pre, reply = game.cpre(zs[-1])
-            replies.append(reply)
-            znew = zs[-1] & pre
+            znew = zs[-1] & game.cpre(zs[-1])
             if progress:
                 progress("safety", len(zs), len(znew), time.perf_counter() - t0)
             if znew == zs[-1]:
                 break
             zs.append(znew)
         win = zs[-1]
-        # attacker rank i: in Z_i but not Z_{i+1}; it escapes Z_i whatever the defender replies
+        # attacker rank i + 1: in Z_i but not Z_{i+1}; it escapes Z_i whatever the defender replies
         rings = [spec.typed & ~spec.safe] + [zi & ~zj for zi, zj in zip(zs, zs[1:])]
-        return win, (win,), tuple(rings), (spec.encoding.bdd.false, *replies[:-1]), len(zs)
+        targets = [spec.encoding.bdd.false] + zs[:-1]
+        return win, (win,), tuple(rings), tuple(targets), len(zs)
     ys = [base & spec.goal]  # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
     while True:
-        pre, reply = game.cpre(ys[-1])
-        ynew = ys[-1] | (base & pre)
+        ynew = ys[-1] | (base & game.cpre(ys[-1]))
         if progress:
             progress("reach", len(ys), len(ynew), time.perf_counter() - t0)
         if ynew == ys[-1]:
             break
         ys.append(ynew)
     win = ys[-1]
-    return win, tuple(ys), (spec.typed & ~win,), (reply,), len(ys)
+    return win, tuple(ys), (spec.typed & ~win,), (win,), len(ys)
 
 
 def _omega(game: _Game) -> tuple[Any, int]:
@@ -384,9 +533,9 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
         win, iters = _omega(game)
         strategy = counter = None
     else:
-        win, layers, rings, replies, iters = _fixpoint(game, progress)
+        win, layers, rings, targets, iters = _fixpoint(game, progress)
         strategy = Strategy(spec, game.sys_eff, layers)
-        counter = CounterStrategy(spec, rings, replies)
+        counter = CounterStrategy(spec, game.sys_eff, rings, targets)
     t1 = time.perf_counter()
     witness = _witness(spec, win)
     realizable = all(d >= 0 for d in witness.values())

@@ -141,3 +141,16 @@ def test_example1_semantics_known_cases() -> None:
                 expected, _ = _oracle(sc, arena, names)
                 res = synthesize(sc)
                 assert res.realizable == expected.realizable, (obj, dm, stay)
+
+
+@pytest.mark.parametrize("seed", range(0, 120, 3))
+def test_cpre_forms_agree(seed: int) -> None:
+    """The slot-by-slot CPre equals the relational one on every layer of random games."""
+    from reachavoid.synthesis import _Game
+
+    rng = random.Random(seed)
+    sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
+    res = synthesize(sc)
+    game = _Game.of(res.spec)
+    for z in (*res.strategy.layers, res.spec.typed & res.spec.safe, res.spec.typed):
+        assert game.cpre_relational(z) == game.cpre_shifted(z)

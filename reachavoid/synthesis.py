@@ -190,10 +190,9 @@ class _Game:
         spec = self.spec
         bdd = spec.encoding.bdd
         zs_state = z & spec.safe
+        parts: tuple = (zs_state,)
         if spec.encoding.with_flag:
             parts = (bdd.let({"k": False}, zs_state), bdd.let({"k": True}, zs_state))
-        else:
-            parts = (zs_state,)
         d_ren = dict(zip(*self.d_bits))
         a_ren = dict(zip(*self.a_bits))
         cache: dict[tuple[int, int, bool], tuple] = {}
@@ -202,13 +201,13 @@ class _Game:
             key = (sh.att, sh.dfd, free)
             if key not in cache:
                 rel = (self.free_rels if free else self.def_rels)[sh.dfd]
-                outs = []
+                made = []
                 for part in parts:
                     s_r = cudd.and_exists(rel, bdd.let(d_ren, part), self.d_bits[1])
-                    outs.append(cudd.and_exists(self.att_rels[sh.att], bdd.let(a_ren, s_r), self.a_bits[1]))
-                cache[key] = tuple(outs)
-            outs = cache[key]
-            return outs[0] if len(outs) == 1 else bdd.ite(sh.caught, outs[1], outs[0])
+                    made.append(cudd.and_exists(self.att_rels[sh.att], bdd.let(a_ren, s_r), self.a_bits[1]))
+                cache[key] = tuple(made)
+            got = cache[key]
+            return got[0] if len(got) == 1 else bdd.ite(sh.caught, got[1], got[0])
 
         pre = self.live
         for valid, shifts in self.slots:

@@ -195,18 +195,17 @@ class _Game:
             parts = (bdd.let({"k": False}, zs_state), bdd.let({"k": True}, zs_state))
         d_ren = dict(zip(*self.d_bits))
         a_ren = dict(zip(*self.a_bits))
-        cache: dict[tuple[int, int, bool], tuple] = {}
+        by_defender: dict[tuple[int, bool], tuple] = {}
 
         def shifted(sh: _Shift, free: bool) -> Any:
-            key = (sh.att, sh.dfd, free)
-            if key not in cache:
+            key = (sh.dfd, free)
+            if key not in by_defender:  # S_r(a', d) = Z(a', f_r(d)), with a' renamed for the next shift
                 rel = (self.free_rels if free else self.def_rels)[sh.dfd]
-                made = []
-                for part in parts:
-                    s_r = cudd.and_exists(rel, bdd.let(d_ren, part), self.d_bits[1])
-                    made.append(cudd.and_exists(self.att_rels[sh.att], bdd.let(a_ren, s_r), self.a_bits[1]))
-                cache[key] = tuple(made)
-            got = cache[key]
+                by_defender[key] = tuple(
+                    bdd.let(a_ren, cudd.and_exists(rel, bdd.let(d_ren, part), self.d_bits[1]))
+                    for part in parts
+                )
+            got = [cudd.and_exists(self.att_rels[sh.att], x, self.a_bits[1]) for x in by_defender[key]]
             return got[0] if len(got) == 1 else bdd.ite(sh.caught, got[1], got[0])
 
         pre = self.live

@@ -63,9 +63,9 @@ def test_random_scenario_matches_oracle(seed: int) -> None:
     assert report.method == "explicit"
     assert report.strategy_checked
     assert report.counter_checked == (not res.realizable)
-    if seed % 2 == 0 and part.size <= 30:
-        onehot = synthesize(sc.with_options(encoding="onehot"))
-        assert np.array_equal(onehot.winning_mask(), mask)
+    onehot = synthesize(sc.with_options(encoding="onehot"))
+    assert np.array_equal(onehot.winning_mask(), mask)
+    assert onehot.realizable == res.realizable
     if seed % 3 == 0:
         generic = synthesize(sc, engine="omega")
         assert np.array_equal(generic.winning_mask(), mask)

@@ -22,20 +22,17 @@ from reachavoid.verify import check
 N_RANDOM = 300
 
 
-def _oracle(sc: Scenario, arena, names):
+def _problem(sc: Scenario, names) -> tuple[list, dict]:
+    """The scenario in the oracles' terms: (target, A0, D0) by index, and the options."""
     idx = {n: k for k, n in enumerate(names)}
-    return solve(
-        arena,
-        idx[sc.target],
-        [idx[n] for n in sc.attacker],
-        [idx[n] for n in sc.defender],
-        neighbours=sc.neighbours,
-        stay=sc.stay,
-        game_stay=sc.game_stay,
-        capture=sc.capture,
-        objective=sc.objective,
-        defender_moves=sc.defender_moves,
-    ), idx
+    args = [idx[sc.target], [idx[n] for n in sc.attacker], [idx[n] for n in sc.defender]]
+    keys = ("neighbours", "stay", "game_stay", "capture", "objective", "defender_moves")
+    return args, {k: getattr(sc, k) for k in keys}
+
+
+def _oracle(sc: Scenario, arena, names):
+    args, options = _problem(sc, names)
+    return solve(arena, *args, **options), None
 
 
 def _mask(winning: frozenset, names, part) -> np.ndarray:
@@ -71,19 +68,8 @@ def test_random_scenario_matches_oracle(seed: int) -> None:
         assert np.array_equal(generic.winning_mask(), mask)
         assert generic.realizable == res.realizable
     if seed % 5 == 0 and part.size <= 9:
-        idx = {n: k for k, n in enumerate(names)}
-        g = solve_gr1py(
-            arena,
-            idx[sc.target],
-            [idx[n] for n in sc.attacker],
-            [idx[n] for n in sc.defender],
-            neighbours=sc.neighbours,
-            stay=sc.stay,
-            game_stay=sc.game_stay,
-            capture=sc.capture,
-            objective=sc.objective,
-            defender_moves=sc.defender_moves,
-        )
+        args, options = _problem(sc, names)
+        g = solve_gr1py(arena, *args, **options)
         assert g.realizable == res.realizable
         assert np.array_equal(_mask(g.winning, names, part), mask)
 

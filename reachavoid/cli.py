@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -125,7 +126,9 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
+    t0 = time.perf_counter()
     report = check(res)
+    res.timings["check"] = time.perf_counter() - t0
     out = Path(args.out) if args.out else Path("build") / sc.name
     data, files = write_outputs(res, report, out)
     if args.json:

@@ -6,14 +6,17 @@ Two engines on the same omega automaton (:mod:`reachavoid.spec`):
   defender goal, so the GR(1) fixpoint of Bloem et al. (2012) collapses to a
   safety game (``reach-avoid``: nu Z. Safe /\\ CPre(Z)) or a constrained
   reachability game (``paper``/``capture``: mu Y. Safe /\\ (Goal \\/ CPre(Y))),
-  computed with relational products (``and_exists``). Its layers give a
-  positional strategy (rank-decreasing moves) and, where the defender loses,
-  the attacker's positional counterstrategy.
+  computed with relational products (``and_exists``): through the transition
+  relations for a free defender, one pair of move slots at a time for the
+  game-guided one (:meth:`_Game.cpre_shifted`). Its layers give a positional
+  strategy (rank-decreasing moves) and, where the defender loses, the
+  attacker's positional counterstrategy.
 - ``omega``: omega's generic ``solve_streett_game`` (nested GR(1) fixpoints);
   used to confirm the dedicated engine and as a benchmark baseline.
 
 CPre is Mealy: ``CPre(Z) = \\A a'. EnvTrans => \\E d'. SysTrans /\\ Safe' /\\ Z'``.
-Nothing here enumerates states; strategies are BDD relations queried step by step.
+Nothing here enumerates states; strategies are nested BDD layers queried step by
+step by evaluating the candidate moves.
 """
 
 from __future__ import annotations
@@ -308,18 +311,6 @@ class Strategy:
                     ok[sel] |= evaluate(bdd, self.layers[m], _state_columns(spec, a_new[sel], dn[sel], ksel))
             out[ok] = dn[ok]
         return out
-
-    def relation(self) -> Any:
-        """The strategy as one BDD over (a, d, k, a', d', k') (builds a product: small arenas)."""
-        spec = self.spec
-        u = spec.encoding.bdd.false
-        prev = None
-        for i, layer in enumerate(self.layers):
-            ring = layer if prev is None else layer & ~prev
-            goal = self.layers[i - 1] if i > 0 else self.layers[-1]
-            u |= ring & self.sys_eff & spec.prime(goal)
-            prev = layer
-        return u
 
 
 @dataclass(frozen=True, eq=False)

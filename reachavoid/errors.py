@@ -11,6 +11,7 @@ __all__ = [
     "SpecError",
     "PartitionError",
     "ControlError",
+    "RenderError",
     "VerificationError",
     "SizeLimitError",
 ]
@@ -57,6 +58,10 @@ class PartitionError(SpecError):
 
 class ControlError(ReachAvoidError, RuntimeError):
     """A convex program for one discrete transition failed (infeasible, solver error)."""
+
+
+class RenderError(ReachAvoidError, RuntimeError):
+    """An external renderer (graphviz ``dot``) is missing or failed."""
 
 
 class VerificationError(ReachAvoidError, AssertionError):

@@ -103,14 +103,18 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
         note("spec", p)
     else:
         note("spec", None, f"more than {TEXT_LIMIT} cells")
-    games = res.spec.games or build_games(res.spec.abstraction)
-    extra["games"] = games.count_note()
-    if games.n_games <= CSV_LIMIT:
-        p = out / "games.csv"
-        games.write_csv(p)
-        note("games", p)
+    pairs = part.size * part.size
+    if res.spec.games is not None or pairs <= CSV_LIMIT:
+        games = res.spec.games or build_games(res.spec.abstraction)
+        extra["games"] = games.count_note()
+        if games.n_games <= CSV_LIMIT:
+            p = out / "games.csv"
+            games.write_csv(p)
+            note("games", p)
+        else:
+            note("games", None, f"more than {CSV_LIMIT} games")
     else:
-        note("games", None, f"more than {CSV_LIMIT} games")
+        note("games", None, f"{pairs} pairs: the table is built for the game-guided defender only")
     extra["strategy_states"] = None
     if res.realizable:
         try:

@@ -24,7 +24,7 @@ PLAN_FULL = {
     ("reachavoid", "free"): 256, ("reachavoid", "game"): 64,
     ("omega", "free"): 64, ("omega", "game"): 32,
     ("explicit", "free"): 64,
-    ("tulip", "free"): 16, ("tulip", "game"): 8,
+    ("tulip", "free"): 8, ("tulip", "game"): 4,  # TuLiP needs over 60 s at 16x16 free, 8x8 game
     ("gr1py", "free"): 4, ("gr1py", "game"): 4,
 }
 PLAN_QUICK = {
@@ -35,7 +35,7 @@ PLAN_QUICK = {
     ("gr1py", "free"): 4, ("gr1py", "game"): 4,
 }
 SIZES = (4, 8, 16, 32, 64, 128, 256)
-TIMEOUT = 120.0
+TIMEOUT = 120.0  # per run; the plans keep the baselines to sizes they finish in about 60 s
 #: Published here for reference only (DESIGN: a C++ GR(1) synthesizer over CUDD, free defender).
 REFERENCE_CPP = {64: 3.0, 128: 23.0, 256: 104.0}
 GOAL = {("free", 64): 1.5, ("free", 128): 12.0, ("free", 256): 60.0,

@@ -142,15 +142,19 @@ def dot_accepts(source: str) -> subprocess.CompletedProcess[bytes]:
 
 
 def test_only_viz_imports_matplotlib_and_graphviz() -> None:
-    for path in sorted((ROOT / "reachavoid").glob("*.py")):
+    """DESIGN.md: plotting libraries only in reachavoid/viz/, and no pyplot state even there."""
+    plotting = set()
+    for path in sorted((ROOT / "reachavoid").rglob("*.py")):
         tree = ast.parse(path.read_text())
         mods = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         mods |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         heavy = {m for m in mods if m.split(".")[0] in ("matplotlib", "graphviz")}
-        if path.name == "viz.py":
-            assert heavy and "matplotlib.pyplot" not in heavy  # Agg canvas, no pyplot state
+        assert "matplotlib.pyplot" not in heavy, f"{path} uses pyplot"
+        if "viz" in path.relative_to(ROOT / "reachavoid").parts[:-1]:
+            plotting |= heavy
         else:
             assert not heavy, f"{path.name} imports {heavy}"
+    assert plotting  # the viz package does the plotting
 
 
 # ------------------------------------------------------------------ partition

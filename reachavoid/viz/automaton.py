@@ -1,0 +1,230 @@
+"""The defender's synthesized automaton as Graphviz DOT (Fig. 3), and rendering DOT to files.
+
+Large automata are summarised by their strongly connected components
+(:func:`networkx.condensation`); :func:`render_dot` runs the graphviz ``dot``
+binary and writes its output atomically.
+"""
+
+from __future__ import annotations
+
+import html
+import subprocess
+from collections import defaultdict
+from pathlib import Path
+
+import graphviz
+import networkx as nx
+
+from reachavoid.automaton import Automaton
+from reachavoid.errors import RenderError
+from reachavoid.viz._common import ATTACKER, DEFENDER, PathLike, _atomic
+
+__all__ = ["SUMMARY_LIMIT", "SUMMARY_NODES", "automaton_dot", "render_dot"]
+
+#: Automata with more states than this are drawn as a summary (condensed SCCs).
+SUMMARY_LIMIT = 60
+#: Most nodes of a summary graph; smaller SCCs beyond that are merged into one node.
+SUMMARY_NODES = 40
+
+
+# ---------------------------------------------------------------- automaton (Fig. 3)
+
+
+def _digraph(title: str | None, note: str, rankdir: str = "LR") -> graphviz.Digraph:
+    """A digraph with the house style; the label is ``title`` over a smaller ``note``."""
+    g = graphviz.Digraph("automaton")
+    g.attr(rankdir=rankdir, fontname="Helvetica", fontsize="14", labelloc="t", nodesep="0.3")
+    lines = [html.escape(x) for x in (title or "").splitlines()]
+    small = "<BR/>".join(html.escape(x) for x in note.splitlines())
+    g.attr(label=f"<{'<BR/>'.join(lines + [''])}<FONT POINT-SIZE='10'>{small}</FONT>>")
+    g.attr(
+        "node",
+        fontname="Helvetica",
+        fontsize="12",
+        shape="circle",
+        style="filled",
+        fillcolor="#e8f0fb",
+        color=DEFENDER,
+        width="0.6",
+        fixedsize="false",
+    )
+    g.attr(
+        "edge",
+        fontname="Helvetica",
+        fontsize="9",
+        color="#555555",
+        fontcolor=ATTACKER,
+        arrowsize="0.6",
+    )
+    g.node("__start", label="", shape="point", width="0.12", color="black", fillcolor="black")
+    return g
+
+
+def automaton_dot(
+    automaton: Automaton, title: str | None = None, limit: int = SUMMARY_LIMIT
+) -> str:
+    """Graphviz DOT source of the defender's automaton, drawn like the paper's Fig. 3.
+
+    Each state r is labelled with its output h(r), the defender's cell (and
+    ``r<k>`` below); each edge with the input, the attacker's new cell (parallel
+    edges are merged, their labels joined). The initial states are entered
+    from a black dot; captured states are double circles.
+
+    Automata with more than ``limit`` states are summarised: the strongly
+    connected components (networkx) are condensed into one node each, labelled
+    with their size; edges give the number of transitions between components.
+    """
+    if automaton.size > limit:
+        return _summary_dot(automaton, title)
+    g = _digraph(
+        title,
+        f"{automaton.size} states. Node: the defender's cell h(r) (state r below it); "
+        "edge: the attacker's new cell (input);\ndouble circle: captured (absorbing); "
+        "black dot: initial",
+    )
+    for k, (a, d, captured) in enumerate(automaton.states):
+        label = f"<<B>{d}</B><BR/><FONT POINT-SIZE='8'>r{k}</FONT>>"
+        extra = (
+            {"shape": "doublecircle", "fillcolor": "#d9f0d3", "color": "#1b7837"}
+            if captured
+            else {}
+        )
+        g.node(
+            f"s{k}",
+            label=label,
+            tooltip=f"attacker {a}, defender {d}, captured={captured}",
+            **extra,
+        )
+    for k in automaton.initial:
+        g.edge("__start", f"s{k}", color="black")
+    merged: dict[tuple[int, int], list[str]] = defaultdict(list)
+    for src, cell, dst in automaton.edges:
+        merged[(src, dst)].append(cell)
+    for (src, dst), cells in merged.items():
+        g.edge(f"s{src}", f"s{dst}", label=_join(cells))
+    return g.source
+
+
+def _join(cells: list[str], most: int = 4) -> str:
+    cells = sorted(set(cells))
+    shown = ", ".join(cells[:most])
+    return shown + (f", +{len(cells) - most}" if len(cells) > most else "")
+
+
+def _summary_groups(automaton: Automaton) -> tuple[dict[int, str], dict[str, list[int]], list[int]]:
+    """Group states for the summary: cyclic SCCs, captured states, transient states by step.
+
+    Returns the group of every state, the members of every group, and the BFS
+    depth (steps from an initial state) of every state.
+    """
+    graph = nx.DiGraph()
+    graph.add_nodes_from(range(automaton.size))
+    graph.add_edges_from((s, t) for s, _, t in automaton.edges)
+    depth = [0] * automaton.size
+    seen = dict(nx.multi_source_dijkstra_path_length(graph, set(automaton.initial)))
+    for k, v in seen.items():
+        depth[k] = int(v)
+    cond = nx.condensation(graph)
+    cyclic = []
+    group: dict[int, str] = {}
+    for c in cond.nodes:
+        members = sorted(cond.nodes[c]["members"])
+        if all(automaton.states[k][2] for k in members):
+            for k in members:
+                group[k] = "captured"
+        elif len(members) == 1 and not graph.has_edge(members[0], members[0]):
+            group[members[0]] = f"step{depth[members[0]]}"
+        else:
+            cyclic.append(members)
+    cyclic.sort(key=lambda m: (-len(m), m[0]))
+    for rank, members in enumerate(cyclic):
+        name = f"scc{rank}" if rank < SUMMARY_NODES else "cycles"
+        for k in members:
+            group[k] = name
+    groups: dict[str, list[int]] = defaultdict(list)
+    for k in range(automaton.size):
+        groups[group[k]].append(k)
+    return group, dict(groups), depth
+
+
+def _summary_dot(automaton: Automaton, title: str | None) -> str:
+    """A large automaton summarised: its strongly connected components condensed.
+
+    Components with a cycle are one node each (labelled with their size and the
+    defender's cells); the captured states, all absorbing, are one node; the
+    remaining (transient, one-state) components are grouped by the number of
+    steps from the initial states. Edges give the number of transitions.
+    """
+    group, groups, depth = _summary_groups(automaton)
+    n_scc = sum(1 for g in groups if g.startswith("scc"))
+    g = _digraph(
+        title,
+        f"summary of {automaton.size} states and {len(automaton.edges)} transitions: "
+        f"strongly connected components condensed ({n_scc} with cycles);\n"
+        "edge labels: number of transitions",
+        rankdir="TB",
+    )
+    g.attr("node", shape="box", style="rounded,filled")
+    init = {group[k] for k in automaton.initial}
+
+    def order(name: str) -> tuple[int, int]:
+        members = groups[name]
+        return (min(depth[k] for k in members), min(members))
+
+    for name in sorted(groups, key=order):
+        members = groups[name]
+        cells = _join(sorted({automaton.states[k][1] for k in members}), 6)
+        n = len(members)
+        plural = "s" * (n > 1)
+        extra: dict[str, str] = {}
+        if name == "captured":
+            label = f"captured: {n} absorbing state{plural}\ndefender in {cells}"
+            extra = {"peripheries": "2", "fillcolor": "#d9f0d3", "color": "#1b7837"}
+        elif name.startswith("step"):
+            label = f"{n} transient state{plural}, step {name[4:]}\ndefender in {cells}"
+            extra = {"fillcolor": "#f4f4f4", "color": "#777777"}
+        elif name == "cycles":
+            label = f"{n} states in smaller cyclic components\ndefender in {cells}"
+        else:
+            label = f"SCC of {n} state{plural} (cycles)\ndefender in {cells}"
+        if name in init:
+            label = "initial\n" + label
+        g.node(name, label=label, **extra)
+    for name in sorted(init):
+        g.edge("__start", name, color="black")
+    weight: dict[tuple[str, str], int] = defaultdict(int)
+    for s, _, t in automaton.edges:
+        if group[s] != group[t]:
+            weight[(group[s], group[t])] += 1
+    for (src, dst), w in weight.items():
+        g.edge(src, dst, label=str(w), fontcolor="#555555")
+    return g.source
+
+
+def render_dot(dot_source: str, png_path: PathLike, fmt: str | None = None) -> Path:
+    """Render DOT source with the graphviz ``dot`` binary, atomically; returns the path.
+
+    The output format follows the suffix of ``png_path`` (png, svg, pdf) unless ``fmt`` is given.
+    """
+    out_fmt = fmt or Path(png_path).suffix.lstrip(".").lower() or "png"
+
+    def write(tmp: str) -> None:
+        try:
+            proc = subprocess.run(
+                ["dot", f"-T{out_fmt}", "-o", tmp],
+                input=dot_source.encode(),
+                capture_output=True,
+                timeout=120,
+                check=False,
+            )
+        except FileNotFoundError:
+            raise RenderError(
+                "the graphviz `dot` binary is not on PATH (Debian: apt-get install graphviz)"
+            ) from None
+        if proc.returncode != 0:
+            msg = proc.stderr.decode(errors="replace").strip().splitlines()
+            raise RenderError(
+                f"dot -T{out_fmt} failed: {msg[0] if msg else f'exit {proc.returncode}'}"
+            )
+
+    return _atomic(png_path, write)

@@ -1,0 +1,232 @@
+"""Closed-loop trajectories of both robots over the cells (Fig. 4), still and animated."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from matplotlib import animation
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from reachavoid.partition import Partition
+from reachavoid.scenario import Scenario
+from reachavoid.viz._common import (
+    ATTACKER,
+    DEFENDER,
+    PathLike,
+    _atomic,
+    _axes,
+    _draw_cells,
+    _draw_target,
+    _figure,
+    _labels,
+    _legend,
+    _legend_patches,
+    _maybe_save,
+)
+
+__all__ = ["TrajectoryLike", "animate_trajectory", "plot_trajectory"]
+
+
+class TrajectoryLike(Protocol):
+    """What the trajectory figures read from :class:`reachavoid.simulate.Trajectory`.
+
+    ``scenario`` is the scenario's name (or the :class:`Scenario`); ``outcome`` a
+    string; optional attributes read when present: ``policy``, ``plan_violations``.
+    """
+
+    @property
+    def scenario(self) -> Any: ...
+    @property
+    def times(self) -> np.ndarray: ...
+    @property
+    def attacker_xy(self) -> np.ndarray: ...
+    @property
+    def defender_xy(self) -> np.ndarray: ...
+    @property
+    def attacker_cells(self) -> Sequence[str]: ...
+    @property
+    def defender_cells(self) -> Sequence[str]: ...
+    @property
+    def outcome(self) -> Any: ...
+
+
+# ---------------------------------------------------------------- trajectories (Fig. 4)
+
+
+def _runs(cells: Sequence[str]) -> list[str]:
+    """Consecutive repeats removed: the discrete path."""
+    out: list[str] = []
+    for c in cells:
+        if not out or out[-1] != c:
+            out.append(str(c))
+    return out
+
+
+def _path_text(cells: Sequence[str], most: int = 9) -> str:
+    run = _runs(cells)
+    if len(run) > most:
+        run = run[: most - 2] + ["…", run[-1]]
+    return " → ".join(run)
+
+
+def _outcome_text(traj: Any) -> str:
+    out = getattr(traj, "outcome", None)
+    text = str(getattr(out, "value", out))
+    violations = getattr(traj, "plan_violations", None)
+    n = len(violations) if isinstance(violations, (list, tuple)) else violations
+    if n:
+        text += f" ({n} plan violation{'s' * (n != 1)})"
+    return text
+
+
+def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:
+    """A few arrow heads along a polyline, pointing in the direction of travel."""
+    if len(xy) < 2:
+        return
+    seg = np.diff(xy, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    cum = np.concatenate([[0.0], np.cumsum(length)])
+    total = float(cum[-1])
+    if total <= 0:
+        return
+    for s in np.linspace(0, total, count + 2)[1:-1]:
+        k = int(np.searchsorted(cum, s, side="right") - 1)
+        k = min(max(k, 0), len(seg) - 1)
+        if length[k] <= 0:
+            continue
+        p = xy[k] + seg[k] * (s - cum[k]) / length[k]
+        q = p + seg[k] / length[k] * 1e-3 * max(total, 1.0)
+        ax.annotate(
+            "",
+            xy=q,
+            xytext=p,
+            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 0, "mutation_scale": 16},
+            zorder=7,
+        )
+
+
+def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | None, str]:
+    """The scenario to draw (target) and the name for the title."""
+    if scenario is None and isinstance(getattr(traj, "scenario", None), Scenario):
+        scenario = traj.scenario
+    raw = getattr(traj, "scenario", None)
+    name = scenario.name if scenario is not None else (str(raw) if raw else "trajectory")
+    return scenario, name
+
+
+def plot_trajectory(
+    traj: TrajectoryLike,
+    partition: Partition,
+    scenario: Scenario | None = None,
+    ax: Axes | None = None,
+    path: PathLike | None = None,
+) -> Figure:
+    """Both robots' continuous trajectories over the cells, as in the paper's Fig. 4.
+
+    The attacker is a solid red line, the defender a dotted blue one, with arrow
+    heads along the paths, circles at the starts and crosses at the ends. The
+    legend spells out the discrete paths; the title gives the outcome.
+    """
+    sc, name = _traj_scenario(traj, scenario)
+    own = ax is None
+    fig, ax = _axes(ax, partition)
+    _draw_cells(ax, partition)
+    handles: list[Any] = []
+    if sc is not None:
+        _draw_target(ax, partition, sc.target)
+        handles += _legend_patches(partition, sc.target)
+    _labels(ax, partition, corner=True)
+    for who, xy, cells, colour, style in (
+        ("attacker", np.asarray(traj.attacker_xy, float), traj.attacker_cells, ATTACKER, "-"),
+        ("defender", np.asarray(traj.defender_xy, float), traj.defender_cells, DEFENDER, ":"),
+    ):
+        if len(xy) == 0:
+            continue
+        ax.plot(xy[:, 0], xy[:, 1], ls=style, color=colour, lw=2.2, zorder=6)
+        _arrows(ax, xy, colour)
+        ax.plot(*xy[0], marker="o", ms=9, color=colour, mec="black", zorder=8)
+        ax.plot(*xy[-1], marker="X", ms=11, color=colour, mec="black", zorder=8)
+        handles.append(
+            Line2D([], [], ls=style, lw=2.2, color=colour, label=f"{who}: {_path_text(cells)}")
+        )
+    handles += [
+        Line2D([], [], ls="none", marker="o", ms=8, color="#777777", mec="black", label="start"),
+        Line2D([], [], ls="none", marker="X", ms=9, color="#777777", mec="black", label="end"),
+    ]
+    policy = getattr(traj, "policy", None)
+    times = np.asarray(getattr(traj, "times", []), float)
+    span = f", t = {times[-1]:.1f} s" if times.size else ""
+    ax.set_title(
+        f"{name}: {_outcome_text(traj)}\n"
+        f"{'attacker policy ' + str(policy) + span if policy is not None else span.lstrip(', ')}",
+        fontsize=11,
+    )
+    _legend(ax, handles, ncol=2, own=own)
+    return _maybe_save(fig, path)
+
+
+def animate_trajectory(
+    traj: TrajectoryLike,
+    partition: Partition,
+    gif_path: PathLike,
+    scenario: Scenario | None = None,
+    fps: int = 20,
+    max_frames: int = 80,
+    dpi: int = 80,
+) -> Path:
+    """An animated GIF of both robots (matplotlib.animation's PillowWriter), written atomically.
+
+    At most ``max_frames`` frames are drawn (samples are skipped evenly; the last
+    one is always shown). Returns the path of the GIF.
+    """
+    a_xy = np.asarray(traj.attacker_xy, float)
+    d_xy = np.asarray(traj.defender_xy, float)
+    n = max(len(a_xy), len(d_xy))
+    if n == 0:
+        raise ValueError("the trajectory has no samples")
+    times = np.asarray(getattr(traj, "times", np.arange(n)), float)
+    frames = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    sc, name = _traj_scenario(traj, scenario)
+    fig = _figure(partition, width=5.0)
+    ax = fig.add_subplot()
+    _draw_cells(ax, partition)
+    if sc is not None:
+        _draw_target(ax, partition, sc.target)
+    _labels(ax, partition, corner=True)
+    (a_line,) = ax.plot([], [], "-", color=ATTACKER, lw=2, zorder=6, label="attacker")
+    (d_line,) = ax.plot([], [], ":", color=DEFENDER, lw=2, zorder=6, label="defender")
+    (a_dot,) = ax.plot([], [], "o", color=ATTACKER, mec="black", ms=11, zorder=8)
+    (d_dot,) = ax.plot([], [], "s", color=DEFENDER, mec="black", ms=10, zorder=8)
+    clock = ax.set_title("", fontsize=11)
+    fig.legend(loc="outside lower center", ncol=2, frameon=False)
+
+    def draw(k: int) -> None:
+        for line, dot, xy in ((a_line, a_dot, a_xy), (d_line, d_dot, d_xy)):
+            j = min(k, len(xy) - 1)
+            if j < 0:
+                continue
+            line.set_data(xy[: j + 1, 0], xy[: j + 1, 1])
+            dot.set_data([xy[j, 0]], [xy[j, 1]])
+        t = times[min(k, len(times) - 1)] if times.size else k
+        last = k == frames[-1]
+        clock.set_text(f"{name}: t = {t:.1f} s" + (f"  ({_outcome_text(traj)})" if last else ""))
+
+    draw(int(frames[-1]))  # lay out once with the longest title, then freeze the layout
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+
+    def write(tmp: str) -> None:
+        writer = animation.PillowWriter(fps=fps)
+        with writer.saving(fig, tmp, dpi):
+            for k in frames:
+                draw(int(k))
+                writer.grab_frame()
+            for _ in range(max(1, fps // 2)):  # hold the last frame for half a second
+                writer.grab_frame()
+
+    return _atomic(gif_path, write)

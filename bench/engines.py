@@ -116,18 +116,22 @@ def run_explicit(sc: Scenario) -> dict:
     unsafe &= ~captured
     win = ~unsafe  # W[a, d]
     iters = 0
+    rows = np.where(valid, moves, np.arange(n)[:, None])  # invalid slots repeat a valid choice
+    live = ~captured
+    live[tgt, :] = False  # on the target, uncaptured: lost (absorbing)
     while True:
         iters += 1
-        # X[a', d] = some defender move d' of d with W[a', d']
+        # X[d, a'] = some defender move d' of d with W[a', d']: row gathers of W^T
+        wt = np.ascontiguousarray(win.T)
         x = np.zeros((n, n), dtype=bool)
         for k in range(moves.shape[1]):
-            x |= win[:, mv[:, k]] & valid[None, :, k]
-        # CPre[a, d] = every attacker move a' of a has X[a', d]
+            x |= np.where(valid[:, k][:, None], wt[rows[:, k]], False)
+        xt = np.ascontiguousarray(x.T)  # X[a', d]
+        # CPre[a, d] = every attacker move a' of a has X[a', d]: row gathers again
         pre = np.ones((n, n), dtype=bool)
         for k in range(moves.shape[1]):
-            pre &= x[mv[:, k], :] | ~valid[:, k][:, None]
-        pre[tgt, :] = False  # on the target, uncaptured: lost (absorbing)
-        new = win & (pre | captured)
+            pre &= xt[rows[:, k]]
+        new = win & ((pre & live) | captured)
         if np.array_equal(new, win):
             break
         win = new

@@ -75,9 +75,11 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     lrows = payoff(centres, target, need, np.arange(n))  # (n_need, N)
     cv = moves >= 0  # (N, K): valid attacker moves of every cell a
     cols = np.where(cv, moves, 0)
-    rmin = np.full((need.size, n), np.inf)
+    lcols = np.ascontiguousarray(lrows.T)  # (N, n_need): row gathers below are contiguous
+    rmin_t = np.full((n, need.size), np.inf)
     for c in range(k):
-        np.minimum(rmin, np.where(cv[:, c], lrows[:, cols[:, c]], np.inf), out=rmin)
+        np.minimum(rmin_t, np.where(cv[:, c][:, None], lcols[cols[:, c]], np.inf), out=rmin_t)
+    rmin = np.ascontiguousarray(rmin_t.T)  # (n_need, N)
     vals = np.where(rv[:, :, None], rmin[pos[np.where(rv, rows, need[0] if need.size else 0)]], -np.inf)
     maximin = vals.max(axis=1)  # (nd, N)
     # rows tied with the maximin: vals <= maximin always, so one comparison with a threshold

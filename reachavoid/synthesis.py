@@ -235,6 +235,11 @@ def _state_columns(spec: GR1Spec, a, d, k=None, primed: bool = False) -> dict[st
     return cols
 
 
+def _candidates(ab) -> np.ndarray:
+    """Every cell a player may be asked about next: its moves, then itself (absorbing states)."""
+    return np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+
+
 def _rank(spec: GR1Spec, layers: tuple, a, d, k) -> np.ndarray:
     """Index of the first (nested, growing) layer holding each state; len(layers) if none."""
     bdd = spec.encoding.bdd
@@ -288,7 +293,7 @@ class Strategy:
         k = (a == d) if k is None else np.asarray(k, dtype=bool)
         rank = _rank(spec, self.layers, a, d, k)
         goal_layer = np.where(rank > 0, rank - 1, len(self.layers) - 1)
-        cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+        cand = _candidates(ab)
         out = np.full(len(a), -1, dtype=np.int64)
         flags = (False, True) if spec.encoding.with_flag else (None,)
         for c in range(cand.shape[1]):
@@ -345,7 +350,7 @@ class CounterStrategy:
                 break
             hit = evaluate(bdd, r, _state_columns(spec, a[todo], d[todo], k[todo]))
             ring[todo[hit]] = i
-        cand = np.concatenate([ab.moves, np.arange(ab.partition.size, dtype=np.int32)[:, None]], axis=1)
+        cand = _candidates(ab)
         flags = (False, True) if enc.with_flag else (None,)
         out = np.full(len(a), -1, dtype=np.int64)
         for c in range(cand.shape[1]):
@@ -478,31 +483,30 @@ def _fixpoint(game: _Game, progress: Progress | None):
     """Returns ``(W, strategy layers, counter rings, counter targets, iterations)``."""
     spec = game.spec
     base = spec.typed & spec.safe
-    t0 = time.perf_counter()
     if spec.scenario.objective == "reach-avoid":  # safety: nu Z. Safe /\ CPre(Z)
-        zs = [base]
-        while True:
-            znew = zs[-1] & game.cpre(zs[-1])
-            if progress:
-                progress("safety", len(zs), len(znew), time.perf_counter() - t0)
-            if znew == zs[-1]:
-                break
-            zs.append(znew)
+        zs = _iterate(base, lambda z: z & game.cpre(z), "safety", progress)
         win = zs[-1]
         # attacker rank i + 1: in Z_i but not Z_{i+1}; it escapes Z_i whatever the defender replies
         rings = [spec.typed & ~spec.safe] + [zi & ~zj for zi, zj in zip(zs, zs[1:])]
         targets = [spec.encoding.bdd.false] + zs[:-1]
         return win, (win,), tuple(rings), tuple(targets), len(zs)
-    ys = [base & spec.goal]  # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
-    while True:
-        ynew = ys[-1] | (base & game.cpre(ys[-1]))
-        if progress:
-            progress("reach", len(ys), len(ynew), time.perf_counter() - t0)
-        if ynew == ys[-1]:
-            break
-        ys.append(ynew)
+    # reachability: mu Y. Safe /\ (Goal \/ CPre(Y))
+    ys = _iterate(base & spec.goal, lambda y: y | (base & game.cpre(y)), "reach", progress)
     win = ys[-1]
     return win, tuple(ys), (spec.typed & ~win,), (win,), len(ys)
+
+
+def _iterate(start: Any, step: Callable[[Any], Any], kind: str, progress: Progress | None) -> list:
+    """The iterates of a monotone BDD sequence up to its fixpoint (the fixpoint is last)."""
+    t0 = time.perf_counter()
+    seq = [start]
+    while True:
+        nxt = step(seq[-1])
+        if progress:
+            progress(kind, len(seq), len(nxt), time.perf_counter() - t0)
+        if nxt == seq[-1]:
+            return seq
+        seq.append(nxt)
 
 
 def _omega(game: _Game) -> tuple[Any, int]:

@@ -1,0 +1,75 @@
+"""The commands as a user runs them: the paper's game as JSON, synth files, simulate, matrix."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from reachavoid.cli import main
+
+
+def test_games_json_is_the_papers_table(capsys) -> None:
+    assert main(["games", "specs/example1.py", "--defender", "P31", "--attacker", "P11", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["rows"] == ["P32", "P21"] and out["cols"] == ["P12", "P21"]
+    assert [[round(x, 3) if x != "inf" else x for x in row] for row in out["matrix"]] == [
+        [0.707, 1.414],
+        [1.0, "inf"],
+    ]
+    assert out["maximin"] == 1.0 and out["minimax"] == 1.0
+    assert out["security_moves"] == ["P21"] and out["saddle_point"] is True
+
+
+def test_games_table_csv(tmp_path: Path, capsys) -> None:
+    csv = tmp_path / "games.csv"
+    assert main(["games", "specs/example1.py", "--table", str(csv)]) == 0
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("defender,attacker,security_moves")
+    assert len(lines) == 1 + 64
+    assert "P31,P11,P21," in csv.read_text()
+    assert "64 games solved" in capsys.readouterr().out
+
+
+def test_synth_writes_the_files_and_summary(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "ex1"
+    argv = ["synth", "specs/example1.py", "--objective", "reach-avoid", "--no-stay", "--out", str(out)]
+    assert main(argv + ["--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    for name in ("summary.json", "spec.txt", "games.csv", "strategy.dot", "strategy.png", "winning_region.png"):
+        assert (out / name).stat().st_size > 0, name
+    assert summary == json.loads((out / "summary.json").read_text())
+    assert summary["realizable"] is True
+    assert summary["semantics"]["objective"] == "reach-avoid" and summary["semantics"]["stay"] is False
+    assert summary["winning_count"] == len(summary["winning"]) == 32
+    assert summary["strategy_states"] > 0 and summary["bdd_nodes"]["winning"] > 0
+    assert {"games", "spec", "solve", "check"} <= set(summary["timings"])
+    assert not list(out.glob("*.tmp"))
+
+
+def test_synth_unrealizable_reports_counterstrategy(tmp_path: Path, capsys) -> None:
+    assert main(["synth", "specs/example1.py", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "UNREALIZABLE" in text and "attacker's evasion" in text
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["realizable"] is False and summary["counterstrategy_play"][0] == ["P11", "P31"]
+    assert summary["check"]["counterstrategy"] is True
+
+
+def test_simulate_json_paper_path(tmp_path: Path, capsys) -> None:
+    argv = ["simulate", "specs/example1.py", "--attacker-path", "P11,P12,P22,P32,P33",
+            "--objective", "reach-avoid", "--defender-moves", "free", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["outcome"] in ("captured", "path-ended")
+    assert out["plan_violations"] == 0
+    assert out["attacker_cells"][0] == "P11" and out["defender_cells"][0] == "P31"
+    assert all(ms > 0 for ms in out["step_solve_ms"])
+    assert (tmp_path / "sim.png").exists() and (tmp_path / "sim.gif").exists()
+
+
+def test_matrix_lists_every_combination(capsys) -> None:
+    assert main(["matrix", "specs/example1.py", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 3 * 2 * 2 * 2
+    assert any(r["realizable"] for r in rows) and not all(r["realizable"] for r in rows)
+    assert all("evasion" in r for r in rows if not r["realizable"])

@@ -108,7 +108,6 @@ def run_explicit(sc: Scenario) -> dict:
     tgt = ab.target
     moves = ab.moves
     valid = moves >= 0
-    mv = np.where(valid, moves, 0)
     eye = np.eye(n, dtype=bool)
     captured = eye
     unsafe = np.zeros((n, n), dtype=bool)

@@ -22,7 +22,7 @@ PY = sys.executable
 # (engine, defender moves) -> largest n, full and quick runs
 PLAN_FULL = {
     ("reachavoid", "free"): 256, ("reachavoid", "game"): 64,
-    ("omega", "free"): 64, ("omega", "game"): 32,
+    ("omega", "free"): 256, ("omega", "game"): 64,
     ("explicit", "free"): 64,
     ("tulip", "free"): 8, ("tulip", "game"): 4,  # TuLiP needs over 60 s at 16x16 free, 8x8 game
     ("gr1py", "free"): 4, ("gr1py", "game"): 4,

@@ -57,9 +57,9 @@ Progress = Callable[[str, int, int, float], None]
 class _Shift:
     """One pair of move slots: attacker slot c, defender slot r (static per spec).
 
-    ``rel`` relates (a, d) to (a', d') = (g_c(a), f_r(d)); ``guard`` is where
-    the defender may use slot r; ``caught`` (swap capture) is where the move
-    ends in a capture, so that k' holds.
+    The move is (a, d) -> (g_c(a), f_r(d)); ``guard`` is where the defender may
+    use slot r; ``caught`` (swap capture) is where the move ends in a capture,
+    so that k' holds.
     """
 
     att: int  # index into _Game.att_rels
@@ -72,8 +72,8 @@ class _Shift:
 class _Game:
     """The spec prepared for the fixpoints: move-slot shifts and bit-level variable lists.
 
-    CPre is computed per pair of move slots instead of through the transition
-    relations: with ``Y_{c,r}(a, d) = Z(g_c(a), f_r(d), k')``,
+    For a game-guided defender, CPre is computed per pair of move slots instead
+    of through the transition relations (:meth:`cpre_shifted`): with ``Y_{c,r}(a, d) = Z(g_c(a), f_r(d), k')``,
     ``CPre(Z) = /\\_c (no slot c \\/ \\/_r Guard_r /\\ Y_{c,r})`` on states where the
     game goes on, and ``Z`` itself on absorbing states. Every ``Y_{c,r}`` is a
     relational product of Z with a small function relation, and no set over
@@ -83,7 +83,6 @@ class _Game:
     """
 
     spec: GR1Spec
-    primed_bits: list[str]
     rename: dict[str, str]
     sys_eff: Any  # SysTrans /\ Safe'
     live: Any  # typed, game goes on, attacker not on the target
@@ -149,7 +148,6 @@ class _Game:
         d_bits = [b for b in bits(aut.varlist["sys"]) if b != "k"]
         return cls(
             spec=spec,
-            primed_bits=[b for b in primed if b != "k'"],
             rename=dict(zip(state, primed)),
             sys_eff=spec.sys_trans & spec.prime(spec.safe),
             live=live_all & ~at_target,

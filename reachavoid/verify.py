@@ -15,8 +15,9 @@ by the fixpoints of :mod:`reachavoid.synthesis`:
   closed loop has no cycle before the attacker stands on the target.
 
 Together the two certify the whole winning set. Arenas above ``CHECK_LIMIT``
-pairs get the symbolic check :func:`check_symbolic` instead (closure and
-safety of the strategy's invariant, computed apart from the fixpoints).
+pairs get the symbolic check :func:`check_symbolic` instead: safety of the
+winning set and progress through the strategy's layers, with omega's own
+quantifiers rather than the fixpoints' relational products.
 """
 
 from __future__ import annotations

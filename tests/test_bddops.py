@@ -1,0 +1,47 @@
+"""BDD helpers against brute force: truth tables in any variable order, vectorized evaluation."""
+
+from __future__ import annotations
+
+import dd.cudd as cudd
+import numpy as np
+import pytest
+
+from reachavoid.bddops import evaluate, from_table, require_cudd
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_from_table_and_evaluate_match_brute_force(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    bdd = cudd.BDD()
+    names = [f"x{i}" for i in range(11)]
+    bdd.declare(*names)
+    n = int(rng.integers(1, 11))
+    axes = [str(v) for v in rng.permutation(names)[:n]]
+    table = rng.random((2,) * n) < rng.random()
+    if seed % 3 == 0:  # structured tables too (few distinct sub-functions)
+        table = np.broadcast_to(rng.random((2,) + (1,) * (n - 1)) < 0.5, (2,) * n).copy()
+    u = from_table(bdd, axes, table)
+    m = 300
+    cols = {v: rng.random(m) < 0.5 for v in names}
+    got = evaluate(bdd, u, cols)
+    for i in range(m):
+        want = bool(table[tuple(int(cols[v][i]) for v in axes)])
+        assert got[i] == want
+        assert (bdd.let({v: bool(cols[v][i]) for v in names}, u) == bdd.true) == want
+
+
+def test_constants_and_errors() -> None:
+    bdd = cudd.BDD()
+    bdd.declare("x", "y")
+    assert from_table(bdd, [], np.array(True)) == bdd.true
+    assert from_table(bdd, ["x", "y"], np.zeros((2, 2), bool)) == bdd.false
+    assert evaluate(bdd, bdd.true, {"x": np.zeros(3, bool)}).tolist() == [True] * 3
+    with pytest.raises(ValueError, match="does not match"):
+        from_table(bdd, ["x"], np.zeros((2, 2), bool))
+    with pytest.raises(KeyError, match="no values"):
+        evaluate(bdd, bdd.var("x") & bdd.var("y"), {"x": np.zeros(2, bool)})
+    require_cudd(bdd)
+    with pytest.raises(ImportError, match="CUDD"):
+        from dd import autoref
+
+        require_cudd(autoref.BDD())

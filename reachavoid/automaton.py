@@ -14,10 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reachavoid.bddops import evaluate
 from reachavoid.errors import SizeLimitError
+from reachavoid.spec import GR1Spec
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["Automaton", "enumerate_automaton", "AUTOMATON_LIMIT"]
+__all__ = ["Automaton", "Chaser", "enumerate_automaton", "counter_play", "AUTOMATON_LIMIT"]
 
 #: Most automaton states enumerated.
 AUTOMATON_LIMIT = 20_000
@@ -120,22 +122,53 @@ def enumerate_automaton(res: SynthesisResult, limit: int = AUTOMATON_LIMIT) -> A
     )
 
 
-def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds: int = 20) -> list[tuple[str, str]]:
-    """One play of the attacker's counterstrategy against a chasing defender.
+class Chaser:
+    """A defender that makes legal moves (the spec's ``SysTrans``) toward the attacker's new cell.
 
-    The defender makes legal moves (per the specification) toward the attacker's
-    new cell; the attacker follows its winning strategy. Returns the
-    ``(attacker, defender)`` cells per round, from the start, until the attacker
-    stands on the target or ``rounds`` rounds have passed.
+    It plays against the attacker's counterstrategy (:func:`counter_play`) and
+    stands in for the strategy off the defender's winning set in simulations.
     """
-    from reachavoid.bddops import evaluate
 
+    def __init__(self, spec: GR1Spec) -> None:
+        self.spec = spec
+        rel = spec.sys_trans
+        if spec.encoding.with_flag:  # k' is determined by the rest of the move
+            rel = spec.aut.exist(["k'"], rel)
+        self.relation = rel
+
+    def move(self, a: int, d: int, k: bool, a_new: int) -> int:
+        """The legal defender move closest to the attacker's new cell, or -1 if it has none."""
+        ab = self.spec.abstraction
+        enc = self.spec.encoding
+        cand = np.array([c for c in ab.moves[d] if c >= 0] + [d], dtype=np.int64)
+        n = len(cand)
+        cols = {
+            **enc.columns("a", np.full(n, a)),
+            **enc.columns("d", np.full(n, d)),
+            **enc.columns("a", np.full(n, a_new), primed=True),
+            **enc.columns("d", cand, primed=True),
+        }
+        if enc.with_flag:
+            cols["k"] = np.full(n, k)
+        allowed = cand[evaluate(enc.bdd, self.relation, cols)]
+        if allowed.size == 0:
+            return -1
+        centres = ab.partition.centres
+        gap = np.linalg.norm(centres[allowed] - centres[a_new], axis=1)
+        return int(allowed[int(np.argmin(gap))])
+
+
+def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds: int = 20) -> list[tuple[str, str]]:
+    """One play of the attacker's counterstrategy against a :class:`Chaser`.
+
+    Returns the ``(attacker, defender)`` cells per round, from the start, until
+    the attacker stands on the target or ``rounds`` rounds have passed.
+    """
     if res.counter is None:
         raise ValueError("counter_play needs an unrealizable result")
-    spec = res.spec
-    ab = spec.abstraction
-    enc = spec.encoding
+    ab = res.spec.abstraction
     part = ab.partition
+    chaser = Chaser(res.spec)
     lost = [a for a, d in res.witness.items() if d < 0]
     a = lost[0]
     d = defender_start if defender_start is not None else ab.initial("defender")[0]
@@ -146,21 +179,9 @@ def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds
         if a == ab.target and not k:
             break
         an = res.counter.next(a, d, k)
-        cand = np.array([c for c in [*ab.moves[d], d] if c >= 0])
-        cols = {
-            **enc.columns("a", np.full(len(cand), a)),
-            **enc.columns("d", np.full(len(cand), d)),
-            **enc.columns("a", np.full(len(cand), an), primed=True),
-            **enc.columns("d", cand, primed=True),
-        }
-        if enc.with_flag:
-            cols["k"] = np.full(len(cand), k)
-            cols["k'"] = np.full(len(cand), k) | (cand == an) | ((an == d) & (cand == a))
-        legal = cand[evaluate(enc.bdd, spec.sys_trans, cols)]
-        if legal.size == 0:
+        dn = chaser.move(a, d, k, an)
+        if dn < 0:
             break
-        dist = np.hypot(*(part.centres[legal] - part.centres[an]).T)
-        dn = int(legal[np.argmin(dist)])
         k = bool(k or an == dn or (swap and an == d and dn == a))
         a, d = int(an), dn
         play.append((part.names[a], part.names[d]))

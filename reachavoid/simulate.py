@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.bddops import evaluate
+from reachavoid.automaton import Chaser
 from reachavoid.controller import ControlSettings, TransitionController
 from reachavoid.errors import SpecError, VerificationError
 from reachavoid.synthesis import SynthesisResult
@@ -450,7 +450,7 @@ def simulate(
     H = ctrl.settings.horizon
     rng = np.random.default_rng(seed)
     dist_t = _bfs(ab.moves, target)
-    fallback = _Fallback(result)
+    fallback = Chaser(result.spec)
 
     def choose(a: int, d: int, k: bool, legal: list[int], r: int) -> int:
         if policy == "path":
@@ -590,36 +590,3 @@ def _check_path(
                 f"(legal from {names[src]}: {shown})",
                 field="attacker_path",
             )
-
-
-class _Fallback:
-    """The defender's moves off its winning set: allowed by its relation, pursuing."""
-
-    def __init__(self, result: SynthesisResult) -> None:
-        spec = result.spec
-        self.spec = spec
-        rel = spec.sys_trans
-        if spec.encoding.with_flag:
-            rel = spec.aut.exist(["k'"], rel)
-        self.relation = rel
-
-    def move(self, a: int, d: int, k: bool, a_new: int) -> int:
-        """The allowed defender move closest to the attacker's new cell, or -1."""
-        ab = self.spec.abstraction
-        enc = self.spec.encoding
-        cand = np.array([c for c in ab.moves[d] if c >= 0] + [d], dtype=np.int64)
-        n = len(cand)
-        cols: dict[str, np.ndarray] = {}
-        cols.update(enc.columns("a", np.full(n, a)))
-        cols.update(enc.columns("d", np.full(n, d)))
-        cols.update(enc.columns("a", np.full(n, a_new), primed=True))
-        cols.update(enc.columns("d", cand, primed=True))
-        if enc.with_flag:
-            cols["k"] = np.full(n, k)
-        ok = evaluate(enc.bdd, self.relation, cols)
-        if not ok.any():
-            return -1
-        allowed = cand[ok]
-        centres = ab.partition.centres
-        gap = np.linalg.norm(centres[allowed] - centres[a_new], axis=1)
-        return int(allowed[int(np.argmin(gap))])

@@ -42,6 +42,13 @@ def _num(x: float) -> str:
     return f"{x:.3f}"
 
 
+def _margin(ax: Axes, x: int, y: int, value: float, bold: bool) -> None:
+    """A grey margin cell (row minimum or column maximum), bold where it is the game's value."""
+    ax.add_patch(Rectangle((x, y), 1, 1, facecolor="#eeeeee", edgecolor="#808080", lw=1))
+    ax.text(x + 0.5, y + 0.5, _num(value), ha="center", va="center", fontsize=11,
+            fontweight="bold" if bold else "normal")
+
+
 def plot_game(
     game: Game,
     partition: Partition | None = None,
@@ -85,32 +92,13 @@ def plot_game(
                 fontsize=13 if v == math.inf else 11,
             )
         best = game.rows[i] in secure
-        ax.add_patch(Rectangle((nc, i), 1, 1, facecolor="#eeeeee", edgecolor="#808080", lw=1))
-        ax.text(
-            nc + 0.5,
-            i + 0.5,
-            _num(rmin[i]),
-            ha="center",
-            va="center",
-            fontsize=11,
-            fontweight="bold" if best else "normal",
-        )
+        _margin(ax, nc, i, rmin[i], bold=best)
         if best:
             ax.add_patch(
                 Rectangle((0, i), nc + 1, 1, facecolor="none", edgecolor=DEFENDER, lw=3, zorder=4)
             )
     for j in range(nc):
-        low = nr > 0 and cmax[j] == game.minimax
-        ax.add_patch(Rectangle((j, nr), 1, 1, facecolor="#eeeeee", edgecolor="#808080", lw=1))
-        ax.text(
-            j + 0.5,
-            nr + 0.5,
-            _num(cmax[j]),
-            ha="center",
-            va="center",
-            fontsize=11,
-            fontweight="bold" if low else "normal",
-        )
+        _margin(ax, j, nr, cmax[j], bold=nr > 0 and cmax[j] == game.minimax)
     ax.set_xlim(0, nc + 1)
     ax.set_ylim(nr + 1, 0)
     ax.set_aspect("auto")

@@ -194,7 +194,6 @@ def _runs(args: argparse.Namespace, sc: Scenario) -> list[dict[str, Any]]:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachavoid import viz
-    from reachavoid.partition import build_partition
     from reachavoid.report import atomic_write
     from reachavoid.simulate import simulate
     from reachavoid.synthesis import synthesize
@@ -213,7 +212,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         check(res)
         policy = run["policy"] or ("straight" if res.realizable else "counter")
         traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
-        part = build_partition(sc)
+        part = res.spec.abstraction.partition
         png = out / f"{run['name']}.png"
         viz.plot_trajectory(traj, part, sc, path=png)
         files = [png]

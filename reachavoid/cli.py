@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``.
+"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``, ``reachavoid next DIR``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2; results are written to a
@@ -34,17 +34,25 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--neighbours", type=int, choices=OPTIONS["neighbours"])
     g.add_argument("--stay", action=argparse.BooleanOptionalAction, default=None)
     g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
+    p.add_argument("--max-memory", metavar="SIZE",
+                   help="refuse scenarios estimated to need more (e.g. 8G; default: the smaller of "
+                        "the available memory and `ulimit -v`)")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    sc = load_spec(args.spec)
+    from reachavoid.resources import parse_size, require_memory
+
+    limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
+    sc = load_spec(args.spec, max_memory=limit)
     changes = {k: getattr(args, k) for k in OPTIONS if getattr(args, k, None) is not None}
     if changes.get("stay") is False and "game_stay" not in changes:
         changes["game_stay"] = False
     try:
-        return sc.with_options(**changes)
+        sc = sc.with_options(**changes)
     except SpecError as exc:
         raise exc.located("<command line>") from None
+    require_memory(sc, limit, source=args.spec)
+    return sc
 
 
 def _print_json(obj: Any) -> None:
@@ -118,39 +126,56 @@ def _progress(quiet: bool):
 
 
 def _cmd_synth(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    from reachavoid.outputs import update_summary, write_story
     from reachavoid.report import write_outputs
+    from reachavoid.screen import synth_lines
+    from reachavoid.story import tell
     from reachavoid.synthesis import synthesize
     from reachavoid.verify import check
 
+    clock = args.clock
+    clock.add("imports", time.perf_counter() - t0)
     sc = _scenario(args)
+    out = _out_dir(args, sc)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
+    for k, v in res.timings.items():
+        clock.add(k, v)
     t0 = time.perf_counter()
     report = check(res)
-    res.timings["check"] = time.perf_counter() - t0
-    out = Path(args.out) if args.out else Path("build") / sc.name
+    clock.add("check", time.perf_counter() - t0)
+    story = tell(res, args.nearest)
+    for k, v in story.timings.items():
+        clock.add(k, v)
+    t0 = time.perf_counter()
     data, files = write_outputs(res, report, out)
+    extra, more = write_story(res, story, out)
+    clock.add("outputs", time.perf_counter() - t0)
+    stages, total = clock.stages()
+    data = update_summary(out, extra, {**stages, "total": total})
     if args.json:
         _print_json(data)
         return 0
-    verdict = "REALIZABLE: the defender wins" if res.realizable else "UNREALIZABLE: the attacker wins"
-    names = res.spec.abstraction.partition.names
-    print(f"{sc.name}: {verdict} ({data['solved']})")
-    print("  semantics: " + ", ".join(f"{k}={v}" for k, v in sc.semantics().items()))
-    print(f"  winning set: {data['winning_count']} of {data['pairs']} pairs (attacker, defender)")
-    for a, d in res.witness.items():
-        how = f"defender starts in {names[d]} and wins" if d >= 0 else "no defender start wins"
-        print(f"  attacker from {names[a]}: {how}")
-    if not res.realizable and "counterstrategy_play" in data:
-        play = " -> ".join(f"{a}/{d}" for a, d in data["counterstrategy_play"])
-        print(f"  attacker's evasion (attacker/defender cells) against a chasing defender: {play}")
-    print(f"  checked independently ({report.method}): strategy"
-          + (" and counterstrategy" if report.counter_checked else ""))
-    t = data["timings"]
-    print("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
-    print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")
+    print("\n".join(synth_lines(res, report, data, stages, total, out, files + more)))
     return 0
+
+
+def _out_dir(args: argparse.Namespace, sc: Scenario) -> Path:
+    """The output folder, created and tested for writing before any work is done."""
+    import os
+
+    out = Path(args.out) if args.out else Path("build") / sc.name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test.{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise SpecError(f"cannot write the output folder: {exc.strerror or exc}",
+                        source=str(out), field="--out") from None
+    return out
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
@@ -211,6 +236,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         res = synthesize(sc)
         check(res)
         policy = run["policy"] or ("straight" if res.realizable else "counter")
+        _check_start(res, run, policy, args.allow_fallback)
         traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
         part = res.spec.abstraction.partition
         png = out / f"{run['name']}.png"
@@ -221,20 +247,62 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             viz.animate_trajectory(traj, part, gif, scenario=sc)
             files.append(gif)
         data = {"name": run["name"], "realizable": res.realizable, "semantics": sc.semantics(),
+                "defender": "strategy" if traj.fallback_moves == 0 else
+                "chasing fallback (NOT the synthesized strategy: the defender loses from its start)",
                 **traj.to_json(), "files": [str(p) for p in files]}
         atomic_write(out / f"{run['name']}.json", json.dumps(data, indent=2) + "\n")
         results.append(data)
     if args.json:
         _print_json(results if len(results) > 1 else results[0])
         return 0
+    from reachavoid.screen import simulate_lines
+
     for r in results:
-        ms = sorted(r["step_solve_ms"])
-        med = ms[len(ms) // 2] if ms else 0.0
-        print(f"{r['name']}: {r['policy']} attacker {' -> '.join(r['attacker_cells'])}")
-        print(f"  defender {' -> '.join(r['defender_cells'])}; outcome {r['outcome']}, "
-              f"plan violations {r['plan_violations']}, median controller step {med:.1f} ms")
-        print("  semantics: " + ", ".join(f"{k}={v}" for k, v in r["semantics"].items()))
-        print(f"  files: {', '.join(r['files'])}")
+        print("\n".join(simulate_lines(r)))
+    return 0
+
+
+def _check_start(res: Any, run: dict[str, Any], policy: str, allow_fallback: bool) -> None:
+    """The path starts in a spec attacker cell; a losing start needs --allow-fallback.
+
+    From a winning start the strategy keeps the state winning, so the simulation
+    falls back to the chaser exactly when the start is losing (no defender start
+    wins against this attacker start).
+    """
+    sc = res.scenario
+    part = res.spec.abstraction.partition
+    path = run.get("attacker_path")
+    if path:
+        a0 = part.cell(str(path[0]), "attacker_path")
+        if part.names[a0] not in sc.attacker:
+            raise SpecError(f"the path starts in {path[0]}, which is not one of the spec's attacker "
+                            f"cells ({', '.join(sc.attacker)})", source="<command line>",
+                            field="--attacker-path")
+    else:
+        starts = res.spec.abstraction.initial("attacker")
+        a0 = starts[0]
+        if policy == "counter":
+            a0 = next((x for x in starts if res.witness.get(x, -1) < 0), a0)
+    if res.witness.get(a0, -1) < 0 and policy != "counter" and not allow_fallback:
+        d0 = res.spec.abstraction.initial("defender")[0]
+        raise SpecError(
+            f"the defender loses from attacker {part.names[a0]}, defender {part.names[d0]} under this "
+            "reading, so the strategy has no moves there; pass --allow-fallback to watch a chasing "
+            "fallback instead (labelled), or pick a reading in which it wins (reachavoid synth "
+            "lists them)", source="<command line>", field="--attacker-path")
+
+
+def _cmd_next(args: argparse.Namespace) -> int:
+    from reachavoid.export import load_strategy
+
+    strat = load_strategy(args.dir)
+    ans = strat.query(args.attacker, args.defender, args.attacker_to)
+    if args.json:
+        _print_json(ans)
+        return 0
+    end = " (captured)" if ans["captured"] else (" (game over)" if ans["game_over"] else "")
+    print(f"defender {ans['defender']} -> {ans['defender_to']}{end} "
+          f"(attacker {ans['attacker']} -> {ans['attacker_to']})")
     return 0
 
 
@@ -258,6 +326,9 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--engine", choices=("fixpoint", "omega"), default="fixpoint",
                    help="dedicated fixpoints (default) or omega's generic GR(1) solver")
     y.add_argument("--quiet", action="store_true", help="no progress line")
+    y.add_argument("--nearest", action=argparse.BooleanOptionalAction, default=None,
+                   help="when unrealizable, search the nearest reading in which the defender wins "
+                        "(default: for arenas of up to 400 cells)")
     _semantic_options(y)
     y.set_defaults(func=_cmd_synth)
 
@@ -276,25 +347,48 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")
+    s.add_argument("--allow-fallback", action="store_true",
+                   help="simulate from a state the defender loses: its moves then come from a "
+                        "chasing fallback, not from the strategy (labelled as such)")
     _semantic_options(s)
     s.set_defaults(func=_cmd_simulate)
+
+    x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")
+    x.add_argument("dir", metavar="DIR", help="a synth output folder, or a strategy*.json file")
+    x.add_argument("--attacker", required=True, help="the attacker's cell")
+    x.add_argument("--defender", required=True, help="the defender's cell")
+    x.add_argument("--attacker-to", dest="attacker_to", required=True, help="the attacker's new cell")
+    x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
+    x.set_defaults(func=_cmd_next)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input)."""
+    from reachavoid.timing import Clock
+
+    clock = Clock()
     try:
         args = _parser().parse_args(argv)
+        args.clock = clock
         return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)
         return 2
-    except ReachAvoidError as exc:
-        print(f"reachavoid: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
-        return 3
+    except MemoryError:
+        print("reachavoid: error: out of memory (the estimate was too low for this scenario); "
+              "try a smaller arena or a lower --max-memory to be refused up front", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # e.g. piped into `head`
         sys.stderr.close()
         return 0
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"reachavoid: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except ReachAvoidError as exc:
+        print(f"reachavoid: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print("reachavoid: interrupted", file=sys.stderr)
         return 130

@@ -192,6 +192,12 @@ def load_module(path: str | Path) -> dict[str, Any]:
         code = compile(p.read_text(), src, "exec")
     except SyntaxError as exc:
         raise SpecError(f"syntax error at line {exc.lineno}: {exc.msg}", source=src) from None
+    except UnicodeDecodeError:
+        raise SpecError("not a text file (a spec is Python source in UTF-8)", source=src) from None
+    except ValueError as exc:  # e.g. null bytes in a binary file
+        raise SpecError(f"not Python source: {exc}", source=src) from None
+    except OSError as exc:
+        raise SpecError(f"cannot read the spec file: {exc.strerror or exc}", source=src) from None
     namespace: dict[str, Any] = {"__file__": src, "__name__": f"reachavoid_spec_{p.stem}"}
     try:
         exec(code, namespace)
@@ -205,8 +211,14 @@ def load_module(path: str | Path) -> dict[str, Any]:
     return namespace
 
 
-def load_spec(path: str | Path) -> Scenario:
-    """Load the ``scenario`` of a spec file, named after the file, and validate its cells."""
+def load_spec(path: str | Path, max_memory: int | str | None = None) -> Scenario:
+    """Load the ``scenario`` of a spec file, named after the file, and validate its cells.
+
+    Before the cells are built, the memory the scenario needs is estimated
+    (:func:`reachavoid.resources.require_memory`); a scenario that does not fit
+    in ``max_memory`` (default: the available memory) is refused with a
+    :class:`~reachavoid.resources.ResourceLimitError`.
+    """
     ns = load_module(path)
     src = str(path)
     sc = ns.get("scenario")
@@ -216,6 +228,9 @@ def load_spec(path: str | Path) -> Scenario:
         )
     sc = replace(sc, name=Path(path).stem)
     from reachavoid.partition import build_partition  # validates cells, target, initial sets
+    from reachavoid.resources import require_memory
+
+    require_memory(sc, max_memory, source=src)
 
     try:
         build_partition(sc)

@@ -33,6 +33,7 @@ from reachavoid.abstraction import build_abstraction
 from reachavoid.bddops import evaluate
 from reachavoid.errors import SizeLimitError
 from reachavoid.games import build_games
+from reachavoid.preference import preferred
 from reachavoid.scenario import Scenario
 from reachavoid.spec import GR1Spec, build_spec
 
@@ -263,7 +264,9 @@ class Strategy:
     r > 0 (first layer holding it) the defender answers with a move allowed by
     ``SysTrans /\\ Safe'`` into ``layers[r - 1]`` (progress toward the goal);
     from rank 0 with a move into W (for safety games ``layers = (W,)``).
-    Queries evaluate BDDs on the candidate moves; nothing is enumerated.
+    Queries evaluate BDDs on the candidate moves, tried in the order of
+    :func:`reachavoid.preference.preferred` (closest to the attacker, then to the
+    target); nothing is enumerated.
     """
 
     spec: GR1Spec
@@ -291,11 +294,11 @@ class Strategy:
         k = (a == d) if k is None else np.asarray(k, dtype=bool)
         rank = _rank(spec, self.layers, a, d, k)
         goal_layer = np.where(rank > 0, rank - 1, len(self.layers) - 1)
-        cand = _candidates(ab)
+        cand = preferred(_candidates(ab)[d], ab.partition.centres, a_new, ab.target)
         out = np.full(len(a), -1, dtype=np.int64)
         flags = (False, True) if spec.encoding.with_flag else (None,)
         for c in range(cand.shape[1]):
-            dn = cand[d, c].astype(np.int64)
+            dn = cand[:, c].astype(np.int64)
             todo = (out < 0) & (dn >= 0) & (rank < len(self.layers))
             if not todo.any():
                 continue

@@ -1,0 +1,113 @@
+"""The files ``reachavoid synth`` writes beyond :mod:`reachavoid.report`: the story and the strategy.
+
+- ``strategy_counter.dot`` / ``.png``: the attacker's counterstrategy automaton
+  (unrealizable scenarios, when it has at most :data:`reachavoid.story.DRAW_STATES` states);
+- ``strategy_nearest.dot`` / ``.png``: the defender's automaton under the nearest
+  reading in which it wins (Fig. 3 for the paper's Example 1);
+- ``strategy.json`` / ``strategy.bdd.json``: the strategy saved for
+  :func:`reachavoid.load_strategy` and ``reachavoid next``
+  (``strategy_nearest.json`` / ``.bdd.json`` for the nearest reading).
+
+Every file is written to a temporary name and renamed. What is not written is
+recorded in ``summary.json`` (``files``) with the reason, and
+:func:`skipped` lists it for the screen.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from reachavoid.nearest import describe
+from reachavoid.report import atomic_write
+from reachavoid.story import Story
+from reachavoid.synthesis import SynthesisResult
+
+__all__ = ["write_story", "update_summary", "skipped", "NOT_WRITTEN"]
+
+#: Prefix of a ``files`` entry of summary.json for an output that was not written.
+NOT_WRITTEN = "not written: "
+
+
+class _Files:
+    def __init__(self) -> None:
+        self.entries: dict[str, str] = {}
+        self.written: list[Path] = []
+
+    def note(self, key: str, path: Path | None, why: str = "") -> None:
+        self.entries[key] = str(path) if path is not None else NOT_WRITTEN + why
+        if path is not None:
+            self.written.append(path)
+
+
+def _draw(files: _Files, key: str, out: Path, stem: str, dot: str) -> None:
+    from reachavoid import viz
+
+    p = out / f"{stem}.dot"
+    atomic_write(p, dot)
+    files.note(f"{key}_dot", p)
+    png = out / f"{stem}.png"
+    viz.render_dot(dot, png)
+    files.note(f"{key}_png", png)
+
+
+def write_story(res: SynthesisResult, story: Story, out: Path) -> tuple[dict[str, Any], list[Path]]:
+    """Write the story's automata and the saved strategies; returns (summary additions, files)."""
+    from reachavoid.export import save_strategy
+    from reachavoid.viz.automaton import automaton_dot
+    from reachavoid.viz.counter import counter_automaton_dot
+
+    files = _Files()
+    extra: dict[str, Any] = {}
+    name = res.scenario.name
+    if res.strategy is not None:
+        for p in save_strategy(res, out):
+            files.written.append(p)
+        files.entries["strategy_saved"] = str(out / "strategy.json")
+    else:
+        files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
+    if res.realizable:
+        return extra, files.written
+    if story.counter is not None:
+        dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
+        _draw(files, "counter", out, "strategy_counter", dot)
+    else:
+        files.note("counter_png", None, story.counter_skip or "no counterstrategy")
+    near = story.nearest
+    if near is None:
+        files.note("nearest_png", None, f"no nearest reading searched: {story.nearest_skip}")
+        return {**extra, "files": files.entries}, files.written
+    extra["nearest"] = near.to_json()
+    if near.nearest is None or near.result is None:
+        files.note("nearest_png", None, "the defender wins under no reading of the matrix table")
+    else:
+        reading = describe(near.nearest.changes)
+        if story.nearest_automaton is not None:
+            dot = automaton_dot(story.nearest_automaton,
+                                title=f"{name} under {reading}: defender automaton (Fig. 3)")
+            _draw(files, "nearest", out, "strategy_nearest", dot)
+        else:
+            files.note("nearest_png", None, story.nearest_automaton_skip or "not enumerated")
+        for p in save_strategy(near.result, out, "strategy_nearest"):
+            files.written.append(p)
+        files.entries["strategy_nearest_saved"] = str(out / "strategy_nearest.json")
+        if story.nearest_check is not None:
+            extra["nearest"]["check"] = story.nearest_check.method
+    return {**extra, "files": files.entries}, files.written
+
+
+def update_summary(out: Path, extra: dict[str, Any], timings: dict[str, float]) -> dict[str, Any]:
+    """Merge the story's entries and the whole command's timings into ``summary.json``."""
+    p = out / "summary.json"
+    data = json.loads(p.read_text())
+    data.setdefault("files", {}).update(extra.pop("files", {}))
+    data.update(extra)
+    data["timings"] = {k: round(v, 6) for k, v in timings.items()}
+    atomic_write(p, json.dumps(data, indent=2) + "\n")
+    return data
+
+
+def skipped(files: dict[str, str]) -> list[tuple[str, str]]:
+    """The ``(output, reason)`` pairs of summary.json's ``files`` that were not written."""
+    return [(k, v[len(NOT_WRITTEN):]) for k, v in files.items() if v.startswith(NOT_WRITTEN)]

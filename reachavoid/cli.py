@@ -136,8 +136,10 @@ def _cmd_synth(args: argparse.Namespace) -> int:
 
     clock = args.clock
     clock.add("imports", time.perf_counter() - t0)
+    t0 = time.perf_counter()
     sc = _scenario(args)
     out = _out_dir(args, sc)
+    clock.add("load", time.perf_counter() - t0)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
@@ -369,15 +371,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     clock = Clock()
     try:
-        args = _parser().parse_args(argv)
+        t0 = time.perf_counter()
+        parser = _parser()
+        clock.add("imports", time.perf_counter() - t0)  # the parser imports what its choices need
+        args = parser.parse_args(argv)
         args.clock = clock
         return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)
         return 2
     except MemoryError:
-        print("reachavoid: error: out of memory (the estimate was too low for this scenario); "
-              "try a smaller arena or a lower --max-memory to be refused up front", file=sys.stderr)
+        print("reachavoid: error: out of memory (MemoryError) although the estimate fit the limit; "
+              "use a smaller arena, or a lower --max-memory to be refused up front", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. piped into `head`
         sys.stderr.close()

@@ -119,7 +119,7 @@ def parse_size(text: str) -> int:
 
 
 def _gb(x: float) -> str:
-    return f"{x / 1e9:.1f} GB" if x >= 1e8 else f"{x / 1e6:.0f} MB"
+    return f"{x / 1e9:.1f} GB" if x >= 1e9 else f"{x / 1e6:.0f} MB"
 
 
 def _largest_grid(scenario, limit: float) -> int:

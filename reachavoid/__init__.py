@@ -33,6 +33,16 @@ __all__ = [
     "SpecError",
     "VerificationError",
     "load_spec",
+    "load_strategy",
 ]
+
+
+def __getattr__(name: str):
+    """``load_strategy`` is imported on first use (it needs numpy and dd)."""
+    if name == "load_strategy":
+        from reachavoid.export import load_strategy
+
+        return load_strategy
+    raise AttributeError(f"module 'reachavoid' has no attribute {name!r}")
 
 __version__ = "0.1.0"

@@ -73,3 +73,46 @@ def test_matrix_lists_every_combination(capsys) -> None:
     assert len(rows) == 3 * 2 * 2 * 2
     assert any(r["realizable"] for r in rows) and not all(r["realizable"] for r in rows)
     assert all("evasion" in r for r in rows if not r["realizable"])
+
+
+def test_example1_tells_the_papers_story(tmp_path: Path, capsys) -> None:
+    """`make synth SPEC=example1`: the attacker's automaton, the nearest reading and its Fig. 3."""
+    assert main(["synth", "specs/example1.py", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    for name in ("strategy_counter.png", "strategy_nearest.png", "strategy_nearest.dot",
+                 "strategy.json", "strategy.bdd.json", "strategy_nearest.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["nearest"]["nearest"]["changes"] == {"objective": "reach-avoid", "stay": False}
+    assert "the defender wins if you change: objective=reach-avoid, stay=False | " in text
+    assert "nearest reading: objective=reach-avoid, stay=False" in text
+    assert "then repeats P11/P22 -> P21/P12" in text and text.count("P21/P12") == 2
+    assert "digraph" in (tmp_path / "strategy_nearest.dot").read_text()
+    # the time line: stages add up to the total, which includes start-up
+    line = next(x for x in text.splitlines() if x.strip().startswith("time:"))
+    total = float(line.split("time:")[1].split(" s =")[0])
+    parts = [float(p.rsplit(" ", 2)[1]) for p in line.split(" = ")[1].split(" + ")]
+    assert abs(sum(parts) - total) <= 0.01 * len(parts) and "startup" in line
+    t = summary["timings"]
+    assert abs(sum(v for k, v in t.items() if k != "total") - t["total"]) < 1e-3
+
+
+def test_skipped_outputs_are_listed(tmp_path: Path, capsys) -> None:
+    argv = ["synth", "specs/example1.py", "--no-nearest", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "skipped nearest_png: no nearest reading searched: not asked (--no-nearest)" in text
+    files = json.loads((tmp_path / "summary.json").read_text())["files"]
+    skipped = [k for k, v in files.items() if v.startswith("not written")]
+    assert skipped and all(f"skipped {k}:" in text for k in skipped)
+
+
+def test_simulate_refuses_fallback_and_foreign_starts(tmp_path: Path, capsys) -> None:
+    base = ["simulate", "specs/example1.py", "--out", str(tmp_path)]
+    assert main(base + ["--attacker-path", "P11,P12,P22"]) == 2
+    assert "--allow-fallback" in capsys.readouterr().err
+    assert main(base + ["--attacker-path", "P12,P22", "--objective", "reach-avoid", "--no-stay"]) == 2
+    assert "not one of the spec's attacker cells" in capsys.readouterr().err
+    assert main(base + ["--attacker-path", "P11,P12,P22", "--allow-fallback"]) == 0
+    text = capsys.readouterr().out
+    assert "CHASING FALLBACK" in text and "fallback_moves 2 of 2" in text

@@ -66,7 +66,20 @@ from reachavoid.controller import ControlSettings, TransitionController
 from reachavoid.errors import SpecError, VerificationError
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["Trajectory", "simulate", "ATTACKER_POLICIES", "OUTCOMES", "controller_for"]
+__all__ = [
+    "Trajectory",
+    "simulate",
+    "ATTACKER_POLICIES",
+    "OUTCOMES",
+    "controller_for",
+    "AttackerPolicy",
+    "DefenderPolicy",
+    "RoundMotion",
+    "attacker_moves",
+    "captured",
+    "drive_round",
+    "game_over",
+]
 
 #: Attacker policies accepted by :func:`simulate`.
 ATTACKER_POLICIES = ("path", "straight", "random", "greedy", "counter")
@@ -369,6 +382,39 @@ def simulate(
     VerificationError
         The strategy or counterstrategy has no move where it must have one.
     """
+    _validate(result, policy, max_rounds)
+    sc = result.scenario
+    ab = result.spec.abstraction
+    part = ab.partition
+    path, a0, d0 = _starts(result, policy, attacker_path, attacker_start, defender_start)
+    ctrl = controller_for(result) if controller is None else _checked(controller, result)
+    loc = _Locator([part.hrep(k) for k in range(part.size)])
+    attacker = AttackerPolicy(result, policy, path, seed)
+    defender = DefenderPolicy(result)
+    rec = _Recorder(part, loc, a0, d0)
+    a, d, k = a0, d0, a0 == d0
+    while True:
+        outcome = game_over(result, a, k, rec.rounds, max_rounds, path)
+        if outcome:
+            break
+        legal = attacker_moves(ab, a)
+        if not legal:
+            outcome = "attacker-stuck"
+            break
+        a_new = attacker.choose(a, d, k, legal, rec.rounds)
+        d_new = defender.reply(a, d, k, a_new)
+        if d_new < 0:
+            outcome = "defender-stuck"
+            break
+        rec.record(drive_round(ctrl, loc, part.names, rec.xa, rec.xd, (a, a_new), (d, d_new)))
+        k = captured(sc.capture, a, d, a_new, d_new)
+        a, d = a_new, d_new
+        rec.locate(a, d)
+    return rec.trajectory(sc.name, policy, outcome, float(ctrl.settings.dt), defender.fallbacks)
+
+
+def _validate(result: SynthesisResult, policy: str, max_rounds: Any) -> None:
+    """The arguments :func:`simulate` checks before anything else (raises SpecError)."""
     if policy not in ATTACKER_POLICIES:
         raise SpecError(
             f"unknown policy {policy!r}; choose one of {', '.join(map(repr, ATTACKER_POLICIES))}",
@@ -385,21 +431,27 @@ def simulate(
             "simulation needs a synthesis result with a strategy (engine 'fixpoint')",
             field="engine",
         )
-    sc = result.scenario
-    ab = result.spec.abstraction
-    part = ab.partition
-    names = part.names
-    target = ab.target
-    objective = sc.objective
-    swap = sc.capture == "swap"
-    if sc.neighbours == 8 and (part.corner >= 0).any():
+    part = result.spec.abstraction.partition
+    if result.scenario.neighbours == 8 and (part.corner >= 0).any():
         raise SpecError(
             "corner moves (neighbours=8) cannot be driven: the controller moves through "
             "shared facets only; use neighbours=4",
             field="neighbours",
         )
 
-    # -- starts and the scripted path
+
+def _starts(
+    result: SynthesisResult,
+    policy: str,
+    attacker_path: Sequence[str] | None,
+    attacker_start: str | None,
+    defender_start: str | None,
+) -> tuple[list[int] | None, int, int]:
+    """The scripted path (cell indices, checked) and the two start cells (see :func:`simulate`)."""
+    sc = result.scenario
+    ab = result.spec.abstraction
+    part = ab.partition
+    names = part.names
     path: list[int] | None = None
     if policy == "path":
         if attacker_path is None or isinstance(attacker_path, str) or len(attacker_path) == 0:
@@ -412,7 +464,7 @@ def simulate(
                 f"the path starts in {names[path[0]]}, not in attacker_start {attacker_start}",
                 field="attacker_path",
             )
-        _check_path(path, ab.moves, names, target, objective)
+        _check_path(path, ab.moves, names, ab.target, sc.objective)
     elif attacker_path is not None:
         raise SpecError(
             f"attacker_path is only used by policy 'path', not {policy!r}", field="attacker_path"
@@ -437,134 +489,211 @@ def simulate(
     else:
         w = result.witness.get(a0, -1)
         d0 = w if w >= 0 else ab.initial("defender")[0]
-    k0 = a0 == d0
     if policy == "counter" and bool(result.contains(np.array([a0]), np.array([d0]))[0]):
         raise SpecError(
             f'policy "counter": the defender wins from attacker {names[a0]}, defender '
             f"{names[d0]}; the counterstrategy has no move there",
             field="attacker_policy",
         )
+    return path, a0, d0
 
-    ctrl = controller_for(result) if controller is None else _checked(controller, result)
-    loc = _Locator([part.hrep(k) for k in range(part.size)])
-    H = ctrl.settings.horizon
-    rng = np.random.default_rng(seed)
-    dist_t = _bfs(ab.moves, target)
-    fallback = Chaser(result.spec)
 
-    def choose(a: int, d: int, k: bool, legal: list[int], r: int) -> int:
-        if policy == "path":
-            assert path is not None
-            return path[r + 1]
-        if policy == "straight":
-            return min(legal, key=lambda c: dist_t[c])  # min keeps the first of ties
-        if policy == "random":
-            return int(legal[int(rng.integers(len(legal)))])
-        if policy == "greedy":
-            dist_d = _bfs(ab.moves, d)
-            return min(legal, key=lambda c: (c == d, dist_t[c], -dist_d[c]))
-        assert result.counter is not None
+# ---------------------------------------------------------------------- the steps of a round
+
+
+def game_over(
+    result: SynthesisResult, a: int, k: bool, rounds: int, max_rounds: int, path: list[int] | None
+) -> str:
+    """The outcome if the play ends before this round, else ``""`` (module docstring, outcomes)."""
+    if k:
+        return "captured"
+    if a == result.spec.abstraction.target and result.scenario.objective != "paper":
+        return "target-reached"
+    if path is not None and rounds == len(path) - 1:
+        return "path-ended"
+    if rounds >= max_rounds:
+        return "time-limit"
+    return ""
+
+
+def attacker_moves(ab: Any, a: int) -> list[int]:
+    """Step 1: the attacker's legal next cells (only ``a`` itself on the target, eq. (12))."""
+    if a == ab.target:
+        return [a]
+    return [int(c) for c in ab.moves[a] if c >= 0]
+
+
+def captured(capture: str, a: int, d: int, a_new: int, d_new: int) -> bool:
+    """Step 3: ``k'`` by the capture rule (``same-cell``; ``swap`` also on an exchange)."""
+    return bool(a_new == d_new or (capture == "swap" and a_new == d and d_new == a))
+
+
+class AttackerPolicy:
+    """Step 1: the attacker's choice of ``a'`` under one of :data:`ATTACKER_POLICIES`."""
+
+    def __init__(self, result: SynthesisResult, policy: str, path: list[int] | None, seed: int) -> None:
+        self.result = result
+        self.policy = policy
+        self.path = path
+        self.moves = result.spec.abstraction.moves
+        self.rng = np.random.default_rng(seed)
+        self.dist_t = _bfs(self.moves, result.spec.abstraction.target)
+
+    def choose(self, a: int, d: int, k: bool, legal: list[int], r: int) -> int:
+        """The attacker's next cell in round ``r`` (raises VerificationError if illegal)."""
+        a_new = self._pick(a, d, k, legal, r)
+        if a_new not in legal:  # path steps are checked before; policies must be legal
+            names = self.result.spec.abstraction.partition.names
+            raise VerificationError(
+                f"policy {self.policy!r} chose the illegal move {names[a]} -> {names[a_new]}"
+            )
+        return a_new
+
+    def _pick(self, a: int, d: int, k: bool, legal: list[int], r: int) -> int:
+        if self.policy == "path":
+            assert self.path is not None
+            return self.path[r + 1]
+        if self.policy == "straight":
+            return min(legal, key=lambda c: self.dist_t[c])  # min keeps the first of ties
+        if self.policy == "random":
+            return int(legal[int(self.rng.integers(len(legal)))])
+        if self.policy == "greedy":
+            dist_d = _bfs(self.moves, d)
+            return min(legal, key=lambda c: (c == d, self.dist_t[c], -dist_d[c]))
+        assert self.result.counter is not None
         try:
-            return int(result.counter.next(a, d, k))
+            return int(self.result.counter.next(a, d, k))
         except KeyError as exc:
             raise VerificationError(f"counterstrategy: {exc.args[0]}") from None
 
-    # -- the play
-    xa = part.centres[a0].astype(float)
-    xd = part.centres[d0].astype(float)
-    att_xy: list[np.ndarray] = [xa[None]]
-    def_xy: list[np.ndarray] = [xd[None]]
-    a, d, k = a0, d0, k0
-    att_plan, plan = [names[a0]], [names[d0]]
-    att_cells = [_locate(loc, xa, a0, names)]
-    def_cells = [_locate(loc, xd, d0, names)]
-    solve_ms: list[float] = []
-    starts_idx = [0]
-    violations = 0
-    fallbacks = 0
-    sample = 0
-    outcome = ""
-    rounds = 0
-    while True:
-        if k:
-            outcome = "captured"
-            break
-        if a == target and objective != "paper":
-            outcome = "target-reached"
-            break
-        if path is not None and rounds == len(path) - 1:
-            outcome = "path-ended"
-            break
-        if rounds >= max_rounds:
-            outcome = "time-limit"
-            break
-        on_target = a == target
-        legal = [a] if on_target else [int(c) for c in ab.moves[a] if c >= 0]
-        if not legal:
-            outcome = "attacker-stuck"
-            break
-        a_new = choose(a, d, k, legal, rounds)
-        if a_new not in legal:  # path steps are checked before; policies must be legal
-            raise VerificationError(
-                f"policy {policy!r} chose the illegal move {names[a]} -> {names[a_new]}"
-            )
-        d_new = int(
-            result.strategy.next_many(
-                np.array([a]), np.array([d]), np.array([a_new]), np.array([k])
-            )[0]
-        )
-        if d_new < 0:  # no strategy move: only outside the winning set
-            if bool(result.contains(np.array([a]), np.array([d]), np.array([k]))[0]):
-                raise VerificationError(
-                    f"the strategy has no move in its winning set: attacker {names[a]} -> "
-                    f"{names[a_new]}, defender {names[d]}"
-                )
-            d_new = fallback.move(a, d, k, a_new)
-            if d_new < 0:
-                outcome = "defender-stuck"
-                break
-            fallbacks += 1
-        # continuous: the attacker's transition, the defender's reaction on entry
-        ra = ctrl.solve(names[a], names[a_new], xa)
-        trigger = ra.entry_step + 1 if a_new != a else H
-        rd = ctrl.solve(names[d], names[d_new], xd)
-        solve_ms += [ra.solve_ms, rd.solve_ms]
-        violations += _violations(loc, ra.positions, a, a_new)
-        violations += _violations(loc, rd.positions, d, d_new)
-        att_xy += [ra.positions[1:], np.repeat(ra.positions[-1:], trigger, axis=0)]
-        def_xy += [np.repeat(xd[None], trigger, axis=0), rd.positions[1:]]
-        xa, xd = np.array(ra.positions[-1]), np.array(rd.positions[-1])
-        sample += trigger + H
-        starts_idx.append(sample)
-        k = bool(a_new == d_new or (swap and a_new == d and d_new == a))
-        a, d = a_new, d_new
-        rounds += 1
-        att_plan.append(names[a])
-        plan.append(names[d])
-        att_cells.append(_locate(loc, xa, a, names))
-        def_cells.append(_locate(loc, xd, d, names))
 
-    axy = np.concatenate(att_xy)
-    dxy = np.concatenate(def_xy)
-    times = np.arange(len(axy)) * float(ctrl.settings.dt)
-    for arr in (times, axy, dxy):
-        arr.setflags(write=False)
-    return Trajectory(
-        scenario=sc.name,
-        policy=policy,
-        times=times,
-        attacker_xy=axy,
-        defender_xy=dxy,
-        attacker_cells=tuple(att_cells),
-        defender_cells=tuple(def_cells),
-        plan=tuple(plan),
-        outcome=outcome,
-        plan_violations=violations,
-        step_solve_ms=tuple(solve_ms),
-        round_starts=tuple(starts_idx),
-        fallback_moves=fallbacks,
-        attacker_plan=tuple(att_plan),
-    )
+class DefenderPolicy:
+    """Step 2: the defender's reply: the strategy, or off the winning set the pursuit fallback.
+
+    ``fallbacks`` counts the replies made by the fallback (:class:`~reachavoid.automaton.Chaser`).
+    """
+
+    def __init__(self, result: SynthesisResult) -> None:
+        self.result = result
+        self.chaser = Chaser(result.spec)
+        self.fallbacks = 0
+
+    def reply(self, a: int, d: int, k: bool, a_new: int) -> int:
+        """The defender's next cell, or -1 when it has no legal move (``defender-stuck``)."""
+        res = self.result
+        assert res.strategy is not None
+        d_new = int(res.strategy.next_many(np.array([a]), np.array([d]), np.array([a_new]),
+                                           np.array([k]))[0])
+        if d_new >= 0:
+            return d_new
+        if bool(res.contains(np.array([a]), np.array([d]), np.array([k]))[0]):
+            names = res.spec.abstraction.partition.names
+            raise VerificationError(
+                f"the strategy has no move in its winning set: attacker {names[a]} -> "
+                f"{names[a_new]}, defender {names[d]}"
+            )
+        d_new = self.chaser.move(a, d, k, a_new)
+        if d_new >= 0:
+            self.fallbacks += 1
+        return d_new
+
+
+@dataclass(frozen=True)
+class RoundMotion:
+    """The continuous part of one round (module docstring, round structure).
+
+    ``attacker_xy`` and ``defender_xy`` are the new samples of the round (equal
+    lengths), ``solve_ms`` the two controller solves, ``violations`` the plan
+    violations of both transitions.
+    """
+
+    attacker_xy: np.ndarray
+    defender_xy: np.ndarray
+    solve_ms: tuple[float, float]
+    violations: int
+
+
+def drive_round(
+    ctrl: TransitionController,
+    loc: _Locator,
+    names: Sequence[str],
+    xa: np.ndarray,
+    xd: np.ndarray,
+    att: tuple[int, int],
+    dfd: tuple[int, int],
+) -> RoundMotion:
+    """Drive the attacker's transition ``att = (a, a')`` and the defender's reaction ``dfd``.
+
+    The defender starts on the attacker's first sample in ``a'`` (for a stay,
+    when the attacker's program ends) and holds still until then.
+    """
+    (a, a_new), (d, d_new) = att, dfd
+    H = ctrl.settings.horizon
+    ra = ctrl.solve(names[a], names[a_new], xa)
+    trigger = ra.entry_step + 1 if a_new != a else H
+    rd = ctrl.solve(names[d], names[d_new], xd)
+    violations = _violations(loc, ra.positions, a, a_new) + _violations(loc, rd.positions, d, d_new)
+    axy = np.concatenate([ra.positions[1:], np.repeat(ra.positions[-1:], trigger, axis=0)])
+    dxy = np.concatenate([np.repeat(np.asarray(xd)[None], trigger, axis=0), rd.positions[1:]])
+    return RoundMotion(axy, dxy, (ra.solve_ms, rd.solve_ms), violations)
+
+
+class _Recorder:
+    """Accumulates the rounds of a play into a :class:`Trajectory`."""
+
+    def __init__(self, part: Any, loc: _Locator, a0: int, d0: int) -> None:
+        self.part, self.loc = part, loc
+        names = part.names
+        self.xa = part.centres[a0].astype(float)
+        self.xd = part.centres[d0].astype(float)
+        self.att_xy: list[np.ndarray] = [self.xa[None]]
+        self.def_xy: list[np.ndarray] = [self.xd[None]]
+        self.att_plan, self.plan = [names[a0]], [names[d0]]
+        self.att_cells = [_locate(loc, self.xa, a0, names)]
+        self.def_cells = [_locate(loc, self.xd, d0, names)]
+        self.solve_ms: list[float] = []
+        self.starts = [0]
+        self.violations = 0
+        self.rounds = 0
+
+    def record(self, m: RoundMotion) -> None:
+        self.att_xy.append(m.attacker_xy)
+        self.def_xy.append(m.defender_xy)
+        self.xa, self.xd = np.array(m.attacker_xy[-1]), np.array(m.defender_xy[-1])
+        self.solve_ms += list(m.solve_ms)
+        self.violations += m.violations
+        self.starts.append(self.starts[-1] + len(m.attacker_xy))
+        self.rounds += 1
+
+    def locate(self, a: int, d: int) -> None:
+        names = self.part.names
+        self.att_plan.append(names[a])
+        self.plan.append(names[d])
+        self.att_cells.append(_locate(self.loc, self.xa, a, names))
+        self.def_cells.append(_locate(self.loc, self.xd, d, names))
+
+    def trajectory(self, scenario: str, policy: str, outcome: str, dt: float, fallbacks: int) -> Trajectory:
+        axy = np.concatenate(self.att_xy)
+        dxy = np.concatenate(self.def_xy)
+        times = np.arange(len(axy)) * dt
+        for arr in (times, axy, dxy):
+            arr.setflags(write=False)
+        return Trajectory(
+            scenario=scenario,
+            policy=policy,
+            times=times,
+            attacker_xy=axy,
+            defender_xy=dxy,
+            attacker_cells=tuple(self.att_cells),
+            defender_cells=tuple(self.def_cells),
+            plan=tuple(self.plan),
+            outcome=outcome,
+            plan_violations=self.violations,
+            step_solve_ms=tuple(self.solve_ms),
+            round_starts=tuple(self.starts),
+            fallback_moves=fallbacks,
+            attacker_plan=tuple(self.att_plan),
+        )
 
 
 def _check_path(

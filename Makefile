@@ -4,7 +4,7 @@ PY := .venv/bin/python
 RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 
-.PHONY: setup synth matrix games simulate notebooks test lint pytest bench bench-quick clean
+.PHONY: setup synth matrix games simulate notebooks docs test lint pytest bench bench-quick clean
 
 $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
@@ -25,6 +25,9 @@ simulate: $(STAMP)
 
 notebooks: $(STAMP)
 	$(PY) -m reachavoid.notebooks notebooks build/notebooks
+
+docs: $(STAMP)
+	$(PY) scripts/build_docs.py build/docs
 
 lint: $(STAMP)
 	$(PY) -m ruff check reachavoid tests specs bench

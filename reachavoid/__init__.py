@@ -33,12 +33,11 @@ __all__ = [
     "SpecError",
     "VerificationError",
     "load_spec",
-    "load_strategy",
 ]
 
 
 def __getattr__(name: str):
-    """``load_strategy`` is imported on first use (it needs numpy and dd)."""
+    """``reachavoid.load_strategy`` is :func:`reachavoid.export.load_strategy`, imported on first use."""
     if name == "load_strategy":
         from reachavoid.export import load_strategy
 

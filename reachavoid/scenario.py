@@ -25,7 +25,7 @@ __all__ = [
     "load_module",
 ]
 
-#: The semantic options of a scenario and their valid values (DESIGN.md, Semantics).
+#: The semantic options of a scenario and their valid values (docs/SEMANTICS.md).
 OPTIONS: dict[str, tuple[Any, ...]] = {
     "neighbours": (4, 8),
     "stay": (True, False),

@@ -1,7 +1,7 @@
 """Example 1 (or any scenario) under every combination of the semantic choices.
 
-DESIGN.md: whether the paper's Example 1 is realizable depends on choices the
-paper leaves open. This solves the scenario under every objective, defender
+Whether the paper's Example 1 is realizable depends on choices the paper leaves
+open (docs/SEMANTICS.md). This solves the scenario under every objective, defender
 moves, stay and capture rule, checks each result independently, and reports
 who wins from the initial cells, with the attacker's evasion where it wins.
 """

@@ -17,7 +17,7 @@ $VPIP install -q --upgrade pip 'setuptools<81' wheel
 $VPIP install -q 'dd==0.6.0' 'omega==0.4.0' 'polytope>=0.2.5' 'cvxpy>=1.5' numpy scipy \
     networkx matplotlib graphviz pillow
 $VPIP install -q --no-build-isolation --no-deps 'tulip==1.4.0'
-$VPIP install -q pytest hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel
+$VPIP install -q pytest hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel pdoc
 $VPIP install -q --no-build-isolation --no-deps -e .
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \
     || { echo "setup: dependency import check failed" >&2; exit 1; }

@@ -142,7 +142,7 @@ def dot_accepts(source: str) -> subprocess.CompletedProcess[bytes]:
 
 
 def test_only_viz_imports_matplotlib_and_graphviz() -> None:
-    """DESIGN.md: plotting libraries only in reachavoid/viz/, and no pyplot state even there."""
+    """docs/ARCHITECTURE.md: plotting libraries only in reachavoid/viz/, and no pyplot state even there."""
     plotting = set()
     for path in sorted((ROOT / "reachavoid").rglob("*.py")):
         tree = ast.parse(path.read_text())

@@ -1,0 +1,44 @@
+"""Build the API reference from the docstrings with pdoc: ``make docs`` -> build/docs/index.html.
+
+Every public module of the package (no leading underscore) is documented; a
+warning (a name in ``__all__`` that does not resolve, a module that fails to
+import) fails the build.
+"""
+
+from __future__ import annotations
+
+import pkgutil
+import sys
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def public_modules() -> list[str]:
+    """``reachavoid`` and its public submodules, sorted."""
+    sys.path.insert(0, str(ROOT))
+    import reachavoid
+
+    names = ["reachavoid"]
+    for info in pkgutil.walk_packages(reachavoid.__path__, "reachavoid."):
+        if not any(part.startswith("_") for part in info.name.split(".")):
+            names.append(info.name)
+    return sorted(names)
+
+
+def main(argv: list[str]) -> int:
+    out = Path(argv[1]) if len(argv) > 1 else ROOT / "build" / "docs"
+    import pdoc
+    import pdoc.render
+
+    pdoc.render.configure(docformat="numpy", show_source=False, search=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pdoc.pdoc(*public_modules(), output_directory=out)
+    print(f"docs: {out / 'index.html'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

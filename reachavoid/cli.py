@@ -181,6 +181,7 @@ def _out_dir(args: argparse.Namespace, sc: Scenario) -> Path:
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
+    from reachavoid.screen import format_play
     from reachavoid.semantics_table import semantics_table
 
     sc = _scenario(args)
@@ -194,7 +195,7 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
         who = "defender" if r["realizable"] else "attacker"
         line = f"{r['objective']:<12}{r['defender_moves']:<9}{str(r['stay']):<7}{r['capture']:<11}{who:<10}{r['winning_count']:>9} / {r['pairs']:<4}"
         if r.get("evasion"):
-            line += "  " + " -> ".join(f"{a}/{d}" for a, d in r["evasion"][:8])
+            line += "  " + format_play(r["evasion"])
         print(line)
     return 0
 

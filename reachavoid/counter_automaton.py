@@ -33,8 +33,8 @@ from reachavoid.synthesis import SynthesisResult
 
 __all__ = ["CounterAutomaton", "enumerate_counter_automaton", "COUNTER_LIMIT"]
 
-#: Most states enumerated (the automaton is drawn only when it is this small).
-COUNTER_LIMIT = 400
+#: Most states enumerated (the automaton is drawn only when it is this small: a readable picture).
+COUNTER_LIMIT = 60
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,7 @@ def _replies(res: SynthesisResult, chaser: Chaser, a: int, d: int, k: bool, a_ne
 
 
 def enumerate_counter_automaton(res: SynthesisResult, limit: int = COUNTER_LIMIT) -> CounterAutomaton:
-    """Enumerate the counterstrategy's closed loop (unrealizable results only).
+    """Enumerate the counterstrategy's closed loop (unrealizable results only), layer by layer.
 
     Raises
     ------
@@ -98,7 +98,6 @@ def enumerate_counter_automaton(res: SynthesisResult, limit: int = COUNTER_LIMIT
     ab = res.spec.abstraction
     names = ab.partition.names
     game_over = res.scenario.objective != "paper"
-    swap = res.scenario.capture == "swap"
     chaser = Chaser(res.spec)
     index: dict[tuple[int, int], int] = {}
     order: list[tuple[int, int]] = []
@@ -107,38 +106,43 @@ def enumerate_counter_automaton(res: SynthesisResult, limit: int = COUNTER_LIMIT
         if s not in index:
             index[s] = len(order)
             order.append(s)
-    moves: list[str | None] = []
+    moves: dict[int, str | None] = {}
     edges: list[tuple[int, str, int]] = []
-    i = 0
-    while i < len(order):
+    frontier = list(range(len(order)))
+    while frontier:
         if len(order) > limit:
             raise SizeLimitError(f"the counterstrategy's automaton has more than {limit} states; "
                                  "it is drawn only when small")
-        a, d = order[i]
-        if a == ab.target and game_over:
-            moves.append(None)
-            i += 1
-            continue
-        try:
-            a_new = res.counter.next(a, d, False)
-        except KeyError as exc:
-            raise VerificationError(f"counterstrategy: {exc.args[0]}") from None
-        moves.append(names[a_new])
-        for d_new in _replies(res, chaser, a, d, False, a_new):
-            if a_new == d_new or (swap and a_new == d and d_new == a):
-                raise VerificationError(
-                    f"the counterstrategy is caught: attacker {names[a]} -> {names[a_new]}, "
-                    f"defender {names[d]} -> {names[d_new]}"
-                )
-            key = (a_new, d_new)
-            if key not in index:
-                index[key] = len(order)
-                order.append(key)
-            edges.append((i, names[d_new], index[key]))
-        i += 1
+        live = [i for i in frontier if not (order[i][0] == ab.target and game_over)]
+        moves.update({i: None for i in frontier if i not in live})
+        a = np.array([order[i][0] for i in live], dtype=np.int64)
+        d = np.array([order[i][1] for i in live], dtype=np.int64)
+        a_new = res.counter.next_many(a, d, np.zeros(len(live), dtype=bool)) if live else a
+        frontier = []
+        for i, x, y, xn in zip(live, a, d, a_new):
+            if xn < 0:
+                raise VerificationError(f"counterstrategy: no move at attacker {names[x]}, defender {names[y]}")
+            moves[i] = names[xn]
+            for yn in _replies(res, chaser, int(x), int(y), False, int(xn)):
+                _caught(res, names, int(x), int(y), int(xn), yn)
+                key = (int(xn), yn)
+                if key not in index:
+                    index[key] = len(order)
+                    order.append(key)
+                    frontier.append(index[key])
+                edges.append((i, names[yn], index[key]))
     return CounterAutomaton(
         states=tuple((names[a], names[d], a == ab.target and game_over) for a, d in order),
-        moves=tuple(moves),
+        moves=tuple(moves[i] for i in range(len(order))),
         initial=tuple(index[s] for s in dict.fromkeys(starts)),
         edges=tuple(edges),
     )
+
+
+def _caught(res: SynthesisResult, names, a: int, d: int, a_new: int, d_new: int) -> None:
+    swap = res.scenario.capture == "swap"
+    if a_new == d_new or (swap and a_new == d and d_new == a):
+        raise VerificationError(
+            f"the counterstrategy is caught: attacker {names[a]} -> {names[a_new]}, "
+            f"defender {names[d]} -> {names[d_new]}"
+        )

@@ -3,7 +3,8 @@
 Where the scenario is unrealizable under its own reading:
 
 1. the attacker's counterstrategy, enumerated as an automaton
-   (:mod:`reachavoid.counter_automaton`) when it is small enough to draw;
+   (:mod:`reachavoid.counter_automaton`) when it is small enough to draw
+   (at most ``COUNTER_LIMIT`` states, arenas of up to ``NEAREST_LIMIT`` cells);
 2. the readings under which the defender wins (:mod:`reachavoid.nearest`), and
    the nearest one solved, checked independently (:func:`reachavoid.verify.check`)
    and its defender automaton enumerated (:mod:`reachavoid.automaton`) when it
@@ -19,7 +20,11 @@ import time
 from dataclasses import dataclass, field
 
 from reachavoid.automaton import Automaton, enumerate_automaton
-from reachavoid.counter_automaton import CounterAutomaton, enumerate_counter_automaton
+from reachavoid.counter_automaton import (
+    COUNTER_LIMIT,
+    CounterAutomaton,
+    enumerate_counter_automaton,
+)
 from reachavoid.errors import SizeLimitError
 from reachavoid.nearest import NEAREST_LIMIT, NearestReadings, nearest_readings
 from reachavoid.synthesis import SynthesisResult
@@ -75,18 +80,26 @@ def tell(res: SynthesisResult, search: bool | None = None) -> Story:
     times: dict[str, float] = {}
     parts: dict = {}
     t = time.perf_counter()
+    n = res.spec.abstraction.partition.size
     if res.counter is None:
         parts["counter_skip"] = f"engine {res.engine!r} computes no counterstrategy"
+    elif n > NEAREST_LIMIT:
+        parts["counter_skip"] = (f"{n} cells: the counterstrategy automaton is enumerated for arenas "
+                                 f"of up to {NEAREST_LIMIT} cells (each query walks its BDD layers)")
     else:
         try:
-            parts["counter"] = enumerate_counter_automaton(res, DRAW_STATES)
+            parts["counter"] = enumerate_counter_automaton(res, COUNTER_LIMIT)
         except SizeLimitError as exc:
             parts["counter_skip"] = str(exc)
     times["counter"] = time.perf_counter() - t
-    n = res.spec.abstraction.partition.size
     if search is False or (search is None and n > NEAREST_LIMIT):
         why = "not asked (--no-nearest)" if search is False else (
-            f"{n} cells: searched up to {NEAREST_LIMIT} cells (pass --nearest, or run `reachavoid matrix`)")
+            f"{n} cells: searched up to {NEAREST_LIMIT} cells (pass --nearest to solve up to 23 "
+            "readings, or run `reachavoid matrix`)")
+        if res.scenario.defender_moves == "game" and not res.scenario.game_stay:
+            why += ("; note: a game-guided defender never stays (staying is not a security move "
+                    "unless --game-stay), so it rarely corners the attacker on large grids: "
+                    "try --defender-moves free or --game-stay")
         return Story(nearest_skip=why, timings=times, **parts)
     t = time.perf_counter()
     near = nearest_readings(res.scenario)

@@ -299,7 +299,16 @@ def _cmd_next(args: argparse.Namespace) -> int:
     from reachavoid.export import load_strategy
 
     strat = load_strategy(args.dir)
-    ans = strat.query(args.attacker, args.defender, args.attacker_to)
+    try:
+        ans = strat.query(args.attacker, args.defender, args.attacker_to)
+    except SpecError as exc:
+        folder = Path(args.dir) if Path(args.dir).is_dir() else Path(args.dir).parent
+        nearest = folder / "strategy_nearest.json"
+        if "does not win" in str(exc) and not strat.meta["realizable"] and nearest.exists():
+            raise SpecError(f"{exc.detail}; this reading is unrealizable: the nearest reading in "
+                            f"which the defender wins is saved as {nearest}", source=exc.source,
+                            field=exc.field) from None
+        raise
     if args.json:
         _print_json(ans)
         return 0

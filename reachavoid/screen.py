@@ -92,8 +92,8 @@ def _nearest_lines(data: dict) -> list[str]:
     fig = "; Fig. 3: strategy_nearest.png" if png.endswith(".png") else ""
     return [
         f"  the defender wins if you change: {options}",
-        f"  nearest reading: {best['reading']} (fewest changes; ties: change "
-        f"{' before '.join(TIE_ORDER)} first): the defender wins {best['winning_count']} of "
+        f"  nearest reading: {best['reading']} (fewest changes; ties: cheapest first, "
+        f"{' < '.join(TIE_ORDER)}): the defender wins {best['winning_count']} of "
         f"{data['pairs']} pairs, checked ({near.get('check', 'not checked')}){fig}",
     ]
 

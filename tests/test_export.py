@@ -90,3 +90,25 @@ def test_cell_names_both_forms(tmp_path: Path) -> None:
     save_strategy(res, tmp_path)
     strat = load_strategy(tmp_path)
     assert strat.next("P1_1", "P3_1", "P1_2") == strat.next("P11", "P31", "P12") == "P21"
+
+
+def test_onehot_encoding_saves_and_answers(tmp_path: Path) -> None:
+    from oracle import grid_arena
+
+    from reachavoid import GridArena, Scenario
+
+    sc = Scenario(arena=GridArena(3, 4), target="P24", attacker={"P11", "P31"}, defender="P33",
+                  objective="capture", defender_moves="free", capture="swap", encoding="onehot")
+    res = synthesize(sc)
+    save_strategy(res, tmp_path)
+    strat = load_strategy(tmp_path)
+    arena, names = grid_arena(3, 4)
+    orc = _oracle(sc, arena, names)
+    idx = {n: k for k, n in enumerate(names)}
+    for a, d in sorted(orc.winning):
+        if a == d or a == idx["P24"]:
+            continue
+        for an in sorted(moves(arena, a, stay=True)):
+            ans = strat.query(names[a], names[d], names[an])
+            dn = idx[ans["defender_to"]]
+            assert ans["captured"] or (an, dn) in orc.winning

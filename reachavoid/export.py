@@ -43,6 +43,8 @@ FORMAT = "reachavoid-strategy/1"
 #: Arenas of up to this many cells also get the plain JSON move table.
 TABLE_LIMIT = 100
 
+_REQUIRED = ("cells", "grid", "target", "moves", "centres", "layers", "bdd_file", "encoding",
+             "semantics", "realizable", "winning_count")
 _GRID = re.compile(r"^P(\d+)_(\d+)$")
 _GRID_SHORT = re.compile(r"^P(\d)(\d)$")
 
@@ -302,6 +304,10 @@ def load_strategy(path: str | os.PathLike) -> SavedStrategy:
         raise SpecError(f"cannot read the saved strategy: {exc}", source=src) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise SpecError(f"not a saved strategy (expected format {FORMAT!r})", source=src)
+    missing = [k for k in _REQUIRED if k not in meta]
+    if missing or not isinstance(meta["encoding"], dict) or "order" not in meta["encoding"]:
+        raise SpecError(f"a damaged saved strategy: missing {', '.join(missing) or 'encoding.order'}; "
+                        "run `reachavoid synth` again", source=src)
     bdd = cudd.BDD()
     order = meta["encoding"]["order"]
     bdd.declare(*order)
@@ -309,7 +315,11 @@ def load_strategy(path: str | os.PathLike) -> SavedStrategy:
     bdd.configure(reordering=False)
     bdd_file = p.with_name(meta["bdd_file"])
     try:
-        roots = bdd.load(str(bdd_file))
-    except (OSError, ValueError, KeyError) as exc:
+        roots = dict(bdd.load(str(bdd_file)))
+    except Exception as exc:  # dd raises what its parser meets; all of it means a bad file
         raise SpecError(f"cannot load the BDDs: {exc}", source=str(bdd_file)) from None
-    return SavedStrategy(meta=meta, bdd=bdd, roots=dict(roots))
+    want = ["sys_eff", "env_trans", "winning"] + [f"layer_{i}" for i in range(int(meta["layers"]))]
+    if any(k not in roots for k in want):
+        raise SpecError(f"a damaged BDD file: it lacks {', '.join(k for k in want if k not in roots)}",
+                        source=str(bdd_file))
+    return SavedStrategy(meta=meta, bdd=bdd, roots=roots)

@@ -112,3 +112,20 @@ def test_onehot_encoding_saves_and_answers(tmp_path: Path) -> None:
             ans = strat.query(names[a], names[d], names[an])
             dn = idx[ans["defender_to"]]
             assert ans["captured"] or (an, dn) in orc.winning
+
+
+def test_damaged_files_are_spec_errors(tmp_path: Path) -> None:
+    from reachavoid import SpecError, load_spec
+
+    res = synthesize(load_spec("specs/example1.py"))
+    json_path, bdd_path = save_strategy(res, tmp_path)
+    good = json_path.read_text()
+    for text, needle in (("{}", "not a saved strategy"), ("[1", "cannot read"),
+                         ('{"format": "reachavoid-strategy/1"}', "damaged")):
+        json_path.write_text(text)
+        with pytest.raises(SpecError, match=needle):
+            load_strategy(tmp_path)
+    json_path.write_text(good)
+    bdd_path.write_text("not a dd file")
+    with pytest.raises(SpecError, match="cannot load the BDDs"):
+        load_strategy(json_path)

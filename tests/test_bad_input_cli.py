@@ -43,10 +43,20 @@ def test_binary_spec(tmp_path: Path) -> None:
     _one_line_error(_run(["synth", str(p), "--out", str(tmp_path / "o")]), str(p))
 
 
-def test_non_utf8_spec(tmp_path: Path) -> None:
+def _main_error(argv: list[str], needle: str, capsys) -> None:
+    """In-process: exit 2 and one line (for inputs that need no process of their own)."""
+    from reachavoid.cli import main
+
+    capsys.readouterr()
+    assert main(argv) == 2, argv
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("reachavoid: error: ") and needle in err[0], err
+
+
+def test_non_utf8_spec(tmp_path: Path, capsys) -> None:
     p = tmp_path / "latin.py"
     p.write_bytes(b"x = '\xe9'\n")
-    _one_line_error(_run(["games", str(p)]), "not a text file")
+    _main_error(["games", str(p)], "not a text file", capsys)
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads files without permission")
@@ -69,10 +79,10 @@ def test_bad_max_memory(capsys) -> None:
     assert len(err) == 1 and "--max-memory" in err[0]
 
 
-def test_out_is_a_file(tmp_path: Path) -> None:
+def test_out_is_a_file(tmp_path: Path, capsys) -> None:
     f = tmp_path / "file"
     f.write_text("")
-    _one_line_error(_run(["synth", "specs/example1.py", "--out", str(f / "sub")]), "--out")
+    _main_error(["synth", "specs/example1.py", "--out", str(f / "sub")], "--out", capsys)
 
 
 def test_huge_free_defender_refused_by_address_space_limit(tmp_path: Path) -> None:
@@ -85,11 +95,12 @@ def test_huge_free_defender_refused_by_address_space_limit(tmp_path: Path) -> No
     assert not (tmp_path / "o").exists()
 
 
-def test_max_memory_option(tmp_path: Path) -> None:
+def test_max_memory_option(tmp_path: Path, capsys) -> None:
     p = tmp_path / "mid.py"
     p.write_text(GRID.format(n=100, dm="game"))
-    run = _run(["synth", str(p), "--max-memory", "200M", "--out", str(tmp_path / "o")])
-    _one_line_error(run, "more than the 200 MB limit")
+    _main_error(["synth", str(p), "--max-memory", "200M", "--out", str(tmp_path / "o")],
+                "more than the 200 MB limit", capsys)
+    assert not (tmp_path / "o").exists()
 
 
 def test_memory_error_is_one_line(tmp_path: Path) -> None:

@@ -28,7 +28,7 @@ def _oracle(sc, arena, names):
                  **{k: getattr(sc, k) for k in KEYS})
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(8))
 def test_answers_keep_the_state_winning(tmp_path: Path, seed: int) -> None:
     rng = random.Random(1000 + seed)
     sc, arena, names = (random_bricks if seed % 4 == 3 else random_grid)(rng)

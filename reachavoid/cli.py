@@ -129,6 +129,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     from reachavoid.outputs import update_summary, write_story
     from reachavoid.report import write_outputs
+    from reachavoid.resources import parse_size
     from reachavoid.screen import synth_lines
     from reachavoid.story import tell
     from reachavoid.synthesis import synthesize
@@ -148,7 +149,8 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     report = check(res)
     clock.add("check", time.perf_counter() - t0)
-    story = tell(res, args.nearest)
+    limit = parse_size(args.max_memory) if args.max_memory else None
+    story = tell(res, args.nearest, limit)
     for k, v in story.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
@@ -181,10 +183,14 @@ def _out_dir(args: argparse.Namespace, sc: Scenario) -> Path:
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
+    from reachavoid.resources import parse_size, require_memory
     from reachavoid.screen import format_play
     from reachavoid.semantics_table import semantics_table
 
     sc = _scenario(args)
+    limit = parse_size(args.max_memory) if args.max_memory else None
+    require_memory(sc.with_options(defender_moves="game"), limit,
+                   source=f"{args.spec} (matrix solves the game-guided defender too)")
     rows = semantics_table(sc)
     if args.json:
         _print_json(rows)

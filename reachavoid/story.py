@@ -64,7 +64,7 @@ class Story:
     timings: dict[str, float] = field(default_factory=dict)
 
 
-def tell(res: SynthesisResult, search: bool | None = None) -> Story:
+def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | None = None) -> Story:
     """The story of an unrealizable result (an empty :class:`Story` for a realizable one).
 
     Parameters
@@ -74,6 +74,10 @@ def tell(res: SynthesisResult, search: bool | None = None) -> Story:
     search
         Search the nearest realizable reading: True always, False never, None
         (default) for arenas of up to :data:`~reachavoid.nearest.NEAREST_LIMIT` cells.
+    max_memory
+        Memory limit in bytes for the readings searched (default: the available
+        memory); the search is refused (:class:`~reachavoid.resources.ResourceLimitError`)
+        if its most expensive reading, the game-guided defender, would not fit.
     """
     if res.realizable:
         return Story()
@@ -101,6 +105,10 @@ def tell(res: SynthesisResult, search: bool | None = None) -> Story:
                     "unless --game-stay), so it rarely corners the attacker on large grids: "
                     "try --defender-moves free or --game-stay")
         return Story(nearest_skip=why, timings=times, **parts)
+    from reachavoid.resources import require_memory
+
+    require_memory(res.scenario.with_options(defender_moves="game"), max_memory,
+                   source="--nearest (the game-guided readings)")
     t = time.perf_counter()
     near = nearest_readings(res.scenario)
     times["nearest"] = time.perf_counter() - t

@@ -11,6 +11,8 @@ __all__ = ["format_play", "format_path", "time_line", "PATH_SHOWN"]
 
 #: Paths longer than this many cells are abbreviated.
 PATH_SHOWN = 12
+#: Attacker policies whose play (against the positional defender) repeats once a state recurs.
+POSITIONAL = ("straight", "greedy", "counter")
 
 
 def format_path(cells: Sequence[str], most: int = PATH_SHOWN, sep: str = " -> ") -> str:
@@ -102,10 +104,15 @@ def simulate_lines(r: dict) -> list[str]:
     """The screen summary of one simulated run (``r`` is its JSON)."""
     ms = sorted(r["step_solve_ms"])
     med = ms[len(ms) // 2] if ms else 0.0
-    lines = [f"{r['name']}: {r['policy']} attacker {format_path(r['attacker_cells'])}"]
     who = "defender" if r["fallback_moves"] == 0 else "defender (CHASING FALLBACK, not the strategy)"
-    lines.append(f"  {who} {format_path(r['defender_cells'])}; outcome {r['outcome']}, "
-                 f"plan violations {r['plan_violations']}, median controller step {med:.1f} ms")
+    if r["policy"] in POSITIONAL:  # the play is a function of the state: print its cycle once
+        play = format_play(list(zip(r["attacker_plan"], r["plan"])))
+        lines = [f"{r['name']}: {r['policy']} attacker vs {who} (attacker/defender cells): {play}",
+                 f"  outcome {r['outcome']}, "]
+    else:
+        lines = [f"{r['name']}: {r['policy']} attacker {format_path(r['attacker_cells'])}",
+                 f"  {who} {format_path(r['defender_cells'])}; outcome {r['outcome']}, "]
+    lines[-1] += (f"plan violations {r['plan_violations']}, median controller step {med:.1f} ms")
     if r["fallback_moves"]:
         lines.append(f"  fallback_moves {r['fallback_moves']} of {r['rounds']}: the defender loses from "
                      "its start, so these moves are a chasing heuristic, not a synthesized strategy")

@@ -68,7 +68,7 @@ def write_story(res: SynthesisResult, story: Story, out: Path) -> tuple[dict[str
     else:
         files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
     if res.realizable:
-        return extra, files.written
+        return {"files": files.entries}, files.written
     if story.counter is not None:
         dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
         _draw(files, "counter", out, "strategy_counter", dot)

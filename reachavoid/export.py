@@ -3,7 +3,8 @@
 :func:`save_strategy` writes two files next to each other:
 
 - ``<stem>.bdd.json``: the BDDs, through dd's own dump (``dd.cudd.BDD.dump`` in
-  its JSON format, which holds several named roots and the variable order):
+  its JSON format, which holds several named roots and the variable order; the
+  other format of dd 0.6.0, DDDMP, holds a single root per file):
   ``sys_eff`` (``SysTrans /\\ Safe'``), ``env_trans``, ``winning`` and the
   strategy's nested layers ``layer_0 .. layer_{L-1}``;
 - ``<stem>.json``: everything else a query needs: the cell names, the target,
@@ -233,6 +234,11 @@ class SavedStrategy:
 
     def query(self, attacker: str, defender: str, attacker_to: str) -> dict[str, Any]:
         """The answer as a JSON-ready dict: ``defender_to``, ``captured``, ``game_over``, ``rank``.
+
+        ``rank`` is the strategy layer of the state before the move (for the
+        objectives ``paper`` and ``capture`` a bound on the rounds to capture;
+        always 0 for ``reach-avoid``). The state is ``(attacker, defender)`` with
+        the capture flag ``attacker == defender``, as :meth:`Strategy.next` assumes.
 
         Raises
         ------

@@ -1,23 +1,12 @@
-"""The API reference builds (pdoc, warnings are errors) and every public module imports cleanly."""
+"""The API reference builds (pdoc, warnings are errors): every public module imports cleanly."""
 
 from __future__ import annotations
 
-import importlib
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-
-from build_docs import public_modules  # noqa: E402
-
-
-def test_every_public_module_imports() -> None:
-    names = public_modules()
-    assert {"reachavoid.export", "reachavoid.nearest", "reachavoid.viz.counter"} <= set(names)
-    for name in names:
-        importlib.import_module(name)
 
 
 def test_make_docs_builds_without_warnings(tmp_path: Path) -> None:
@@ -28,3 +17,7 @@ def test_make_docs_builds_without_warnings(tmp_path: Path) -> None:
     page = (tmp_path / "reachavoid" / "export.html").read_text()
     assert "load_strategy" in page and "SavedStrategy" in page
     assert (tmp_path / "index.html").exists()
+    pages = {p.relative_to(tmp_path).with_suffix("").as_posix().replace("/", ".")
+             for p in tmp_path.rglob("*.html")}
+    assert {"reachavoid.export", "reachavoid.nearest", "reachavoid.viz.counter",
+            "reachavoid.simulate", "reachavoid.cli"} <= pages  # every public module is imported

@@ -16,9 +16,11 @@ fitted on grids measured here (peak RSS of the whole process, 2 cores):
   for the one-hot encoding the relations grow with the pairs instead;
 - the explicit check (up to 10**6 pairs): ``CHECK_PAIR_BYTES`` per pair.
 
-The limit is the smaller of the memory the machine has available
-(``MemAvailable`` of ``/proc/meminfo``) and the process's address-space limit
-(``ulimit -v``, ``RLIMIT_AS``), unless ``--max-memory`` gives another.
+The limit is the smallest of the memory the machine has available
+(``MemAvailable`` of ``/proc/meminfo``), the process's address-space limit
+(``ulimit -v``, ``RLIMIT_AS``) and the room left under a container's memory
+limit (cgroup ``memory.max`` or ``memory.limit_in_bytes``, less what is in
+use), unless ``--max-memory`` gives another.
 """
 
 from __future__ import annotations
@@ -90,7 +92,7 @@ def estimate(scenario) -> MemoryEstimate:
 
 
 def available_memory() -> int:
-    """min(MemAvailable, RLIMIT_AS soft limit) in bytes (what is known of the two)."""
+    """min(MemAvailable, RLIMIT_AS soft limit, cgroup room) in bytes (what is known of them)."""
     limits = []
     try:
         with open("/proc/meminfo") as fh:
@@ -102,7 +104,29 @@ def available_memory() -> int:
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
     if soft not in (resource.RLIM_INFINITY, -1) and soft > 0:
         limits.append(int(soft))
+    cgroup = _cgroup_room()
+    if cgroup is not None:
+        limits.append(cgroup)
     return min(limits) if limits else 1 << 62
+
+
+def _cgroup_room() -> int | None:
+    """Room left under a container's memory limit (cgroup v2 or v1), if one is set."""
+    for limit_file, usage_file in (
+        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+        ("/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"),
+    ):
+        try:
+            with open(limit_file) as fh:
+                text = fh.read().strip()
+            with open(usage_file) as fh:
+                used = int(fh.read().strip())
+        except (OSError, ValueError):
+            continue
+        if text == "max" or not text.isdigit() or int(text) >= 1 << 60:
+            return None
+        return max(0, int(text) - used)
+    return None
 
 
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "m": 1e6, "mb": 1e6, "g": 1e9, "gb": 1e9,

@@ -35,8 +35,8 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stay", action=argparse.BooleanOptionalAction, default=None)
     g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
     p.add_argument("--max-memory", metavar="SIZE",
-                   help="refuse scenarios estimated to need more (e.g. 8G; default: the smaller of "
-                        "the available memory and `ulimit -v`)")
+                   help="refuse scenarios estimated to need more (e.g. 8G; default: the smallest of "
+                        "the available memory, `ulimit -v` and a cgroup memory limit)")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
@@ -234,8 +234,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachavoid.verify import check
 
     base = _scenario(args)
-    out = Path(args.out) if args.out else Path("build") / base.name
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args, base)
     results = []
     for k, run in enumerate(_runs(args, base)):
         try:

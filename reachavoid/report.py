@@ -116,7 +116,9 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
     else:
         note("games", None, f"{pairs} pairs: the table is built for the game-guided defender only")
     extra["strategy_states"] = None
-    if res.realizable:
+    if res.strategy is None:
+        note("strategy_dot", None, f"engine {res.engine!r} keeps no strategy to enumerate")
+    elif res.realizable:
         try:
             auto = enumerate_automaton(res)
             extra["strategy_states"] = auto.size
@@ -128,9 +130,11 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
                 p = out / "strategy.png"
                 viz.render_dot(dot, p)
                 note("strategy_png", p)
+            else:
+                note("strategy_png", None, f"{auto.size} states: drawn up to {DRAW_LIMIT} (strategy.dot has it)")
         except SizeLimitError as exc:
             note("strategy_dot", None, str(exc))
-    else:
+    elif res.counter is not None:
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
     try:

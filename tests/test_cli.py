@@ -116,3 +116,12 @@ def test_simulate_refuses_fallback_and_foreign_starts(tmp_path: Path, capsys) ->
     assert main(base + ["--attacker-path", "P11,P12,P22", "--allow-fallback"]) == 0
     text = capsys.readouterr().out
     assert "CHASING FALLBACK" in text and "fallback_moves 2 of 2" in text
+
+
+def test_omega_engine_lists_what_it_cannot_write(tmp_path: Path, capsys) -> None:
+    argv = ["synth", "specs/example1.py", "--engine", "omega", "--no-nearest", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "UNREALIZABLE" in text
+    assert "skipped strategy_saved: engine 'omega' keeps no strategy layers" in text
+    assert not (tmp_path / "strategy.json").exists()

@@ -35,4 +35,13 @@ __all__ = [
     "load_spec",
 ]
 
+
+def __getattr__(name: str):
+    """``reachavoid.load_strategy`` is :func:`reachavoid.export.load_strategy`, imported on first use."""
+    if name == "load_strategy":
+        from reachavoid.export import load_strategy
+
+        return load_strategy
+    raise AttributeError(f"module 'reachavoid' has no attribute {name!r}")
+
 __version__ = "0.1.0"

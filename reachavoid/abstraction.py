@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reachavoid import _quiet  # noqa: F401
-from reachavoid.errors import SizeLimitError
+from reachavoid.errors import SizeLimitError, SpecError
 from reachavoid.partition import Partition, build_partition
 from reachavoid.scenario import Scenario
 
@@ -116,6 +116,13 @@ class Abstraction:
 
 def build_abstraction(scenario: Scenario, partition: Partition | None = None) -> Abstraction:
     """Moves of both players for a scenario (its partition is built if not given)."""
+    for who in ("defenders", "attackers"):
+        if getattr(scenario, who, None) is not None:
+            raise SpecError(
+                "a scenario with several robots is solved by reachavoid.teams (`reachavoid synth` "
+                "dispatches to it); this stage takes attacker=... and defender=...",
+                field=who,
+            )
     part = partition if partition is not None else build_partition(scenario)
     return Abstraction(
         partition=part,

@@ -104,8 +104,9 @@ class IntegerEncoding(Encoding):
 
     name = "integer"
 
-    def __init__(self, part: Partition, with_flag: bool):
+    def __init__(self, part: Partition, with_flag: bool, players: tuple[str, ...] = PLAYERS):
         super().__init__(part, with_flag)
+        self.players = tuple(players)  # reachavoid.teams declares one integer per robot
         self.col_bits = 0
         if part.grid is not None and part.rowcol is not None:
             cb = max(1, math.ceil(math.log2(part.grid[1])))
@@ -119,14 +120,14 @@ class IntegerEncoding(Encoding):
         nslots = 1 << self.width
         self.cell_of_slot = np.full(nslots, -1, dtype=np.int64)
         self.cell_of_slot[self.slot] = np.arange(part.size)
-        decl: dict[str, Any] = {p: (0, nslots - 1) for p in PLAYERS}
+        decl: dict[str, Any] = {p: (0, nslots - 1) for p in self.players}
         if with_flag:
             decl["k"] = "bool"
         self.aut.declare_variables(**decl)
-        self.bits = {p: list(self.aut.vars[p]["bitnames"]) for p in PLAYERS}
+        self.bits = {p: list(self.aut.vars[p]["bitnames"]) for p in self.players}
         order: list[str] = []
         for i in self.bit_order():
-            for p in PLAYERS:
+            for p in self.players:
                 b = self.bits[p][i]
                 order += [b, _prime(b)]
         if with_flag:

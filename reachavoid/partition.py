@@ -138,8 +138,11 @@ def build_partition(scenario: Scenario) -> Partition:
     part = partition_of(scenario.arena)
     part.cell(scenario.target, "target")
     for who in ("attacker", "defender"):
-        for name in getattr(scenario, who):
+        for name in getattr(scenario, who) or ():
             part.cell(name, who)
+        for i, names in enumerate(getattr(scenario, who + "s", None) or ()):  # teams
+            for name in names:
+                part.cell(name, f"{who}s[{i}]")
     return part
 
 

@@ -111,6 +111,22 @@ def _names(value: Any, fname: str) -> tuple[str, ...]:
     return tuple(sorted(set(out)))
 
 
+def _team(value: Any, fname: str) -> tuple[tuple[str, ...], ...]:
+    """One initial set per robot: a tuple or list whose entries are cell names or collections."""
+    if not isinstance(value, (tuple, list)):
+        raise SpecError(
+            f"must be a tuple with one entry per robot (a cell name or a set of cells), got {value!r}",
+            field=fname,
+        )
+    if not value:
+        raise SpecError("needs at least one robot", field=fname)
+    out = tuple(_names(v, f"{fname}[{i}]") for i, v in enumerate(value))
+    for i, names in enumerate(out):
+        if not names:
+            raise SpecError("needs at least one initial cell", field=f"{fname}[{i}]")
+    return out
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A reach-avoid scenario: arena, target, initial cells and the semantic options.
@@ -119,12 +135,16 @@ class Scenario:
     and ``defender`` may be one cell name or a collection of names. ``dt``,
     ``horizon``, ``umax``, ``input_set`` and ``margin`` configure the continuous
     controller (single integrators, x' = u, u in U).
+
+    ``defenders`` (``attackers``) replaces ``defender`` (``attacker``) for a team:
+    one entry per robot, each a cell name or a collection of names; giving both
+    is an error. Teams are solved by :mod:`reachavoid.teams`.
     """
 
     arena: GridArena | PolygonArena
     target: str
-    attacker: Any
-    defender: Any
+    attacker: Any = None
+    defender: Any = None
     neighbours: int = 4
     stay: bool = True
     game_stay: bool = False
@@ -137,6 +157,8 @@ class Scenario:
     umax: float = 1.0
     input_set: str = "box"
     margin: float = 0.05
+    defenders: Any = None
+    attackers: Any = None
     name: str = field(default="scenario", compare=False)
 
     def __post_init__(self) -> None:
@@ -148,6 +170,16 @@ class Scenario:
         if not isinstance(self.target, str):
             raise SpecError(f"must be one cell name, got {self.target!r}", field="target")
         for who in ("attacker", "defender"):
+            if getattr(self, who + "s") is not None:  # a team (reachavoid.teams)
+                if getattr(self, who) is not None:
+                    raise SpecError(
+                        f"give either {who}=... (one robot) or {who}s=(...) (one entry per robot), not both",
+                        field=who + "s",
+                    )
+                object.__setattr__(self, who + "s", _team(getattr(self, who + "s"), who + "s"))
+                continue
+            if getattr(self, who) is None:
+                raise SpecError(f"give {who}=... (initial cells) or {who}s=(...) (one entry per robot)", field=who)
             names = _names(getattr(self, who), who)
             if not names:
                 raise SpecError("needs at least one initial cell", field=who)

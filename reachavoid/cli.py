@@ -123,6 +123,10 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     from reachavoid.verify import check
 
     sc = _scenario(args)
+    if sc.defenders is not None or sc.attackers is not None:  # several robots: reachavoid.teams
+        from reachavoid.teams.cli import synth_team
+
+        return synth_team(sc, args)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")

@@ -245,9 +245,9 @@ class TeamResult:
     realizable: bool
     winning: Any
     strategy: TeamStrategy
-    counter: TeamCounter | None
+    counter: TeamCounter
     witness: dict[int, tuple[int, ...] | None]
-    iterations: int
+    iterates: tuple
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -261,6 +261,10 @@ class TeamResult:
     def contains(self, a, D) -> np.ndarray:
         """Is each joint state winning for the defenders?"""
         return evaluate(self.game.bdd, self.winning, state_columns(self.game, a, D))
+
+    @property
+    def iterations(self) -> int:
+        return len(self.iterates)
 
     def states(self) -> int:
         return self.game.enc.part.size ** len(self.game.players)
@@ -304,8 +308,7 @@ def solve_team(team: Team, form: str | None = None, progress: Callable | None = 
     realizable = all(w is not None for w in witness.values())
     return TeamResult(
         game=game, realizable=realizable, winning=win, strategy=TeamStrategy(game, layers),
-        counter=None if realizable else TeamCounter(game, rings, targets), witness=witness,
-        iterations=len(seq),
+        counter=TeamCounter(game, rings, targets), witness=witness, iterates=tuple(seq),
         timings={"relations": t1 - t0, "solve": t2 - t1, "initial": time.perf_counter() - t2},
     )
 

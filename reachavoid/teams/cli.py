@@ -1,0 +1,70 @@
+"""``reachavoid synth`` for team scenarios (called from :mod:`reachavoid.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from reachavoid.errors import SpecError
+from reachavoid.scenario import Scenario
+from reachavoid.teams.model import team_of
+
+__all__ = ["synth_team"]
+
+
+def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
+    """Solve a team scenario, check it, write ``build/<name>/`` and print a summary."""
+    if getattr(args, "engine", "fixpoint") != "fixpoint":
+        raise SpecError("teams are solved by the joint fixpoint engine only; drop --engine",
+                        source="<command line>", field="engine")
+    team = team_of(sc)
+    out = Path(args.out) if args.out else Path("build") / sc.name
+    if team.m > 1:
+        from reachavoid.teams.attackers_report import synth_attackers
+
+        data = synth_attackers(team, out)
+        lines = data.pop("_lines")
+    else:
+        data, lines = _defenders(team, out)
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print("\n".join(lines))
+    return 0
+
+
+def _defenders(team, out: Path) -> tuple[dict, list[str]]:
+    from reachavoid.teams.check import check_team
+    from reachavoid.teams.report import write_team_outputs
+    from reachavoid.teams.solve import solve_team
+
+    sc = team.scenario
+    t = time.perf_counter()
+    _ = team.games
+    built = time.perf_counter() - t
+    res = solve_team(team)
+    res.timings["abstraction_and_games"] = built
+    t = time.perf_counter()
+    check = check_team(res)
+    res.timings["check"] = time.perf_counter() - t
+    data, files = write_team_outputs(res, check, out)
+    names = team.abstraction.partition.names
+    verdict = "REALIZABLE: the defenders win" if res.realizable else "UNREALIZABLE: the attacker wins"
+    lines = [
+        f"{sc.name}: {verdict} ({data['solved']})",
+        "  semantics: " + ", ".join(f"{k}={v}" for k, v in sc.semantics().items()),
+        f"  {team.k} defenders; winning set: {data['winning_count']} of {data['states']} joint states",
+    ]
+    for a, w in res.witness.items():
+        how = ("defenders start in " + ", ".join(names[x] for x in w) + " and win") if w else "no joint start wins"
+        lines.append(f"  attacker from {names[a]}: {how}")
+    play = " -> ".join("/".join(c) for c in data["play"]["cells"])
+    lines.append(f"  one play ({data['play']['policy']}; {data['play']['outcome']}): {play}")
+    lines.append(f"  checked independently ({check.method}): strategy and counterstrategy")
+    lines.append("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in data["timings"].items()))
+    lines.append(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")
+    return data, lines

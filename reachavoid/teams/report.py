@@ -1,0 +1,84 @@
+"""summary.json (and pictures) of ``reachavoid synth`` for a team of defenders."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from reachavoid.report import atomic_write
+from reachavoid.teams.check import TeamCheck
+from reachavoid.teams.play import JointPlay, joint_play
+from reachavoid.teams.solve import TeamResult
+
+__all__ = ["team_summary", "write_team_outputs", "SOLVED"]
+
+SOLVED = {
+    "reach-avoid": "safety: the attacker never stands on the target uncaptured",
+    "paper": "the paper's (20): eventually some defender captures (the attacker stays once on the target)",
+    "capture": "both: never on the target uncaptured, and eventually capture",
+}
+
+
+def team_summary(res: TeamResult, check: TeamCheck, play: JointPlay | None = None) -> dict[str, Any]:
+    """The content of summary.json for k defenders against one attacker."""
+    team = res.team
+    sc = team.scenario
+    part = team.abstraction.partition
+    names = part.names
+    out: dict[str, Any] = {
+        "scenario": sc.name,
+        "cells": part.size,
+        "obstacles": list(part.obstacles),
+        "target": sc.target,
+        "attacker": list(team.attackers[0]),
+        "defenders": team.k,
+        "defender_starts": [list(d) for d in team.defenders],
+        "semantics": sc.semantics(),
+        "engine": "fixpoint (joint, " + res.game.default_form() + " CPre)",
+        "realizable": res.realizable,
+        "solved": SOLVED[sc.objective],
+        "initial": {names[a]: (None if w is None else [names[x] for x in w]) for a, w in res.witness.items()},
+        "winning_count": res.winning_count(),
+        "states": res.states(),
+        "iterations": res.iterations,
+        "bdd_nodes": {"winning": len(res.winning), "manager": len(res.game.bdd)},
+        "timings": {k: round(v, 6) for k, v in res.timings.items()},
+        "check": {
+            "method": check.method,
+            "states": check.states,
+            "transitions": check.transitions,
+            "strategy": check.strategy_checked,
+            "counterstrategy": check.counter_checked,
+        },
+    }
+    if play is not None:
+        out["play"] = {"cells": play.named(names), "outcome": play.outcome, "policy": play.policy}
+    return out
+
+
+def write_team_outputs(
+    res: TeamResult, check: TeamCheck, out: Path, pictures: bool = True
+) -> tuple[dict, list[Path]]:
+    """Write summary.json and, when asked, the joint play as play.png and play.gif."""
+    out.mkdir(parents=True, exist_ok=True)
+    play = joint_play(res)
+    data = team_summary(res, check, play)
+    written: list[Path] = []
+    files: dict[str, str] = {}
+    if pictures:
+        from reachavoid.viz.teams import save_play_gif, save_play_png
+
+        p = out / "play.png"
+        save_play_png(res.team, play, p)
+        written.append(p)
+        files["play_png"] = str(p)
+        p = out / "play.gif"
+        save_play_gif(res.team, play, p)
+        written.append(p)
+        files["play_gif"] = str(p)
+    data["files"] = files
+    p = out / "summary.json"
+    atomic_write(p, json.dumps(data, indent=2) + "\n")
+    written.append(p)
+    return data, written

@@ -125,7 +125,7 @@ def solve_defenders(arena: OracleArena, r: TeamRules, k: int) -> np.ndarray:
 def attackers_value(
     arena: OracleArena, r: TeamRules, att0: tuple[int, ...], def0: tuple[int, ...]
 ) -> int:
-    """Exact number of attackers that score from one start (free defenders, ``stay=True``).
+    """Exact number of attackers that score from one start (free defenders, no isolated cell).
 
     An attacker is captured (``OUT``) when a defender ends the round in its cell
     or swaps with it (``capture="swap"``); an uncaptured attacker that ends a round
@@ -133,9 +133,9 @@ def attackers_value(
     """
     n = arena.n
     out_, scored = n, n + 1
-    if not r.stay:
-        raise ValueError("several attackers need stay=True")
     mv = _move_lists(arena, r)
+    if not all(mv):
+        raise ValueError("several attackers need every robot to have a move (stay=True or no isolated cell)")
 
     def resolve(prev: tuple[int, ...], a2: tuple[int, ...], d_old: tuple[int, ...], d2: tuple[int, ...]):
         res = []
@@ -175,7 +175,7 @@ def attackers_value(
         nv = v.copy()
         for s, branch in enumerate(succ):
             best = v[s]
-            for lst in branch:  # stay=True: every robot always has a move
+            for lst in branch:  # every robot always has a move
                 best = max(best, min(int(v[t]) for t in lst))
             nv[s] = best
         if (nv == v).all():

@@ -20,9 +20,10 @@ from reachavoid.scenario import Scenario
 
 __all__ = ["Team", "team_of", "is_team", "MAX_DEFENDERS", "MAX_ATTACKERS"]
 
-#: Largest team the joint engines accept (the state space is N ** (robots)).
+#: Most defenders of the joint game against one attacker (its state space is N ** (k + 1)).
 MAX_DEFENDERS = 6
-MAX_ATTACKERS = 6
+#: Most robots per side in a scenario (the assignment bound scales to many).
+MAX_ATTACKERS = 64
 
 
 def is_team(sc: Scenario) -> bool:
@@ -83,10 +84,11 @@ def team_of(sc: Scenario) -> Team:
     """The robots of a scenario (a plain scenario is a team of one and one)."""
     att = sc.attackers if sc.attackers is not None else (sc.attacker,)
     dfd = sc.defenders if sc.defenders is not None else (sc.defender,)
-    if len(dfd) > MAX_DEFENDERS:
+    if len(att) == 1 and len(dfd) > MAX_DEFENDERS:
         raise SpecError(f"{len(dfd)} defenders; the joint engine takes 1 to {MAX_DEFENDERS}", field="defenders")
-    if len(att) > MAX_ATTACKERS:
-        raise SpecError(f"{len(att)} attackers; the engines take 1 to {MAX_ATTACKERS}", field="attackers")
+    for who, robots in (("attackers", att), ("defenders", dfd)):
+        if len(robots) > MAX_ATTACKERS:
+            raise SpecError(f"{len(robots)} robots; teams take 1 to {MAX_ATTACKERS}", field=who)
     if sc.encoding != "integer":
         raise SpecError(
             f"{sc.encoding!r}: teams are solved with the integer encoding only; use encoding='integer'",

@@ -200,7 +200,8 @@ def _start_value(sol: AttackersValue) -> tuple[int, tuple[tuple[int, ...], tuple
     team = sol.team
     a_sets = [team.initial("attackers", i).tolist() for i in range(team.m)]
     d_sets = [team.initial("defenders", j).tolist() for j in range(team.k)]
-    worst, arg = -1, ((), ())
+    worst = -1
+    arg: tuple[tuple[int, ...], tuple[int, ...]] = ((), ())
     for a0 in itertools.product(*a_sets):
         d_all = np.array(list(itertools.product(*d_sets)), dtype=np.int64)
         a_all = np.repeat(np.array([a0]), len(d_all), axis=0)

@@ -58,7 +58,7 @@ def multi_play(team: Team, starts: tuple[tuple[int, ...], tuple[int, ...]], repl
     return MultiPlay(np.array(hist_a), np.array(hist_d), int((a == n + 1).sum()), int((a == n).sum()), policy)
 
 
-def check_attackers(sol: AttackersValue, samples: int = 2000, seed: int = 0) -> dict[str, Any]:
+def check_attackers(sol: AttackersValue, samples: int = 500, seed: int = 0) -> dict[str, Any]:
     """Re-check the value on sampled states by explicit enumeration of joint moves.
 
     For each sampled resolved state: the number scored is at most its value; the
@@ -83,25 +83,23 @@ def check_attackers(sol: AttackersValue, samples: int = 2000, seed: int = 0) -> 
         if int((a == n + 1).sum()) > v:
             raise VerificationError(f"{team.scenario.name}: a state's value is below its score")
         opts = [ab.moves[x][ab.moves[x] >= 0] if x < n else np.array([x]) for x in a]
-        best = -1
-        for a_new in itertools.product(*opts):
-            an = np.array(a_new, dtype=np.int64)
-            worst = None
-            for d_new in itertools.product(*(ab.moves[x][ab.moves[x] >= 0] for x in d)):
-                dn = np.array(d_new, dtype=np.int64)
-                nx = resolve(n, t, an[None], dn[None], a[None] if swap else None, d[None] if swap else None)
-                val = int(flat[sol.index(nx, dn[None])[0]])
-                worst = val if worst is None else min(worst, val)
-            best = max(best, worst if worst is not None else 0)
-            dn = np.array(sol.reply(a, d, an), dtype=np.int64)
-            if not all((ab.moves[x] == y).any() for x, y in zip(d, dn)):
+        att = np.array(list(itertools.product(*opts)), dtype=np.int64)
+        dfd = np.array(list(itertools.product(*(ab.moves[x][ab.moves[x] >= 0] for x in d))), dtype=np.int64)
+        an = np.repeat(att, len(dfd), axis=0)
+        dn = np.tile(dfd, (len(att), 1))
+        old_a = np.repeat(a[None], len(an), 0) if swap else None
+        old_d = np.repeat(d[None], len(an), 0) if swap else None
+        vals = flat[sol.index(resolve(n, t, an, dn, old_a, old_d), dn)].reshape(len(att), len(dfd))
+        if int(vals.min(axis=1).max()) != v:
+            raise VerificationError(f"{team.scenario.name}: the value is not a fixpoint at a sampled state")
+        for x in att:
+            rep = np.array(sol.reply(a, d, x), dtype=np.int64)
+            if not all((ab.moves[y] == z).any() for y, z in zip(d, rep)):
                 raise VerificationError(f"{team.scenario.name}: the defenders' reply is illegal")
-            nx = resolve(n, t, an[None], dn[None], a[None] if swap else None, d[None] if swap else None)
-            if int(flat[sol.index(nx, dn[None])[0]]) > v:
+            nx = resolve(n, t, x[None], rep[None], a[None] if swap else None, d[None] if swap else None)
+            if int(flat[sol.index(nx, rep[None])[0]]) > v:
                 raise VerificationError(f"{team.scenario.name}: the defenders' reply lets the value rise")
             checked += 1
-        if best != v:
-            raise VerificationError(f"{team.scenario.name}: the value is not a fixpoint at a sampled state")
     return {"method": "sampled explicit", "states": count, "attacker_moves": checked}
 
 

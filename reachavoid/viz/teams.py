@@ -94,9 +94,9 @@ def animate_play(
     defenders: np.ndarray,
     gif_path: PathLike,
     title: str = "",
-    steps: int = 4,
-    fps: int = 8,
-    dpi: int = 80,
+    steps: int = 3,
+    fps: int = 6,
+    dpi: int = 70,
 ) -> Path:
     """A GIF of the play, ``steps`` frames per round (positions interpolated between cell centres)."""
     attackers, defenders = np.atleast_2d(attackers), np.atleast_2d(defenders)

@@ -1,0 +1,159 @@
+"""Several attackers: the exact value against tests/teams_oracle.py, the assignment bound never
+better than it, team input errors and ``reachavoid synth`` on team specs."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+from oracle import grid_arena
+from teams_oracle import TeamRules, attackers_value
+
+from reachavoid import GridArena, Scenario, load_spec
+from reachavoid.cli import main
+from reachavoid.errors import SpecError
+from reachavoid.synthesis import synthesize
+from reachavoid.teams.assignment import assign
+from reachavoid.teams.attackers import solve_attackers
+from reachavoid.teams.attackers_report import check_attackers, multi_play
+from reachavoid.teams.model import team_of
+
+
+def _case(rng: random.Random, sizes=((2, 1), (2, 2), (1, 2), (3, 1)), oracle: bool = True):
+    while True:
+        rows, cols = rng.randint(2, 3), rng.randint(2, 3)
+        names = [f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+        obstacles = [x for x in names if rng.random() < 0.15]
+        free = [x for x in names if x not in obstacles]
+        arena, onames = grid_arena(rows, cols, obstacles)
+        stay = rng.random() < 0.6
+        if len(free) >= 3 and (stay or all(arena.facet)):
+            break
+    m, k = rng.choice(sizes)
+    opts = dict(neighbours=rng.choice((4, 8)) if m + k < 4 else 4, stay=stay,
+                capture=rng.choice(("same-cell", "swap")), objective="reach-avoid", defender_moves="free")
+    target = rng.choice(free)
+    att = tuple(rng.choice(free) for _ in range(m))
+    dfd = tuple(rng.choice(free) for _ in range(k))
+    sc = Scenario(arena=GridArena(rows, cols, obstacles=tuple(obstacles)), target=target,
+                  attackers=att, defenders=dfd, **opts)
+    if not oracle:
+        return sc, None
+    idx = {x: i for i, x in enumerate(onames)}
+    want = attackers_value(arena, TeamRules(target=idx[target], **opts),
+                           tuple(idx[x] for x in att), tuple(idx[x] for x in dfd))
+    return sc, want
+
+
+def test_exact_value_equals_the_oracle_and_the_bound_is_never_better() -> None:
+    rng = random.Random(4)
+    tight = loose = 0
+    for _ in range(36):
+        sc, want = _case(rng)
+        team = team_of(sc)
+        sol = solve_attackers(team)
+        assert sol.start_value == want, sc
+        check_attackers(sol, samples=40)
+        asg = assign(team)
+        assert asg.bound >= want and asg.bound_1v1 >= asg.bound
+        tight += asg.bound == want
+        loose += asg.bound > want
+    assert tight and loose  # both happen: the bound is valid, and not always tight
+
+
+def test_assignment_strategy_keeps_its_bound_against_random_attackers() -> None:
+    rng = random.Random(9)
+    for _ in range(8):
+        sc, _ = _case(rng, sizes=((3, 3), (2, 3)), oracle=False)
+        team = team_of(sc)
+        asg = assign(team)
+        ab = team.abstraction
+        n = ab.partition.size
+        for seed in range(5):
+            r = random.Random(seed)
+            play = multi_play(team, (asg.starts_a, asg.starts_d), asg.reply, "assignment", rounds=25)
+            assert play.scored <= asg.bound
+            # a random attacker walk, through the same resolution
+            a = np.array(asg.starts_a)
+            d = np.array(asg.starts_d)
+            from reachavoid.teams.attackers import resolve
+
+            swap = sc.capture == "swap"
+            a = resolve(n, ab.target, a[None], d[None], a[None] if swap else None, d[None] if swap else None)[0]
+            for _ in range(25):
+                an = np.array([r.choice(ab.moves[x][ab.moves[x] >= 0].tolist()) if x < n else x for x in a])
+                dn = np.array(asg.reply(a, d, an))
+                a = resolve(n, ab.target, an[None], dn[None], a[None] if swap else None,
+                            d[None] if swap else None)[0]
+                d = dn
+            assert int((a == n + 1).sum()) <= asg.bound
+
+
+def test_pincer_units_enter_the_matching() -> None:
+    """Under the paper's objective pincers are common; the assignment program must use them."""
+    sc = load_spec("specs/pincer.py")
+    team = team_of(sc.with_options(attackers=(sc.attacker,), attacker=None, objective="reach-avoid", stay=False))
+    asg = assign(team)
+    assert asg.bound <= asg.bound_1v1
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(attacker="P11", defender="P22", defenders=("P12",)), "defenders"),
+        (dict(attacker="P11", defenders="P12"), "defenders"),
+        (dict(attacker="P11", defenders=()), "defenders"),
+        (dict(attackers=("P11",), attacker="P12", defender="P22"), "attackers"),
+        (dict(attacker="P11"), "defender"),
+    ],
+)
+def test_team_fields_are_validated(kwargs, field) -> None:
+    with pytest.raises(SpecError) as err:
+        Scenario(arena=GridArena(3, 3), target="P33", **kwargs)
+    assert err.value.field == field
+
+
+def test_team_options_outside_their_definition_are_errors() -> None:
+    sc = Scenario(arena=GridArena(3, 3), target="P33", attackers=("P11", "P12"), defenders=("P22",),
+                  defender_moves="game")
+    with pytest.raises(SpecError) as err:
+        solve_attackers(team_of(sc))
+    assert err.value.field == "defender_moves"
+    with pytest.raises(SpecError) as err:
+        team_of(sc.with_options(encoding="onehot"))
+    assert err.value.field == "encoding"
+    with pytest.raises(SpecError) as err:
+        synthesize(Scenario(arena=GridArena(3, 3), target="P33", attacker="P11", defenders=("P22", "P21")))
+    assert err.value.field == "defenders"
+
+
+def test_cli_bad_team_spec_is_one_line(tmp_path: Path, capsys) -> None:
+    spec = tmp_path / "bad.py"
+    spec.write_text("from reachavoid import GridArena, Scenario\n"
+                    "scenario = Scenario(arena=GridArena(3, 3), target='P33', attacker='P11',\n"
+                    "                    defenders=('P22', 'P99'))\n")
+    assert main(["synth", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "defenders[1]" in err[0] and "P99" in err[0] and str(spec) in err[0]
+
+
+def test_cli_synth_defenders_summary(tmp_path: Path, capsys) -> None:
+    assert main(["synth", "specs/pincer.py", "--out", str(tmp_path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["realizable"] is True and data["defenders"] == 2
+    assert data["winning_count"] == 25 ** 3  # two cops catch the robber from everywhere on a grid
+    assert data["check"]["strategy"] and data["check"]["counterstrategy"]
+    for name in ("summary.json", "play.png", "play.gif"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_cli_synth_attackers_summary(tmp_path: Path, capsys) -> None:
+    assert main(["synth", "specs/teams_2v2.py", "--out", str(tmp_path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["attackers"] == 2 and data["defenders"] == 2
+    assert data["exact"]["value"] == 0 and data["assignment"]["bound"] == 1
+    for name in ("summary.json", "play.png", "play.gif", "matching.png"):
+        assert (tmp_path / name).stat().st_size > 0

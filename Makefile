@@ -4,7 +4,7 @@ PY := .venv/bin/python
 RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 
-.PHONY: setup synth matrix games simulate notebooks test lint pytest bench bench-quick clean
+.PHONY: setup synth matrix games simulate notebooks test lint pytest bench bench-quick bench-teams clean
 
 $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
@@ -38,6 +38,9 @@ test: lint pytest
 bench: $(STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
+
+bench-teams: $(STAMP)
+	$(PY) bench/teams.py --long
 
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick

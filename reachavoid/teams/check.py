@@ -16,8 +16,8 @@ not with the BDD relations of :mod:`reachavoid.teams.joint`:
 The counterstrategy is checked whether or not the game is realizable, so
 together the two certify the whole winning set. Above ``CHECK_LIMIT``
 evaluations, :func:`check_symbolic` recomputes every iterate of the fixpoint
-with one monolithic transition relation and omega's own quantifiers
-(``exist``/``forall``, not the per-defender ``and_exists`` of the engine).
+with omega's own quantifiers (``exist``/``forall`` on explicit conjunctions, the
+defenders in the opposite order, not the engine's ``and_exists`` chain).
 """
 
 from __future__ import annotations
@@ -230,36 +230,38 @@ def check_team(res: TeamResult) -> TeamCheck:
     return TeamCheck("explicit", states, trans, True, True)
 
 
-def _cpre_monolithic(res: TeamResult, z):
-    """Mealy CPre with one joint relation and omega's ``exist``/``forall`` (for the symbolic check)."""
+def _cpre_omega(res: TeamResult, z):
+    """Mealy CPre with omega's ``exist``/``forall`` on explicit conjunctions (for the symbolic check).
+
+    The defenders are quantified in the opposite order to the engine's
+    ``and_exists`` chain, each after conjoining its whole allowed relation with
+    the attacker's move relation, so no intermediate of the engine is reused.
+    """
     g = res.game
     aut = g.enc.aut
     bdd = g.bdd
     env = bdd.false
     for rel in g.att_rels:
         env |= rel
-    sys = bdd.true
-    free = bdd.true
-    for i in range(g.k):
-        sys &= g.allowed[i]
-        free &= g.free[i]
     swap = bdd.false
     if res.team.scenario.capture == "swap":
         from reachavoid.teams.joint import _equal
 
         for p in g.players[1:]:
             swap |= _equal(g.enc, "a", p, pp=True) & _equal(g.enc, p, "a", pp=True)
-    dp = [p + "'" for p in g.players[1:]]
-    nxt = aut.replace_with_primed(list(g.players), z)
-    reply = aut.exist(dp, sys & (nxt | swap))
+    reply = aut.replace_with_primed(list(g.players), z) | swap
+    for i, p in enumerate(g.players[1:]):
+        reply = aut.exist([p + "'"], g.allowed[i] & reply)
     out = g.live & aut.forall(["a'"], ~env | reply)
     stay = aut.replace_with_primed(list(g.players[1:]), z)
-    out |= g.live_target & aut.exist(dp, free & stay)
+    for i, p in enumerate(g.players[1:]):
+        stay = aut.exist([p + "'"], g.free[i] & stay)
+    out |= g.live_target & stay
     return (out | (g.captured & z)) & g.typed
 
 
 def check_symbolic(res: TeamResult) -> TeamCheck:
-    """Every iterate of the fixpoint recomputed with :func:`_cpre_monolithic`; raises on a difference."""
+    """Every iterate of the fixpoint recomputed with :func:`_cpre_omega`; raises on a difference."""
     g = res.game
     seq = res.iterates
     base = g.typed & g.safe
@@ -268,11 +270,11 @@ def check_symbolic(res: TeamResult) -> TeamCheck:
     if seq[0] != first:
         raise VerificationError(f"{name}: the first iterate is not the objective's start set")
     for i, z in enumerate(seq):
-        pre = _cpre_monolithic(res, z)
+        pre = _cpre_omega(res, z)
         want = z & pre if g.safety else z | (base & pre)
         expect = seq[i + 1] if i + 1 < len(seq) else z
         if want != expect:
-            raise VerificationError(f"{name}: iterate {i + 1} differs from the monolithic recomputation")
+            raise VerificationError(f"{name}: iterate {i + 1} differs from its recomputation with omega quantifiers")
     if seq[-1] != res.winning:
         raise VerificationError(f"{name}: the winning set is not the last iterate")
     return TeamCheck("symbolic", res.states(), len(seq), True, True)

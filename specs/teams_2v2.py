@@ -28,3 +28,6 @@ scenario = Scenario(
     objective="reach-avoid",
     defender_moves="free",
 )
+expected_value = 0  # the analysis above; tests/test_teams_attackers.py checks it
+expected_bound = 1
+

@@ -24,8 +24,10 @@ def _oracle_arena(part) -> OracleArena:
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
 def test_shipped_spec_outcome(path: Path) -> None:
     ns = load_module(path)
-    assert isinstance(ns.get("expected_realizable"), bool), f"{path} must declare expected_realizable"
     sc = load_spec(path)
+    if sc.defenders is not None or sc.attackers is not None:
+        pytest.skip("a team spec: tests/test_teams.py checks it")
+    assert isinstance(ns.get("expected_realizable"), bool), f"{path} must declare expected_realizable"
     res = synthesize(sc)
     check(res)
     part = res.spec.abstraction.partition

@@ -157,3 +157,25 @@ def test_cli_synth_attackers_summary(tmp_path: Path, capsys) -> None:
     assert data["exact"]["value"] == 0 and data["assignment"]["bound"] == 1
     for name in ("summary.json", "play.png", "play.gif", "matching.png"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_shipped_2v2_spec_value_and_bound_follow_the_analysis() -> None:
+    """Exact 0 (defender 1 is nearer the target than both attackers and guards it); bound 1
+    (by the no-pincer theorem a defender beats an attacker 1v1 iff it is no farther from the
+    target, computed here with the oracle's own distances)."""
+    from oracle import graph_distances
+
+    from reachavoid.scenario import load_module
+
+    ns = load_module("specs/teams_2v2.py")
+    sc = load_spec("specs/teams_2v2.py")
+    arena, names = grid_arena(sc.arena.rows, sc.arena.cols, sc.arena.obstacles)
+    idx = {x: i for i, x in enumerate(names)}
+    dist = graph_distances(arena, sc.neighbours, idx[sc.target])
+    beats = [[dist[idx[d[0]]] <= dist[idx[a[0]]] for d in sc.defenders] for a in sc.attackers]
+    assert beats == [[True, False], [True, False]]
+    team = team_of(sc)
+    assert solve_attackers(team).start_value == ns["expected_value"] == 0
+    asg = assign(team)
+    assert asg.bound == ns["expected_bound"] == 1
+    assert (asg.beats == np.array(beats)).all()

@@ -93,11 +93,26 @@ def test_assignment_strategy_keeps_its_bound_against_random_attackers() -> None:
 
 
 def test_pincer_units_enter_the_matching() -> None:
-    """Under the paper's objective pincers are common; the assignment program must use them."""
-    sc = load_spec("specs/pincer.py")
-    team = team_of(sc.with_options(attackers=(sc.attacker,), attacker=None, objective="reach-avoid", stay=False))
-    asg = assign(team)
-    assert asg.bound <= asg.bound_1v1
+    """A reach-avoid pincer without stay (found by search, confirmed by the oracle): the 0-1
+    program assigns the pair, the bound drops from 1 to 0, and the exact value agrees."""
+    obstacles = ("P13", "P22", "P33")
+    opts = dict(neighbours=8, stay=False, capture="same-cell", objective="reach-avoid", defender_moves="free")
+    arena, names = grid_arena(3, 4, obstacles)
+    idx = {x: i for i, x in enumerate(names)}
+    rules = TeamRules(target=idx["P12"], **opts)
+    a, d1, d2 = idx["P11"], idx["P12"], idx["P23"]
+    from teams_oracle import solve_defenders
+
+    alone, both = solve_defenders(arena, rules, 1), solve_defenders(arena, rules, 2)
+    assert not alone[a, d1] and not alone[a, d2] and both[a, d1, d2]
+    sc = Scenario(arena=GridArena(3, 4, obstacles=obstacles), target="P12", attackers=("P11",),
+                  defenders=("P12", "P23"), **opts)
+    asg = assign(team_of(sc))
+    assert asg.pincers == ((0, 1, 0),) and asg.units == (((0, 1), 0),)
+    assert asg.bound == 0 and asg.bound_1v1 == 1
+    assert attackers_value(arena, rules, (a,), (d1, d2)) == 0 == solve_attackers(team_of(sc)).start_value
+    play = multi_play(team_of(sc), (asg.starts_a, asg.starts_d), asg.reply, "assignment")
+    assert play.scored == 0
 
 
 @pytest.mark.parametrize(

@@ -155,3 +155,28 @@ def test_three_defenders_on_a_grid_match_the_oracle() -> None:
     res = synthesize_team(sc)
     assert (_mask(res, arena.n, 3) == solve_defenders(arena, rules, 3)).all()
     assert check_team(res).counter_checked
+
+
+def test_non_grid_partitions_match_the_oracle() -> None:
+    """Brick partitions (T-junctions, numbered cells instead of grid slots), two defenders."""
+    from scenarios import random_bricks
+
+    rng = random.Random(13)
+    done = 0
+    while done < 6:
+        sc, arena, names = random_bricks(rng)
+        if arena.n > 9:
+            continue
+        idx = {x: i for i, x in enumerate(names)}
+        sc2 = replace(sc, defender=None, defenders=(sc.defender, tuple(rng.sample(names, 1))))
+        rules = TeamRules(target=idx[sc.target], neighbours=sc.neighbours, stay=sc.stay, game_stay=sc.game_stay,
+                          capture=sc.capture, objective=sc.objective, defender_moves=sc.defender_moves)
+        res = synthesize_team(sc2)
+        s = np.array(list(itertools.product(range(arena.n), repeat=3)))
+        got = np.zeros((arena.n,) * 3, dtype=bool)
+        order = [idx[x] for x in res.team.abstraction.partition.names]  # package index -> oracle index
+        inside = res.contains(s[:, 0], s[:, 1:])
+        for (a, d1, d2), w in zip(s, inside):
+            got[order[a], order[d1], order[d2]] = w
+        assert (got == solve_defenders(arena, rules, 2)).all(), sc2
+        done += 1

@@ -194,3 +194,15 @@ def test_shipped_2v2_spec_value_and_bound_follow_the_analysis() -> None:
     asg = assign(team)
     assert asg.bound == ns["expected_bound"] == 1
     assert (asg.beats == np.array(beats)).all()
+
+
+def test_matching_picture_draws_every_robot_and_the_chosen_units() -> None:
+    from reachavoid.viz.teams import plot_matching
+
+    fig = plot_matching(["d1", "d2", "d3"], ["a1", "a2"], [(0, 0), (1, 0)], [(1, 2, 1)],
+                        [((0,), 0), ((1, 2), 1)], title="t")
+    ax = fig.axes[0]
+    labels = {t.get_text() for t in ax.texts}
+    assert labels == {"d1", "d2", "d3", "a1", "a2"}
+    bold = [ln for ln in ax.lines if ln.get_linewidth() == 2.5]
+    assert len(bold) == 3  # one line for the single unit, two for the pair

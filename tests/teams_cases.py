@@ -31,7 +31,9 @@ def random_team(rng: random.Random, k: int, max_cells: int) -> tuple[Scenario, O
         names = [f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
         obstacles = [x for x in names if rng.random() < 0.15]
         free = [x for x in names if x not in obstacles]
-        if 2 <= len(free) <= max_cells:
+        arena, onames = grid_arena(rows, cols, obstacles)
+        # an arena without a single facet contact trips reachavoid.games (reported; not a team issue)
+        if 2 <= len(free) <= max_cells and any(arena.facet):
             break
     opts = team_options(rng)
     target = rng.choice(free)
@@ -39,7 +41,6 @@ def random_team(rng: random.Random, k: int, max_cells: int) -> tuple[Scenario, O
     dfd = tuple(set(rng.sample(free, rng.randint(1, min(2, len(free))))) for _ in range(k))
     sc = Scenario(arena=GridArena(rows, cols, obstacles=tuple(obstacles)), target=target,
                   attacker=att, defenders=dfd, **opts)
-    arena, onames = grid_arena(rows, cols, obstacles)
     assert len(onames) == len(free)
     rules = TeamRules(target=list(onames).index(target), **opts)
     return sc, arena, rules

@@ -144,7 +144,7 @@ def synth_attackers(team: Team, out: Path, pictures: bool = True) -> dict[str, A
     if asg is not None:
         data["assignment"] = {
             "bound": asg.bound, "bound_1v1": asg.bound_1v1,
-            "units": [{"defenders": [sc_names(team, "defenders", j) for j in u], "attacker": sc_names(team, "attackers", i)}
+            "units": [{"defenders": [_robot(team, "defenders", j) for j in u], "attacker": _robot(team, "attackers", i)}
                       for u, i in asg.units],
             "beats_1v1": [[int(j) for j in np.nonzero(asg.beats[i])[0]] for i in range(team.m)],
             "pincers": [list(p) for p in asg.pincers], "timings": asg.timings,
@@ -171,7 +171,8 @@ def synth_attackers(team: Team, out: Path, pictures: bool = True) -> dict[str, A
     return data
 
 
-def sc_names(team: Team, who: str, i: int) -> str:
+def _robot(team: Team, who: str, i: int) -> str:
+    """A robot by its initial cells (joined by |)."""
     return "|".join(getattr(team, who)[i])
 
 

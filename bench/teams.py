@@ -7,6 +7,7 @@ attacker P11, defenders in the far corner P(n)1):
   the independent check; the baseline is one defender on the same grid, in
   the same run;
 - ``paper K N``: the same under the paper's objective (eventually capture);
+- ``game K N``: the same with game-guided defenders (each its own matrix games);
 - ``assign M N``: M attackers against M defenders (random starts, seed 1),
   1v1 and 2v1 tables, matching, bound;
 - ``exact M N``: the exact value of M attackers against M defenders;
@@ -38,13 +39,13 @@ def _name(i: int, j: int, n: int) -> str:
     return f"P{i}_{j}" if n >= 10 else f"P{i}{j}"
 
 
-def row_joint(k: int, n: int, objective: str = "reach-avoid") -> dict:
+def row_joint(k: int, n: int, objective: str = "reach-avoid", moves: str = "free") -> dict:
     from reachavoid import GridArena, Scenario
     from reachavoid.teams.check import check_team
     from reachavoid.teams.solve import synthesize_team
 
     sc = Scenario(arena=GridArena(n, n), target=_name(2, n, n), attacker=_name(1, 1, n),
-                  defenders=tuple(_name(n, 1, n) for _ in range(k)), defender_moves="free", objective=objective)
+                  defenders=tuple(_name(n, 1, n) for _ in range(k)), defender_moves=moves, objective=objective)
     res = synthesize_team(sc)
     chk = check_team(res)
     return {"states": res.states(), "winning": res.winning_count(), "realizable": res.realizable,
@@ -123,7 +124,8 @@ def row_pincers() -> dict:
     return out
 
 
-ROWS = {"joint": row_joint, "paper": lambda k, n: row_joint(k, n, "paper"), "assign": row_assign,
+ROWS = {"joint": row_joint, "paper": lambda k, n: row_joint(k, n, "paper"),
+        "game": lambda k, n: row_joint(k, n, "reach-avoid", "game"), "assign": row_assign,
         "exact": row_exact, "pincers": row_pincers}
 
 
@@ -148,7 +150,7 @@ def main() -> int:
         return 0
     plan = [("joint", 1, 16), ("joint", 2, 16), ("joint", 3, 8), ("paper", 2, 8)]
     if not a.quick:
-        plan += [("joint", 1, 32), ("joint", 2, 32), ("joint", 3, 16), ("paper", 2, 16),
+        plan += [("joint", 1, 32), ("joint", 2, 32), ("joint", 3, 16), ("paper", 2, 16), ("game", 2, 16),
                  ("exact", 2, 6), ("assign", 10, 64), ("pincers",)]
     if a.long:
         plan += [("joint", 1, 64), ("joint", 2, 64)]

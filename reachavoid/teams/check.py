@@ -249,10 +249,19 @@ def _cpre_omega(res: TeamResult, z):
 
         for p in g.players[1:]:
             swap |= _equal(g.enc, "a", p, pp=True) & _equal(g.enc, p, "a", pp=True)
-    reply = aut.replace_with_primed(list(g.players), z) | swap
-    for i, p in enumerate(g.players[1:]):
-        reply = aut.exist([p + "'"], g.allowed[i] & reply)
-    out = g.live & aut.forall(["a'"], ~env | reply)
+    nxt = aut.replace_with_primed(list(g.players), z)
+    if res.team.scenario.defender_moves == "free":
+        reply = nxt | swap
+        for i, p in enumerate(g.players[1:]):
+            reply = aut.exist([p + "'"], g.allowed[i] & reply)
+        out = g.live & aut.forall(["a'"], ~env | reply)
+    else:  # the replies depend on a: one attacker move at a time keeps the sets over (a, d, d')
+        out = g.live
+        for rel in g.att_rels:
+            r = aut.exist(["a'"], rel & (nxt | swap))
+            for i, p in enumerate(g.players[1:]):
+                r = aut.exist([p + "'"], g.allowed[i] & r)
+            out &= ~aut.exist(["a'"], rel) | r
     stay = aut.replace_with_primed(list(g.players[1:]), z)
     for i, p in enumerate(g.players[1:]):
         stay = aut.exist([p + "'"], g.free[i] & stay)

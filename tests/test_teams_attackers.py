@@ -206,3 +206,9 @@ def test_matching_picture_draws_every_robot_and_the_chosen_units() -> None:
     assert labels == {"d1", "d2", "d3", "a1", "a2"}
     bold = [ln for ln in ax.lines if ln.get_linewidth() == 2.5]
     assert len(bold) == 3  # one line for the single unit, two for the pair
+
+
+def test_cli_team_rejects_the_omega_engine(capsys) -> None:
+    assert main(["synth", "specs/pincer.py", "--engine", "omega"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "engine" in err[0]

@@ -212,3 +212,19 @@ def test_cli_team_rejects_the_omega_engine(capsys) -> None:
     assert main(["synth", "specs/pincer.py", "--engine", "omega"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "engine" in err[0]
+
+
+def test_exact_value_with_initial_sets_is_max_over_attackers_min_over_defenders() -> None:
+    opts = dict(neighbours=4, stay=True, capture="same-cell", objective="reach-avoid", defender_moves="free")
+    sc = Scenario(arena=GridArena(3, 3), target="P23", attackers=({"P11", "P31"}, "P13"),
+                  defenders=({"P22", "P33"},), **opts)
+    arena, names = grid_arena(3, 3)
+    idx = {x: i for i, x in enumerate(names)}
+    rules = TeamRules(target=idx["P23"], **opts)
+    want = max(min(attackers_value(arena, rules, (idx[a1], idx["P13"]), (idx[d],)) for d in ("P22", "P33"))
+               for a1 in ("P11", "P31"))
+    sol = solve_attackers(team_of(sc))
+    assert sol.start_value == want
+    a0, d0 = sol.starts
+    assert min(attackers_value(arena, rules, a0, (d,)) for d in (idx["P22"], idx["P33"])) == want
+    assert len(d0) == 1 and d0[0] in (idx["P22"], idx["P33"])

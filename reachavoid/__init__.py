@@ -8,6 +8,7 @@ for the Reach-avoid Problem". The data flow, one module per stage::
 """
 
 from reachavoid import _quiet  # noqa: F401
+from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import (
     ControlError,
     PartitionError,
@@ -21,6 +22,7 @@ from reachavoid.scenario import OPTIONS, Arena, GridArena, PolygonArena, Scenari
 
 __all__ = [
     "Arena",
+    "ContinuousScenario",
     "ControlError",
     "GridArena",
     "OPTIONS",

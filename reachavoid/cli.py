@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``.
+"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2; results are written to a
@@ -36,8 +36,14 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
 
 
-def _scenario(args: argparse.Namespace) -> Scenario:
-    sc = load_spec(args.spec)
+def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
+    sc = loaded if loaded is not None else load_spec(args.spec)
+    if not isinstance(sc, Scenario):
+        raise SpecError(f"'{args.command}' needs a grid or polygon-cell spec (Scenario); this one is a "
+                        "ContinuousScenario (use synth, query)", source=args.spec)
+    for k in ("resolution", "tau", "cells_per_period"):
+        if getattr(args, k, None) is not None:
+            raise SpecError(f"--{k.replace('_', '-')} is only for continuous specs", source="<command line>")
     changes = {k: getattr(args, k) for k in OPTIONS if getattr(args, k, None) is not None}
     if changes.get("stay") is False and "game_stay" not in changes:
         changes["game_stay"] = False
@@ -117,12 +123,27 @@ def _progress(quiet: bool):
     return show
 
 
+def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
+    """The continuous game's command module, checking that no grid option was given."""
+    from reachavoid.continuous import cli as continuous_cli
+
+    for k in OPTIONS:
+        if getattr(args, k, None) is not None:
+            raise SpecError(f"--{k.replace('_', '-')} is not an option of a continuous spec",
+                            source="<command line>")
+    return continuous_cli
+
+
 def _cmd_synth(args: argparse.Namespace) -> int:
+    from reachavoid.continuous.scenario import ContinuousScenario
     from reachavoid.report import write_outputs
     from reachavoid.synthesis import synthesize
     from reachavoid.verify import check
 
-    sc = _scenario(args)
+    loaded = load_spec(args.spec)
+    if isinstance(loaded, ContinuousScenario):
+        return int(_continuous(args, loaded).synth(args, loaded))
+    sc = _scenario(args, loaded)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
@@ -151,6 +172,15 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     print("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
     print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")
     return 0
+
+
+def _cmd_query(args: argparse.Namespace) -> int:
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    loaded = load_spec(args.spec)
+    if not isinstance(loaded, ContinuousScenario):
+        raise SpecError("query needs a continuous spec (ContinuousScenario)", source=args.spec)
+    return int(_continuous(args, loaded).query(args, loaded))
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
@@ -259,7 +289,20 @@ def _parser() -> argparse.ArgumentParser:
                    help="dedicated fixpoints (default) or omega's generic GR(1) solver")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     _semantic_options(y)
+    from reachavoid.continuous.cli import add_options
+
+    add_options(y)
     y.set_defaults(func=_cmd_synth)
+
+    q = sub.add_parser("query", help="certified defender wins for start pairs (continuous specs)")
+    q.add_argument("spec", help="a continuous spec file, e.g. specs/continuous_open.py")
+    q.add_argument("--pairs", metavar="IN.csv", help="start pairs, header xa,ya,xd,yd")
+    q.add_argument("--out", metavar="OUT.csv", help="the pairs with a column defender_wins (0/1)")
+    q.add_argument("--attacker-at", dest="attacker_at", metavar="X,Y", help="one attacker start")
+    q.add_argument("--defender-at", dest="defender_at", metavar="X,Y", help="one defender start")
+    q.add_argument("--json", action="store_true", help="print the answer as JSON")
+    add_options(q)
+    q.set_defaults(func=_cmd_query)
 
     m = sub.add_parser("matrix", help="who wins under every objective, defender moves, stay, capture")
     m.add_argument("spec", help="a spec file, e.g. specs/example1.py")

@@ -205,14 +205,23 @@ def load_module(path: str | Path) -> dict[str, Any]:
     return namespace
 
 
-def load_spec(path: str | Path) -> Scenario:
-    """Load the ``scenario`` of a spec file, named after the file, and validate its cells."""
+def load_spec(path: str | Path) -> Any:
+    """Load the ``scenario`` of a spec file, named after the file, and validate its cells.
+
+    The result is a :class:`Scenario` (grid or polygon cells) or a
+    :class:`reachavoid.continuous.ContinuousScenario` (the robots' game).
+    """
     ns = load_module(path)
     src = str(path)
     sc = ns.get("scenario")
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    if isinstance(sc, ContinuousScenario):
+        return replace(sc, name=Path(path).stem)
     if not isinstance(sc, Scenario):
         raise SpecError(
-            "the file must bind a module-level `scenario = Scenario(...)`", source=src, field="scenario"
+            "the file must bind a module-level `scenario = Scenario(...)` or `ContinuousScenario(...)`",
+            source=src, field="scenario",
         )
     sc = replace(sc, name=Path(path).stem)
     from reachavoid.partition import build_partition  # validates cells, target, initial sets

@@ -1,0 +1,119 @@
+"""Terminal certificates: analytic defender wins the finite game may treat as won.
+
+**Lemma (guard).** Let the target T lie in the closed disk of centre c and radius
+rho, with rho <= r, and let the segment from x_d to c lie in the free space. If
+
+    (|c - x_d| - (r - rho))^+ / v_d  <=  dist(x_a, T) / v_a,
+
+then the defender that moves straight to c at full speed and stays there wins.
+
+*Proof.* Its distance to c decreases at rate v_d until it is 0, so from the time
+t_d = (|c - x_d| - (r - rho))^+ / v_d on, |x_d(t) - c| <= r - rho. An attacker with
+speed <= v_a needs at least dist(x_a, T) / v_a >= t_d to enter T (the Euclidean
+distance bounds every path, obstacles or not). When it enters T at time t >= t_d,
+|x_a(t) - x_d(t)| <= |x_a(t) - c| + |c - x_d(t)| <= rho + (r - rho) = r, a
+capture at the same instant, which counts for the defender. []
+
+For a box pair (A, D) the certificate holds for every point pair when
+``defender_time[D] <= attacker_time[A]`` with ``defender_time[D]`` =
+(max_{x in D} |c - x| - (r - rho))^+ / v_d (infinite unless conv(D u {c}) misses
+the obstacles' interior, which contains every segment from D to c) and
+``attacker_time[A]`` = min_{x in A} dist(x, T) / v_a (exact box distances).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous import geometry as geo
+
+__all__ = ["Guard", "guard_data", "box_target_distance", "point_target_distance", "point_guard"]
+
+
+@dataclass(frozen=True)
+class Guard:
+    """The guard certificate's data: aim point, radius, per-cell times.
+
+    ``applicable`` is False when rho > r (no guard position covers the target).
+    Cell times are in the abstraction's cell index; ``margin`` is the time margin
+    subtracted from the attacker's side of every comparison.
+    """
+
+    centre: tuple[float, float]
+    rho: float
+    applicable: bool
+    defender_time: np.ndarray
+    attacker_time: np.ndarray
+    margin: float
+
+    def holds(self, a: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """The certificate for attacker cells ``a`` and defender cells ``d`` (broadcast)."""
+        if not self.applicable:
+            return np.zeros(np.broadcast(a, d).shape, bool)
+        return self.defender_time[d] <= self.attacker_time[a] - self.margin
+
+
+def box_target_distance(boxes: np.ndarray, tgt: geo.TargetShape) -> np.ndarray:
+    """min over x in each box of dist(x, T)."""
+    import shapely
+
+    if not tgt.is_polygon:
+        return np.maximum(geo.dmin_box_point(boxes, tgt.centre) - tgt.rho, 0.0)
+    return shapely.distance(shapely.box(*np.asarray(boxes, float).T), tgt.region)
+
+
+def point_target_distance(x: np.ndarray, y: np.ndarray, tgt: geo.TargetShape) -> np.ndarray:
+    """dist(p, T) for points p = (x, y)."""
+    import shapely
+
+    if not tgt.is_polygon:
+        return np.maximum(np.hypot(x - tgt.centre[0], y - tgt.centre[1]) - tgt.rho, 0.0)
+    return shapely.distance(shapely.points(np.asarray(x, float), np.asarray(y, float)), tgt.region)
+
+
+def guard_data(sc: Any, boxes: np.ndarray, defender: np.ndarray, scale: float, obs: Any) -> Guard:
+    """The guard certificate for the cells of an abstraction."""
+    tgt = geo.target_shape(sc)
+    r, rho = sc.capture_radius, tgt.rho
+    dmax = geo.dmax_box_point(boxes, tgt.centre)
+    dtime = np.maximum(dmax - (r - rho), 0.0) / sc.defender_speed
+    clear = defender.copy()
+    if obs is not None:
+        idx = np.nonzero(defender)[0]
+        pts = np.concatenate([geo.box_corners(boxes[idx]),
+                              np.broadcast_to(np.array(tgt.centre), (idx.size, 1, 2))], 1)
+        clear[idx] = geo.hulls_clear(pts, obs)
+    dtime = np.where(clear, dtime, np.inf)
+    atime = box_target_distance(boxes, tgt) / sc.attacker_speed
+    margin = geo.EPS * scale / min(sc.attacker_speed, sc.defender_speed)
+    return Guard(tgt.centre, rho, rho <= r, dtime, atime, margin)
+
+
+def point_guard(sc: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
+    """The guard lemma at exact start points (vectorized); False where it does not apply."""
+
+    tgt = geo.target_shape(sc)
+    xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+    r, rho = sc.capture_radius, tgt.rho
+    if rho > r:
+        return np.zeros(xa.shape, bool)
+    dscale = max(abs(c) for p in sc.domain for c in p) + 1.0
+    margin = geo.EPS * dscale / min(sc.attacker_speed, sc.defender_speed)
+    dtime = np.maximum(np.hypot(xd - tgt.centre[0], yd - tgt.centre[1]) - (r - rho), 0.0) / sc.defender_speed
+    atime = point_target_distance(xa, ya, tgt) / sc.attacker_speed
+    ok = dtime <= atime - margin
+    obs = geo.obstacle_union(sc)
+    if obs is not None and ok.any():
+        import shapely
+
+        idx = np.nonzero(ok.ravel())[0]
+        seg = np.stack([np.stack([xd.ravel()[idx], yd.ravel()[idx]], -1),
+                        np.broadcast_to(np.array(tgt.centre), (idx.size, 2))], 1)
+        shapely.prepare(obs)
+        flat = ok.ravel().copy()
+        flat[idx] = ~shapely.relate_pattern(shapely.linestrings(seg), obs, "T********")
+        ok = flat.reshape(ok.shape)
+    return ok

@@ -1,0 +1,207 @@
+"""``reachavoid synth`` and ``reachavoid query`` on a continuous spec (ContinuousScenario).
+
+The command line's parser and error handling live in :mod:`reachavoid.cli`; this
+module loads, overrides, solves, and hands the result to the writers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_continuous
+from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.errors import SpecError
+
+__all__ = ["add_options", "synth", "query", "verdict", "summary"]
+
+_OPTIONS = ("resolution", "tau", "cells_per_period")
+
+
+def add_options(p: argparse.ArgumentParser) -> None:
+    """The overrides of a continuous spec's abstraction."""
+    g = p.add_argument_group("continuous game (specs binding ContinuousScenario)")
+    g.add_argument("--resolution", type=int, help="cells along the longer side of the domain")
+    g.add_argument("--tau", type=float, help="the sampling period (default: chosen by the tool)")
+    g.add_argument("--cells-per-period", dest="cells_per_period", type=float,
+                   help="the automatic period: cell sides the faster robot covers per period")
+
+
+def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:
+    changes = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k, None) is not None}
+    try:
+        return sc.with_options(**changes)
+    except SpecError as exc:
+        raise exc.located("<command line>") from None
+
+
+def _is_point(v: Any) -> bool:
+    return len(v) == 2 and isinstance(v[0], float)
+
+
+def verdict(res: ContinuousResult) -> dict[str, Any]:
+    """The verdict for the scenario's starts (points or regions)."""
+    sc = res.scenario
+    if _is_point(sc.attacker) and _is_point(sc.defender):
+        (xa, ya), (xd, yd) = sc.attacker, sc.defender
+        game = bool(res.game_wins(xa, ya, xd, yd))
+        start = bool(res.start_certificate(xa, ya, xd, yd))
+        how = "guard certificate at the start" if start else ("finite game" if game else None)
+        return {"defender_wins": game or start, "certified_by": how}
+    return {"defender_wins": _region_verdict(res), "certified_by": "finite game (start regions)"}
+
+
+def _region_verdict(res: ContinuousResult) -> bool:
+    """Every attacker cell meeting its region has a winning defender cell meeting the defender's."""
+    import shapely
+    from shapely.geometry import Point, Polygon
+
+    g = res.abstraction.grid
+    boxes = shapely.box(*g.boxes.T)
+
+    def meets(v: Any) -> np.ndarray:
+        geom = Point(v) if _is_point(v) else Polygon(v)
+        return shapely.intersects(boxes, geom)
+
+    acells = np.nonzero(meets(res.scenario.attacker) & g.attacker)[0]
+    dcells = np.nonzero(meets(res.scenario.defender) & g.defender)[0]
+    if acells.size == 0 or dcells.size == 0:
+        return False
+    win = res.in_win(acells[:, None], dcells[None, :])
+    return bool(win.any(axis=1).all())
+
+
+def summary(res: ContinuousResult, seconds: float) -> dict[str, Any]:
+    """The content of summary.json for a continuous spec."""
+    return {"scenario": res.scenario.name, "game": "continuous", "spec": res.scenario.to_json(),
+            **verdict(res), "parameters": res.parameters(), "guarantee": GUARANTEE,
+            "seconds_total": round(seconds, 4)}
+
+
+def _anchor(v: Any) -> tuple[float, float]:
+    if _is_point(v):
+        return (float(v[0]), float(v[1]))
+    from shapely.geometry import Polygon
+
+    p = Polygon(v).representative_point()
+    return (float(p.x), float(p.y))
+
+
+def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
+    """Solve a continuous spec; write summary.json and the two region slices."""
+    from reachavoid.report import atomic_write
+    from reachavoid.viz.continuous_region import plot_region_slice
+
+    t0 = time.perf_counter()
+    res = solve_continuous(_scenario(args, spec))
+    sc = res.scenario
+    out = Path(args.out) if args.out else Path("build") / sc.name
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "region_defender.png", out / "region_attacker.png"]
+    plot_region_slice(res, _anchor(sc.attacker), "defender", files[0])
+    plot_region_slice(res, _anchor(sc.defender), "attacker", files[1])
+    data = summary(res, time.perf_counter() - t0)
+    data["files"] = [str(p) for p in files] + [str(out / "summary.json")]
+    atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    p = data["parameters"]
+    word = "CERTIFIED: the defender wins" if data["defender_wins"] else "NOT CERTIFIED (no claim)"
+    print(f"{sc.name}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
+    print(f"  abstraction: {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
+          f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
+    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/ (region_defender.png, "
+          "region_attacker.png, summary.json)")
+    return 0
+
+
+def _point_arg(text: str, flag: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise SpecError(f"{flag} needs X,Y (two numbers), got {text!r}", source="<command line>") from None
+    return x, y
+
+
+def _read_pairs(path: str) -> np.ndarray:
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError("no such file", source=path, field="--pairs")
+    rows = list(csv.reader(io.StringIO(p.read_text())))
+    if not rows or [c.strip() for c in rows[0]] != ["xa", "ya", "xd", "yd"]:
+        raise SpecError("the first line must be the header xa,ya,xd,yd", source=path, field="header")
+    out = []
+    for k, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            vals = [float(v) for v in row]
+        except ValueError:
+            vals = []
+        if len(vals) != 4 or not all(np.isfinite(vals)):
+            raise SpecError(f"line {k}: needs four numbers xa,ya,xd,yd, got {','.join(row)!r}",
+                            source=path, field=f"line {k}")
+        out.append(vals)
+    return np.array(out, float).reshape(-1, 4)
+
+
+def _check_free(res: ContinuousResult, pts: np.ndarray, source: str) -> None:
+    for cols, who in (((0, 1), "attacker"), ((2, 3), "defender")):
+        free = res.in_free_space(pts[:, cols[0]], pts[:, cols[1]])
+        if not free.all():
+            k = int(np.argmin(free))
+            raise SpecError(f"pair {k + 1}: the {who} point ({pts[k, cols[0]]:g}, {pts[k, cols[1]]:g}) "
+                            "is not in the free space (inside the domain, outside every obstacle)",
+                            source=source)
+
+
+def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
+    """Certified defender wins for start pairs from a CSV file or the command line."""
+    from reachavoid.report import atomic_write
+
+    one = args.attacker_at is not None or args.defender_at is not None
+    if one == (args.pairs is not None):
+        raise SpecError("give either --pairs IN.csv --out OUT.csv or --attacker-at X,Y --defender-at X,Y",
+                        source="<command line>")
+    if one and (args.attacker_at is None or args.defender_at is None):
+        raise SpecError("give both --attacker-at X,Y and --defender-at X,Y", source="<command line>")
+    if args.pairs is not None and not args.out:
+        raise SpecError("--pairs needs --out OUT.csv", source="<command line>")
+    if one:
+        pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"),
+                         *_point_arg(args.defender_at, "--defender-at")]])
+    else:
+        pts = _read_pairs(args.pairs)
+    res = solve_continuous(_scenario(args, spec))
+    _check_free(res, pts, "<command line>" if one else args.pairs)
+    win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
+    if not one:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["xa", "ya", "xd", "yd", "defender_wins"])
+        for row, v in zip(pts, win):
+            w.writerow([*(repr(float(c)) for c in row), int(v)])
+        atomic_write(Path(args.out), buf.getvalue())
+        print(f"{res.scenario.name}: {int(win.sum())} of {len(win)} pairs certified; wrote {args.out}")
+        return 0
+    xa, ya, xd, yd = (float(c) for c in pts[0])
+    data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0])}
+    if win[0]:
+        data["first_action"] = res.defender_action(xa, ya, xd, yd).to_json()
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(f"defender_wins: {data['defender_wins']}"
+              + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
+    return 0

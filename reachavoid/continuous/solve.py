@@ -1,0 +1,158 @@
+"""The solver of the finite game: a greatest fixpoint over bit-packed state sets.
+
+The game is Moore for the defender (it commits for the whole period before the
+attacker moves): with G the terminal set (certain capture or a certificate) and S
+the states whose attacker cannot touch the target within one period,
+
+    W = nu X. G | (S & CPre(X)),
+    CPre(X) = {(A, D) : exists D' in PostD(D), for all A' in PostA(A): (A', D') in X}.
+
+A set of states is an array (attacker cells, words) of uint64: the defender cells
+(index i * nx + j) are bits, so shifting a row by s bits moves every defender
+cell by the flat offset s (the move masks remove what wraps around a grid row).
+``for all A'`` is an erosion over the attacker's grid axes by the stencil PostA,
+computed row by row of the stencil from 1-D erosions of growing width; ``exists
+D'`` is a union over the defender's moves of shifted rows and'ed with the move's
+mask of legal sources.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from reachavoid.continuous.abstraction import Abstraction
+
+__all__ = ["pack", "unpack", "shift_bits", "erode", "dilate", "Solution", "solve"]
+
+ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+def pack(rows: np.ndarray) -> np.ndarray:
+    """Boolean rows (n, N) to uint64 words (n, ceil(N / 64)); bit k of row = word k // 64, bit k % 64."""
+    rows = np.asarray(rows, bool)
+    n, nbits = rows.shape
+    words = -(-nbits // 64)
+    b = np.packbits(rows, axis=1, bitorder="little")
+    out = np.zeros((n, words * 8), np.uint8)
+    out[:, : b.shape[1]] = b
+    return out.view("<u8").astype(np.uint64)
+
+
+def unpack(words: np.ndarray, nbits: int) -> np.ndarray:
+    """The inverse of :func:`pack`."""
+    w = np.ascontiguousarray(words, dtype="<u8")
+    b = w.view(np.uint8).reshape(w.shape[:-1] + (-1,))
+    return np.unpackbits(b, axis=-1, bitorder="little", count=nbits).astype(bool)
+
+
+def shift_bits(z: np.ndarray, s: int) -> np.ndarray:
+    """out bit k = z bit (k + s) along the last axis (zeros shifted in)."""
+    nw = z.shape[-1]
+    q, r = divmod(abs(s), 64)
+    out = np.zeros_like(z)
+    if q >= nw:
+        return out
+    r64, l64 = np.uint64(r), np.uint64(64 - r)
+    if s >= 0:
+        out[..., : nw - q] = z[..., q:] >> r64 if r else z[..., q:]
+        if r and q + 1 < nw:
+            out[..., : nw - q - 1] |= z[..., q + 1:] << l64
+    else:
+        out[..., q:] = z[..., : nw - q] << r64 if r else z[..., : nw - q]
+        if r and q + 1 < nw:
+            out[..., q + 1:] |= z[..., : nw - q - 1] >> l64
+    return out
+
+
+def _shift_axis(x: np.ndarray, d: int, axis: int) -> np.ndarray:
+    """out[k] = x[k + d] along ``axis``, all-ones where k + d is off the grid."""
+    out = np.full_like(x, ALL)
+    n = x.shape[axis]
+    src = [slice(None)] * x.ndim
+    dst = [slice(None)] * x.ndim
+    src[axis] = slice(max(0, d), min(n, n + d))
+    dst[axis] = slice(max(0, -d), min(n, n - d))
+    out[tuple(dst)] = x[tuple(src)]
+    return out
+
+
+def erode(x: np.ndarray, stencil: np.ndarray) -> np.ndarray:
+    """out[i, j] = AND over (di, dj) in stencil of x[i + di, j + dj] (cells off the grid: no constraint).
+
+    ``x`` has shape (ny, nx, words). Every row of the stencil must be an interval
+    symmetric in dj (true of the attacker's disk-like stencil).
+    """
+    widths: dict[int, int] = {}
+    for di in np.unique(stencil[:, 0]):
+        dj = np.sort(stencil[stencil[:, 0] == di, 1])
+        w = int(dj[-1])
+        if not (dj[0] == -w and dj.size == 2 * w + 1):
+            raise ValueError("stencil rows must be symmetric intervals")
+        widths[int(di)] = w
+    by_width = {0: x}
+    acc = x
+    for w in range(1, max(widths.values()) + 1):
+        acc = acc & _shift_axis(x, w, 1) & _shift_axis(x, -w, 1)
+        by_width[w] = acc
+    out = np.full_like(x, ALL)
+    for di, w in widths.items():
+        out &= _shift_axis(by_width[w], di, 0)
+    return out
+
+
+def dilate(z: np.ndarray, flat_moves: np.ndarray, masks: np.ndarray) -> np.ndarray:
+    """out[a] bit d = OR over moves k of masks[k] bit d and z[a] bit (d + flat_moves[k])."""
+    out = np.zeros_like(z)
+    for s, m in zip(flat_moves, masks):
+        out |= shift_bits(z, int(s)) & m
+    return out
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The winning set (attacker cells, words) and how the fixpoint went."""
+
+    win: np.ndarray
+    terminal: np.ndarray
+    iterations: int
+    seconds: float
+
+
+def terminal_set(ab: Abstraction) -> np.ndarray:
+    """G packed: certain capture or the guard certificate, by chunks of attacker cells."""
+    n = ab.grid.size
+    out = np.zeros((n, -(-n // 64)), np.uint64)
+    step = max(1, 2_000_000 // n)
+    for s in range(0, n, step):
+        rows = np.arange(s, min(n, s + step))
+        out[rows] = pack(ab.terminal_rows(rows))
+    return out
+
+
+def solve(ab: Abstraction) -> Solution:
+    """The greatest fixpoint W = nu X. G | (S & CPre(X)) of the abstraction's game."""
+    t0 = time.perf_counter()
+    g = ab.grid
+    n = g.size
+    term = terminal_set(ab)
+    dbits = pack(g.defender[None, :])[0]
+    safe = g.attacker & ~ab.touch
+    masks = pack(ab.move_mask) if len(ab.moves) else np.zeros((0, dbits.size), np.uint64)
+    flat = ab.moves[:, 0] * g.nx + ab.moves[:, 1]
+    base = np.where(safe[:, None], dbits[None, :], np.uint64(0))
+    x = term | base
+    amask = ~g.attacker
+    it = 0
+    while True:
+        it += 1
+        xa = x.copy()
+        xa[amask] = ALL
+        z = erode(xa.reshape(g.ny, g.nx, -1), ab.stencil).reshape(n, -1)
+        nxt = (term | (dilate(z, flat, masks) & base)) & x
+        if np.array_equal(nxt, x):
+            break
+        x = nxt
+    return Solution(x, term, it, time.perf_counter() - t0)

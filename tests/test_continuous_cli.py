@@ -1,0 +1,135 @@
+"""The continuous game from the command line: synth, query, the shipped specs, bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reachavoid import ContinuousScenario, SpecError, load_spec
+from reachavoid.cli import main
+from reachavoid.scenario import load_module
+
+SPECS = sorted(Path("specs").glob("continuous_*.py"))
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_shipped_continuous_spec(path: Path, tmp_path: Path, capsys) -> None:
+    want = load_module(path)["expected_defender_wins"]
+    assert isinstance(load_spec(path), ContinuousScenario)
+    assert main(["synth", str(path), "--out", str(tmp_path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data == json.loads((tmp_path / "summary.json").read_text())
+    assert data["defender_wins"] is want
+    assert data["parameters"]["tau"] > 0 and data["parameters"]["winning_states"] > 0
+    assert "v_a" in data["guarantee"]
+    for name in ("region_defender.png", "region_attacker.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+    if path.stem == "continuous_obstacles":  # the game, not a certificate at the start, decides
+        assert data["certified_by"] == "finite game"
+
+
+def _spec(tmp_path: Path, body: str) -> Path:
+    p = tmp_path / "cspec.py"
+    p.write_text("from reachavoid import ContinuousScenario\nscenario = ContinuousScenario(" + body + ")\n")
+    return p
+
+
+SMALL = ("domain=(0, 0, 10, 10), target=(5.0, 5.0), target_radius=0.3, capture_radius=0.6, "
+         "attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=16")
+
+
+def test_query_csv_and_single_pair(tmp_path: Path, capsys) -> None:
+    spec = _spec(tmp_path, SMALL)
+    pairs = tmp_path / "in.csv"
+    pairs.write_text("xa,ya,xd,yd\n1,1,5,5\n5.2,5.0,9,9\n0,0,10,10\n")
+    out = tmp_path / "out.csv"
+    assert main(["query", str(spec), "--pairs", str(pairs), "--out", str(out)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == "xa,ya,xd,yd,defender_wins"
+    assert [line.rsplit(",", 1)[1] for line in lines[1:]] == ["1", "0", "0"]
+    capsys.readouterr()
+    assert main(["query", str(spec), "--attacker-at", "1,1", "--defender-at", "5,5", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["defender_wins"] == 1 and data["first_action"]["mode"] == "guard"
+    from reachavoid.continuous.result import solve_continuous
+
+    res = solve_continuous(load_spec(spec))
+    got = res.defender_wins(np.array([1.0, 5.2, 0.0]), np.array([1.0, 5.0, 0.0]),
+                            np.array([5.0, 9.0, 10.0]), np.array([5.0, 9.0, 10.0]))
+    assert got.tolist() == [True, False, False]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--pairs", "MISSING.csv", "--out", "o.csv"], "no such file"),
+    (["--attacker-at", "1,x", "--defender-at", "5,5"], "--attacker-at needs X,Y"),
+    (["--attacker-at", "1,1"], "give both"),
+    (["--attacker-at", "5,5", "--defender-at", "11,5"], "not in the free space"),
+    (["--resolution", "1", "--attacker-at", "1,1", "--defender-at", "5,5"], "field 'resolution'"),
+    (["--tau", "-1", "--attacker-at", "1,1", "--defender-at", "5,5"], "field 'tau'"),
+])
+def test_query_bad_input_is_one_line_exit_2(tmp_path: Path, capsys, args, needle) -> None:
+    spec = _spec(tmp_path, SMALL)
+    assert main(["query", str(spec), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("reachavoid: error:") and "\n" not in err and needle in err, err
+
+
+def test_query_bad_csv_rows(tmp_path: Path, capsys) -> None:
+    spec = _spec(tmp_path, SMALL)
+    bad = tmp_path / "bad.csv"
+    for text, needle in [("a,b,c,d\n1,1,1,1\n", "header"), ("xa,ya,xd,yd\n1,1,1\n", "line 2"),
+                         ("xa,ya,xd,yd\n1,1,2,2\n1,nan,1,1\n", "line 3")]:
+        bad.write_text(text)
+        assert main(["query", str(spec), "--pairs", str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+        err = capsys.readouterr().err
+        assert needle in err and str(bad) in err
+        assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("body,field", [
+    ("domain=(0, 0, -1, 10), target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0)", "domain"),
+    ("domain=[(0, 0), (10, 0), (5, 2), (5, 10)], target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0)",
+     "domain"),
+    ("domain=(0, 0, 10, 10), target=(15.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0)", "target"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), target_radius=-1, attacker=(1.0, 1.0), defender=(9.0, 1.0)",
+     "target_radius"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker_speed=0, attacker=(1.0, 1.0), defender=(9.0, 1.0)",
+     "attacker_speed"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), capture_radius='a', attacker=(1.0, 1.0), defender=(9.0, 1.0)",
+     "capture_radius"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker=(1.0,), defender=(9.0, 1.0)", "attacker"),
+    ("domain=(0, 0, 10, 10), target=(8.0, 8.0), attacker=(1.0, 1.0), defender=(4.5, 4.5), "
+     "obstacles=[[(4, 4), (6, 4), (6, 6), (4, 6)]]", "defender"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0), "
+     "obstacles=[[(4, 4), (6, 4), (6, 6), (4, 6)]]", "target"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0), "
+     "obstacles=[[(4, 4), (6, 6), (6, 4), (4, 6)]]", "obstacles[0]"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0), tau=0", "tau"),
+    ("domain=(0, 0, 10, 10), target=(5.0, 5.0), attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=2.5",
+     "resolution"),
+    ("domain=(0, 0, 10, 10), target=[(1, 1), (2, 1), (2, 2)], target_radius=0.5, attacker=(5.0, 1.0), "
+     "defender=(9.0, 1.0)", "target_radius"),
+])
+def test_bad_continuous_spec_names_the_field(tmp_path: Path, capsys, body: str, field: str) -> None:
+    spec = _spec(tmp_path, body)
+    with pytest.raises(SpecError) as exc:
+        load_spec(spec)
+    assert exc.value.field == field and exc.value.source == str(spec)
+    assert main(["synth", str(spec)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("reachavoid: error:") and f"field '{field}'" in err and "\n" not in err
+
+
+def test_grid_commands_refuse_continuous_specs(tmp_path: Path, capsys) -> None:
+    spec = _spec(tmp_path, SMALL)
+    assert main(["games", str(spec)]) == 2
+    assert "ContinuousScenario" in capsys.readouterr().err
+    assert main(["query", "specs/example1.py", "--attacker-at", "1,1", "--defender-at", "2,2"]) == 2
+    assert "continuous spec" in capsys.readouterr().err
+    assert main(["synth", "specs/example1.py", "--resolution", "8"]) == 2
+    assert "only for continuous specs" in capsys.readouterr().err
+    assert main(["synth", str(spec), "--objective", "paper"]) == 2
+    assert "not an option of a continuous spec" in capsys.readouterr().err

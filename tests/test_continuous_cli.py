@@ -16,19 +16,30 @@ SPECS = sorted(Path("specs").glob("continuous_*.py"))
 
 
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
-def test_shipped_continuous_spec(path: Path, tmp_path: Path, capsys) -> None:
-    want = load_module(path)["expected_defender_wins"]
-    assert isinstance(load_spec(path), ContinuousScenario)
-    assert main(["synth", str(path), "--out", str(tmp_path), "--json"]) == 0
+def test_shipped_continuous_spec(path: Path) -> None:
+    """At the shipped resolution, the verdict is the one the spec declares."""
+    from reachavoid.continuous.cli import verdict
+    from reachavoid.continuous.result import solve_continuous
+
+    sc = load_spec(path)
+    assert isinstance(sc, ContinuousScenario)
+    got = verdict(solve_continuous(sc))
+    assert got["defender_wins"] is load_module(path)["expected_defender_wins"]
+    if path.stem == "continuous_obstacles":  # the game, not a certificate at the start, decides
+        assert got["certified_by"] == "finite game"
+
+
+def test_synth_writes_summary_and_pictures(tmp_path: Path, capsys) -> None:
+    argv = ["synth", "specs/continuous_obstacles.py", "--resolution", "24", "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
     data = json.loads(capsys.readouterr().out)
     assert data == json.loads((tmp_path / "summary.json").read_text())
-    assert data["defender_wins"] is want
+    assert isinstance(data["defender_wins"], bool) and data["spec"]["resolution"] == 24
     assert data["parameters"]["tau"] > 0 and data["parameters"]["winning_states"] > 0
     assert "v_a" in data["guarantee"]
     for name in ("region_defender.png", "region_attacker.png"):
         assert (tmp_path / name).stat().st_size > 1000
-    if path.stem == "continuous_obstacles":  # the game, not a certificate at the start, decides
-        assert data["certified_by"] == "finite game"
+    assert not list(tmp_path.glob(".*tmp"))
 
 
 def _spec(tmp_path: Path, body: str) -> Path:

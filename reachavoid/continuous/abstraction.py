@@ -134,8 +134,8 @@ class Abstraction:
     def capture_rows(self, rows: np.ndarray) -> np.ndarray:
         """capture[a, d] for attacker cells ``rows``: every point pair within r."""
         g = self.grid
-        dm = geo.dmax_box_box(g.boxes[rows, None, :], g.boxes[None, :, :])
-        out = dm <= self.scenario.capture_radius - geo.EPS * g.scale
+        out = geo.dmax_box_box_sq(g.boxes[rows, None, :], g.boxes[None, :, :]) \
+            <= (self.scenario.capture_radius - geo.EPS * g.scale) ** 2
         return out & g.attacker[rows, None] & g.defender[None, :]
 
     def terminal_rows(self, rows: np.ndarray) -> np.ndarray:
@@ -185,15 +185,29 @@ def defender_moves(grid: Grid, reach: float, obs: Any) -> tuple[np.ndarray, np.n
             dist = geo.dmax_to_box(grid.boxes[src], grid.boxes[tgt[src]])
             src = src[dist <= reach - geo.EPS * grid.scale]
             if obs is not None and src.size:
-                pts = np.concatenate([geo.box_corners(grid.boxes[src]),
-                                      geo.box_corners(grid.boxes[tgt[src]])], 1)
-                src = src[geo.hulls_clear(pts, obs)]
+                src = src[_hulls_clear_near(grid.boxes[src], grid.boxes[tgt[src]], obs)]
             if src.size:
                 m = np.zeros(grid.size, bool)
                 m[src] = True
                 offsets.append((di, dj))
                 masks.append(m)
     return np.array(offsets, np.int64).reshape(-1, 2), np.array(masks).reshape(-1, grid.size)
+
+
+def _hulls_clear_near(b: np.ndarray, c: np.ndarray, obs: Any) -> np.ndarray:
+    """conv(b u c) misses the obstacles' interior; exact test only where the union's bbox meets theirs."""
+    import shapely
+
+    lo = np.minimum(b[:, :2], c[:, :2])
+    hi = np.maximum(b[:, 2:], c[:, 2:])
+    near = np.zeros(len(b), bool)
+    for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
+        near |= (lo[:, 0] < ox1) & (hi[:, 0] > ox0) & (lo[:, 1] < oy1) & (hi[:, 1] > oy0)
+    out = np.ones(len(b), bool)
+    if near.any():
+        pts = np.concatenate([geo.box_corners(b[near]), geo.box_corners(c[near])], 1)
+        out[near] = geo.hulls_clear(pts, obs)
+    return out
 
 
 def touch_vector(grid: Grid, sc: ContinuousScenario, tau: float) -> np.ndarray:

@@ -32,6 +32,7 @@ __all__ = [
     "dmax_box_point",
     "dmin_box_box",
     "dmax_box_box",
+    "dmax_box_box_sq",
     "dmax_to_box",
     "hulls_clear",
     "defender_move_ok",
@@ -152,6 +153,15 @@ def dmax_box_box(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     px0, py0, px1, py1 = _split(p)
     qx0, qy0, qx1, qy1 = _split(q)
     return np.hypot(np.maximum(px1 - qx0, qx1 - px0), np.maximum(py1 - qy0, qy1 - py0))
+
+
+def dmax_box_box_sq(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The square of :func:`dmax_box_box` (no square root: for threshold tests)."""
+    px0, py0, px1, py1 = _split(p)
+    qx0, qy0, qx1, qy1 = _split(q)
+    dx = np.maximum(px1 - qx0, qx1 - px0)
+    dy = np.maximum(py1 - qy0, qy1 - py0)
+    return dx * dx + dy * dy
 
 
 def dmax_to_box(p: np.ndarray, q: np.ndarray) -> np.ndarray:

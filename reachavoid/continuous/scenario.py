@@ -107,7 +107,7 @@ class ContinuousScenario:
     capture_radius: float = 0.5
     resolution: int = 32
     tau: float | None = None
-    cells_per_period: float = 2.0
+    cells_per_period: float = 4.0
     name: str = field(default="scenario", compare=False)
 
     def __post_init__(self) -> None:

@@ -104,10 +104,25 @@ def erode(x: np.ndarray, stencil: np.ndarray) -> np.ndarray:
 
 
 def dilate(z: np.ndarray, flat_moves: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    """out[a] bit d = OR over moves k of masks[k] bit d and z[a] bit (d + flat_moves[k])."""
+    """out[a] bit d = OR over moves k of masks[k] bit d and z[a] bit (d + flat_moves[k]).
+
+    A move s = 64 q + r (0 <= r < 64) is a bit shift by r and a word shift by q;
+    the bit shifts are computed once per distinct r on z with one zero word in
+    front, and every move then costs one and/or over a word slice.
+    """
+    nw = z.shape[-1]
     out = np.zeros_like(z)
+    zp = np.concatenate([np.zeros(z.shape[:-1] + (1,), z.dtype), z], axis=-1)
+    by_r: dict[int, list[tuple[int, np.ndarray]]] = {}
     for s, m in zip(flat_moves, masks):
-        out |= shift_bits(z, int(s)) & m
+        q, r = divmod(int(s), 64)
+        by_r.setdefault(r, []).append((q, m))
+    for r, group in by_r.items():
+        zr = shift_bits(zp, r)
+        for q, m in group:
+            lo, hi = max(0, -q - 1), min(nw, nw - q)  # source words w + q + 1 in [0, nw + 1)
+            if lo < hi:
+                out[..., lo:hi] |= zr[..., lo + q + 1: hi + q + 1] & m[lo:hi]
     return out
 
 

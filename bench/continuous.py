@@ -9,6 +9,8 @@ pairs; the parent times the whole child process. Columns:
   finite game certifies (cells only, no certificate at the exact start points);
 * ``tool share``: the same for ``defender_wins`` (game or start certificate);
 * ``false wins``: certified pairs where the attacker's straight run escapes (must be 0);
+  with obstacles, both references count only pairs whose straight segment to the
+  target centre (the attacker's for the escape, the defender's for the guard) is free;
 * ``game only``: share of all pairs the game certifies where the guard lemma does
   not hold at the start (interceptions, detours).
 
@@ -49,6 +51,15 @@ game, start = r.game_wins(*args), r.start_certificate(*args)
 c = sc.target
 dw = defender_surely_wins(xa, xd, c, sc.target_radius, sc.capture_radius, sc.attacker_speed, ratio)
 aw = attacker_surely_wins(xa, xd, c, sc.target_radius, sc.capture_radius, sc.attacker_speed, ratio)
+if sc.obstacles:  # the references need straight segments in the free space (tests/continuous_oracle.py)
+    import shapely
+    from reachavoid.continuous.geometry import obstacle_union
+    obs = obstacle_union(sc)
+    def clear(x):
+        segs = shapely.linestrings(np.stack([x, np.broadcast_to(np.asarray(c, float), x.shape)], 1))
+        return ~shapely.relate_pattern(segs, obs, "T********")
+    aw &= clear(xa)
+    dw &= clear(xd)
 tool = game | start
 print(json.dumps({"tau": r.abstraction.tau, "solve_s": solve_s, "iterations": r.solution.iterations,
                   "game_share": float(game[dw].mean()), "tool_share": float(tool[dw].mean()),

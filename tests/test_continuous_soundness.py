@@ -51,6 +51,23 @@ def test_no_certified_win_where_the_straight_run_escapes(ratio: float) -> None:
     assert agree > 0
 
 
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_no_certified_win_where_a_free_straight_run_escapes(ratio: float) -> None:
+    """With obstacles the escape is a valid reference when the attacker's segment to the target is free."""
+    sc = ContinuousScenario(**WALLED, defender_speed=ratio, resolution=24)
+    res = solve_continuous(sc)
+    blocked = unary_union([Polygon(o) for o in sc.obstacles])
+    rng = np.random.default_rng(11)
+    xa, xd = rng.uniform(0, 10, (4000, 2)), rng.uniform(0, 10, (4000, 2))
+    free = ~np.array([blocked.relate_pattern(LineString([p, sc.target]), "T********") for p in xa])
+    free &= res.in_free_space(xd[:, 0], xd[:, 1]) & res.in_free_space(xa[:, 0], xa[:, 1])
+    xa, xd = xa[free], xd[free]
+    win = res.defender_wins(xa[:, 0], xa[:, 1], xd[:, 0], xd[:, 1])
+    escape = attacker_surely_wins(xa, xd, sc.target, sc.target_radius, sc.capture_radius, 1.0, ratio)
+    assert escape.sum() > 100 and win.sum() > 100
+    assert not (win & escape).any()
+
+
 def _seg_point_dist(p: np.ndarray, q: np.ndarray, c: np.ndarray) -> float:
     d = q - p
     t = 0.0 if not d.any() else float(np.clip(np.dot(c - p, d) / np.dot(d, d), 0, 1))

@@ -51,6 +51,8 @@ class Grid:
     attacker: np.ndarray
     defender: np.ndarray
     scale: float
+    xs: np.ndarray
+    ys: np.ndarray
 
     @property
     def size(self) -> int:
@@ -58,11 +60,16 @@ class Grid:
         return self.nx * self.ny
 
     def cells_containing(self, x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
-        """Four candidate cell indices per point (-1: none); a point lies in 1 to 4 boxes."""
+        """Four candidate cell indices per point (-1: none); a point lies in 1 to 4 boxes.
+
+        The candidates are the columns j with xs[j] <= x < xs[j + 1] and j - 1 (a
+        point on the line xs[j] is also in column j - 1), and the same for rows;
+        each is kept only if its box contains the point.
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
-        fj = np.floor((x - self.x0) / self.h).astype(np.int64)
-        fi = np.floor((y - self.y0) / self.h).astype(np.int64)
+        fj = np.searchsorted(self.xs, x, side="right").astype(np.int64) - 1  # xs[fj] <= x < xs[fj + 1]
+        fi = np.searchsorted(self.ys, y, side="right").astype(np.int64) - 1
         out = []
         for di in (0, -1):
             for dj in (0, -1):
@@ -102,7 +109,7 @@ def build_grid(sc: ContinuousScenario) -> Grid:
         attacker &= ~shapely.contains_properly(obs, clipped)
         defender &= ~shapely.relate_pattern(shapely.box(*boxes.T), obs, "T********")
     scale = float(max(bx1 - bx0, by1 - by0))
-    return Grid(float(bx0), float(by0), float(h), nx, ny, boxes, attacker, defender, scale)
+    return Grid(float(bx0), float(by0), float(h), nx, ny, boxes, attacker, defender, scale, xs, ys)
 
 
 def choose_tau(sc: ContinuousScenario, h: float) -> float:

@@ -113,8 +113,11 @@ class ContinuousResult:
         return out & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
     def start_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-        """The guard lemma at the exact points (free-space points only)."""
-        ok = point_guard(self.scenario, xa, ya, xd, yd)
+        """A terminal certificate at the exact points: captured at t = 0, or the guard lemma."""
+        xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+        g = self.abstraction.grid
+        now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * g.scale
+        ok = now | point_guard(self.scenario, xa, ya, xd, yd)
         return ok & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
     def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
@@ -162,6 +165,8 @@ class ContinuousResult:
 
     def defender_action(self, xa: float, ya: float, xd: float, yd: float) -> Action:
         """The first action from start points (raises ValueError if not certified)."""
+        if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * self.abstraction.grid.scale:
+            return Action("captured", -1, None, None)
         if bool(self.start_certificate(xa, ya, xd, yd)):
             return Action("guard", -1, None, self.abstraction.guard.centre)
         for a in self.cells_of(xa, ya, "attacker").ravel():

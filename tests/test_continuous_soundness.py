@@ -17,6 +17,7 @@ from continuous_oracle import attacker_surely_wins, defender_surely_wins
 from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
 
+from reachavoid.continuous.geometry import defender_move_ok
 from reachavoid.continuous.result import solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
 
@@ -94,11 +95,11 @@ def _attacker_step(policy: str, xa, xd, c, va, dt, rng, blocked=None):
 
 
 def _first_action(res, xa, xd):
-    """The game's action from cells containing the points (not the start certificate)."""
+    """The game's action and defender cell from cells containing the points (no start certificate)."""
     for a in res.cells_of(*xa, "attacker"):
         for d in res.cells_of(*xd, "defender"):
             if a >= 0 and d >= 0 and res.in_win(a, d):
-                return res.defender_move(int(a), int(d))
+                return res.defender_move(int(a), int(d)), int(d)
     raise AssertionError("not a game win")
 
 
@@ -107,9 +108,8 @@ def _play(res, xa, xd, policy, rng, periods=120, sub=12) -> str:
     c = np.array(sc.target)
     tau = res.abstraction.tau
     blocked = unary_union([Polygon(o) for o in sc.obstacles]) if sc.obstacles else None
-    action = _first_action(res, xa, xd)
+    action, d = _first_action(res, xa, xd)
     guard = action.mode == "guard"
-    d = action.cell
     for _ in range(periods):
         if guard:
             aim = c
@@ -133,6 +133,8 @@ def _play(res, xa, xd, policy, rng, periods=120, sub=12) -> str:
                 assert not blocked.relate_pattern(LineString([xd, nd]), "T********"), "defender hit an obstacle"
             xa, xd = na, nd
         if not guard:
+            assert defender_move_ok(res.abstraction.grid.boxes[d], action.box, sc.defender_speed, tau,
+                                    sc.obstacles), "the strategy chose an illegal move"
             d = action.cell
             cells = [int(a) for a in res.cells_of(*xa, "attacker") if a >= 0]
             assert cells, "the attacker left every attacker cell"
@@ -153,7 +155,7 @@ def test_closed_loop_strategy_never_loses(ratio: float) -> None:
     rng = np.random.default_rng(7)
     xa, xd = rng.uniform(0, 10, (6000, 2)), rng.uniform(0, 10, (6000, 2))
     game = res.game_wins(xa[:, 0], xa[:, 1], xd[:, 0], xd[:, 1])
-    moving = [k for k in np.nonzero(game)[0] if _first_action(res, xa[k], xd[k]).mode == "move"]
+    moving = [k for k in np.nonzero(game)[0] if _first_action(res, xa[k], xd[k])[0].mode == "move"]
     pick = moving[:10]  # starts where the game's moves, not a certificate, decide the first periods
     assert len(pick) == 10
     outcomes = [_play(res, xa[k].copy(), xd[k].copy(), pol, rng) for k in pick

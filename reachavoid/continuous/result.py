@@ -85,7 +85,8 @@ class ContinuousResult:
 
     def winning_count(self) -> int:
         """The number of winning states of the finite game."""
-        return int(sum(bin(int(w)).count("1") for w in self.solution.win.ravel() if w))
+        w = np.ascontiguousarray(self.solution.win)
+        return int(np.unpackbits(w.view(np.uint8)).sum())
 
     # -- points -------------------------------------------------------------
     def cells_of(self, x: Any, y: Any, who: str) -> np.ndarray:

@@ -147,10 +147,36 @@ class Abstraction:
 
     def terminal_rows(self, rows: np.ndarray) -> np.ndarray:
         """Won states for attacker cells ``rows``: certain capture or the guard certificate."""
+        return self.capture_rows(rows) | self.cert_rows(rows)
+
+    def cert_rows(self, rows: np.ndarray) -> np.ndarray:
+        """The guard certificate for attacker cells ``rows`` (all defender cells)."""
         g = self.grid
         cert = self.guard.holds(rows[:, None], np.arange(g.size)[None, :])
-        cert &= g.attacker[rows, None] & g.defender[None, :]
-        return self.capture_rows(rows) | cert
+        return cert & g.attacker[rows, None] & g.defender[None, :]
+
+    def capture_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """All (attacker cell, defender cell) with certain capture, by grid offsets.
+
+        Boxes lie in their squares, so a pair can only qualify when the squares'
+        offset is within r / h + 1 in each axis; only those offsets are tested.
+        """
+        g = self.grid
+        r = self.scenario.capture_radius
+        k = int(r / g.h) + 1
+        ii, jj = np.divmod(np.arange(g.size), g.nx)
+        out_a, out_d = [], []
+        for di in range(-k, k + 1):
+            for dj in range(-k, k + 1):
+                ti, tj = ii + di, jj + dj
+                ok = g.attacker & (ti >= 0) & (ti < g.ny) & (tj >= 0) & (tj < g.nx)
+                a = np.nonzero(ok)[0]
+                d = ti[a] * g.nx + tj[a]
+                keep = g.defender[d] & (geo.dmax_box_box_sq(g.boxes[a], g.boxes[d])
+                                        <= (r - geo.EPS * g.scale) ** 2)
+                out_a.append(a[keep])
+                out_d.append(d[keep])
+        return np.concatenate(out_a), np.concatenate(out_d)
 
     def parameters(self) -> dict[str, Any]:
         """The abstraction's parameters, JSON-ready."""

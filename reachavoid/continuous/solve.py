@@ -143,7 +143,9 @@ def terminal_set(ab: Abstraction) -> np.ndarray:
     step = max(1, 2_000_000 // n)
     for s in range(0, n, step):
         rows = np.arange(s, min(n, s + step))
-        out[rows] = pack(ab.terminal_rows(rows))
+        out[rows] = pack(ab.cert_rows(rows))
+    a, d = ab.capture_pairs()
+    np.bitwise_or.at(out, (a, d // 64), np.left_shift(np.uint64(1), (d % 64).astype(np.uint64)))
     return out
 
 

@@ -180,3 +180,16 @@ def test_terminal_and_safe_sets_hold_at_sampled_points(name: str) -> None:
             td = np.maximum(np.linalg.norm(pd - c, axis=1) - (sc.capture_radius - ab.guard.rho), 0) / sc.defender_speed
             ta = np.array([tshape.distance(Point(x)) for x in pa]) / sc.attacker_speed
             assert (td <= ta + 1e-6).all()
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_planned_dilation_equals_the_plain_one(name: str) -> None:
+    from reachavoid.continuous.solve import dilate, dilate_planned, dilation_plan
+
+    ab = build_abstraction(CASES[name])
+    g = ab.grid
+    plan = dilation_plan(ab)
+    rng = np.random.default_rng(5)
+    z = pack(rng.random((40, g.size)) < 0.6)
+    want = dilate(z, ab.moves[:, 0] * g.nx + ab.moves[:, 1], pack(ab.move_mask))
+    assert np.array_equal(dilate_planned(z, plan), want)

@@ -28,6 +28,8 @@ from reachavoid.continuous.abstraction import Abstraction
 __all__ = ["pack", "unpack", "shift_bits", "erode", "dilate", "Solution", "solve"]
 
 ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+#: The defender-move margin of :mod:`reachavoid.continuous.geometry` (relative to the domain's size).
+EPS_MOVE = 1e-9
 
 
 def pack(rows: np.ndarray) -> np.ndarray:
@@ -120,9 +122,105 @@ def dilate(z: np.ndarray, flat_moves: np.ndarray, masks: np.ndarray) -> np.ndarr
     for r, group in by_r.items():
         zr = shift_bits(zp, r)
         for q, m in group:
-            lo, hi = max(0, -q - 1), min(nw, nw - q)  # source words w + q + 1 in [0, nw + 1)
+            lo, hi = max(0, -q - 1), min(nw, nw - q)  # output word w reads padded word w + q + 1
             if lo < hi:
                 out[..., lo:hi] |= zr[..., lo + q + 1: hi + q + 1] & m[lo:hi]
+    return out
+
+
+def dilate_words(z: np.ndarray, flat_moves: np.ndarray, masks: np.ndarray, words: np.ndarray) -> np.ndarray:
+    """:func:`dilate` computed only for the output ``words`` (returned in that order), by gathers."""
+    nw = z.shape[-1]
+    out = np.zeros(z.shape[:-1] + (words.size,), z.dtype)
+    zp = np.concatenate([np.zeros(z.shape[:-1] + (1,), z.dtype), z, np.zeros(z.shape[:-1] + (1,), z.dtype)],
+                        axis=-1)  # padded word p holds z word p - 1
+    for s, m in zip(flat_moves, masks):
+        mw = m[words]
+        if not mw.any():
+            continue
+        q, r = divmod(int(s), 64)
+        src = words + q + 1  # bits (64 w + s ...) start in z word w + q = padded word w + q + 1
+        ok = (src >= 0) & (src <= nw)
+        lo = zp[..., np.clip(src, 0, nw + 1)]
+        if r:
+            hi = zp[..., np.clip(src + 1, 0, nw + 1)]
+            val = (lo >> np.uint64(r)) | (hi << np.uint64(64 - r))
+        else:
+            val = lo
+        out |= np.where(ok, val, np.uint64(0)) & mw
+    return out
+
+
+@dataclass(frozen=True)
+class DilationPlan:
+    """``exists D'`` split into a separable part and an exact remainder.
+
+    A defender cell is *regular* when its legal moves are exactly the offsets of
+    the full-square disk ``rows`` (di -> largest |dj|) that land on a defender cell
+    of the grid. For those, the union over moves equals a horizontal dilation
+    (widths 1..w, column masks stop the flat index wrapping) followed by vertical
+    shifts of whole grid rows: about 4 R shifts instead of pi R^2. The other cells
+    (near obstacles, clipped boxes) use :func:`dilate` on the words that hold them.
+    """
+
+    nx: int
+    rows: dict[int, int]
+    colmask: dict[int, np.ndarray]
+    dbits: np.ndarray
+    regular: np.ndarray
+    words: np.ndarray
+    flat: np.ndarray
+    masks: np.ndarray
+
+
+def dilation_plan(ab: Abstraction) -> DilationPlan:
+    """The plan of :class:`DilationPlan` for an abstraction."""
+    g = ab.grid
+    reach = ab.scenario.defender_speed * ab.tau
+    r = int(reach / g.h) + 1
+    rows: dict[int, int] = {}
+    for di in range(-r, r + 1):
+        w = [dj for dj in range(-r, r + 1) if g.h * np.hypot(di, dj) <= reach - EPS_MOVE * g.scale]
+        if w:
+            rows[di] = max(w)
+    ii, jj = np.divmod(np.arange(g.size), g.nx)
+    want = np.zeros((len(ab.moves), g.size), bool)
+    for k, (di, dj) in enumerate(ab.moves):
+        ti, tj = ii + di, jj + dj
+        ok = (abs(dj) <= rows.get(int(di), -1)) & (ti >= 0) & (ti < g.ny) & (tj >= 0) & (tj < g.nx)
+        want[k] = ok & g.defender & g.defender[np.where(ok, ti * g.nx + tj, 0)]
+    canon = {(di, dj) for di, w in rows.items() for dj in range(-w, w + 1)}
+    listed = {tuple(m) for m in ab.moves.tolist()}
+    missing = [(di, dj) for di, dj in canon - listed]  # offsets legal nowhere: no regular cell would need them
+    regular = g.defender & np.all(want == ab.move_mask, axis=0)
+    for di, dj in missing:
+        ti, tj = ii + di, jj + dj
+        ok = (ti >= 0) & (ti < g.ny) & (tj >= 0) & (tj < g.nx)
+        regular &= ~(ok & g.defender[np.where(ok, ti * g.nx + tj, 0)])
+    irregular = g.defender & ~regular
+    colmask = {dj: pack(((jj + dj >= 0) & (jj + dj < g.nx))[None, :])[0]
+               for dj in range(-max(rows.values()), max(rows.values()) + 1)} if rows else {}
+    words = np.unique(np.nonzero(irregular)[0] // 64)
+    masks = pack(ab.move_mask & irregular[None, :]) if len(ab.moves) else np.zeros((0, 1), np.uint64)
+    return DilationPlan(g.nx, rows, colmask, pack(g.defender[None, :])[0], pack(regular[None, :])[0],
+                        words, ab.moves[:, 0] * g.nx + ab.moves[:, 1], masks)
+
+
+def dilate_planned(z: np.ndarray, plan: DilationPlan) -> np.ndarray:
+    """:func:`dilate` with the plan's separable part for regular cells."""
+    zd = z & plan.dbits
+    out = np.zeros_like(z)
+    if plan.rows:
+        horiz = {0: zd}
+        acc = zd
+        for w in range(1, max(plan.rows.values()) + 1):
+            acc = acc | (shift_bits(zd, w) & plan.colmask[w]) | (shift_bits(zd, -w) & plan.colmask[-w])
+            horiz[w] = acc
+        for di, w in plan.rows.items():
+            out |= shift_bits(horiz[w], di * plan.nx)
+        out &= plan.regular
+    if plan.words.size:
+        out[..., plan.words] |= dilate_words(z, plan.flat, plan.masks, plan.words)
     return out
 
 
@@ -157,8 +255,7 @@ def solve(ab: Abstraction) -> Solution:
     term = terminal_set(ab)
     dbits = pack(g.defender[None, :])[0]
     safe = g.attacker & ~ab.touch
-    masks = pack(ab.move_mask) if len(ab.moves) else np.zeros((0, dbits.size), np.uint64)
-    flat = ab.moves[:, 0] * g.nx + ab.moves[:, 1]
+    plan = dilation_plan(ab)
     base = np.where(safe[:, None], dbits[None, :], np.uint64(0))
     x = term | base
     amask = ~g.attacker
@@ -168,7 +265,7 @@ def solve(ab: Abstraction) -> Solution:
         xa = x.copy()
         xa[amask] = ALL
         z = erode(xa.reshape(g.ny, g.nx, -1), ab.stencil).reshape(n, -1)
-        nxt = (term | (dilate(z, flat, masks) & base)) & x
+        nxt = (term | (dilate_planned(z, plan) & base)) & x
         if np.array_equal(nxt, x):
             break
         x = nxt

@@ -144,3 +144,23 @@ def test_grid_commands_refuse_continuous_specs(tmp_path: Path, capsys) -> None:
     assert "only for continuous specs" in capsys.readouterr().err
     assert main(["synth", str(spec), "--objective", "paper"]) == 2
     assert "not an option of a continuous spec" in capsys.readouterr().err
+
+
+def test_start_regions_verdict_holds_pointwise(tmp_path: Path) -> None:
+    """A region verdict: every sampled attacker start has a certified defender start in its region."""
+    from reachavoid.continuous.cli import verdict
+    from reachavoid.continuous.result import solve_continuous
+
+    sc = ContinuousScenario(domain=(0, 0, 10, 10), target=(5.0, 5.0), target_radius=0.3, capture_radius=0.6,
+                            attacker=[(0.5, 0.5), (2.0, 0.5), (2.0, 1.5), (0.5, 1.5)],
+                            defender=[(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)], resolution=24)
+    res = solve_continuous(sc)
+    assert verdict(res)["defender_wins"] is True
+    rng = np.random.default_rng(3)
+    xa = rng.uniform((0.5, 0.5), (2.0, 1.5), (200, 2))
+    xd = np.stack(np.meshgrid(np.linspace(4, 6, 21), np.linspace(4, 6, 21)), -1).reshape(-1, 2)
+    for p in xa:
+        assert res.defender_wins(p[0], p[1], xd[:, 0], xd[:, 1]).any()
+    far = sc.with_options(defender=[(9.0, 9.0), (9.9, 9.0), (9.9, 9.9), (9.0, 9.9)],
+                          attacker=[(4.0, 4.0), (4.5, 4.0), (4.5, 4.5)])
+    assert verdict(solve_continuous(far))["defender_wins"] is False

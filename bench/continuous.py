@@ -80,7 +80,7 @@ def row(spec: str, res: int, ratio: float, cpp: float) -> dict:
 def main(argv: list[str]) -> int:
     quick = "--quick" in argv
     spec = "specs/continuous_obstacles.py" if "--obstacles" in argv else "specs/continuous_open.py"
-    resolutions = (16, 32, 64) if quick else (16, 32, 48, 64, 80, 96)
+    resolutions = (16, 32, 64) if quick else (16, 32, 48, 64, 96, 128)
     print(f"continuous game, {spec}: certified share of the analytic defender wins (20,000 random pairs)")
     print(f"{'v_d/v_a':>7} {'res':>4} {'tau':>7} {'game share':>10} {'tool share':>10} {'false wins':>10} "
           f"{'game only':>9} {'solve s':>8} {'process s':>9}")

@@ -17,6 +17,7 @@ margin :data:`EPS` times the domain's size, always in the safe direction.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,7 +49,9 @@ class TargetShape:
 
     ``centre`` and ``rho``: a disk that contains the target (the target itself for a
     disk target; for a convex polygon, a centre inside it and the largest vertex
-    distance from it). ``region`` is the exact closed target (shapely geometry).
+    distance from it). ``region``: the polygon target itself, or for a disk a
+    polygon that circumscribes it (used only to validate the placement; distances
+    to a disk are computed exactly from ``centre`` and ``rho``).
     """
 
     centre: tuple[float, float]
@@ -105,7 +108,9 @@ def target_shape(sc: Any) -> TargetShape:
     if not sc.target_is_polygon:
         c = (float(sc.target[0]), float(sc.target[1]))
         rho = float(sc.target_radius)
-        region = Point(c).buffer(rho, 64) if rho > 0 else Point(c)
+        # a polygon circumscribing the disk (buffer() alone inscribes it), so that
+        # "the target misses the obstacles" is checked on an outer bound
+        region = Point(c).buffer(rho / math.cos(math.pi / 256), 64) if rho > 0 else Point(c)
         return TargetShape(c, rho, region, False)
     poly = Polygon(sc.target)
     circle = shapely.minimum_bounding_circle(poly)

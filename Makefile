@@ -38,10 +38,12 @@ test: lint pytest
 bench: $(STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
+	$(PY) bench/continuous.py
 
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
 	$(PY) bench/controller.py specs/example1.py
+	$(PY) bench/continuous.py --quick
 
 clean:
 	rm -rf build

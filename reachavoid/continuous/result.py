@@ -9,6 +9,19 @@ defender win when both points lie in the free space and either
 * the guard lemma holds at the exact points (:func:`certificates.point_guard`).
 
 The defender then plays :meth:`ContinuousResult.defender_move` each period.
+
+How a closed loop uses it (the theorem's strategy):
+
+1. at t = 0, ``defender_action(xa, ya, xd, yd)`` (or ``defender_move(a, d)`` for
+   cells ``a`` in ``cells_of(xa, ya, "attacker")``, ``d`` in
+   ``cells_of(xd, yd, "defender")`` with ``in_win(a, d)``);
+2. keep the defender's cell ``d`` as the cell the last "move" chose (do not
+   re-locate the robot); at each k * tau take any attacker cell ``a`` whose box
+   contains x_a (every one is winning) and call ``defender_move(a, d)``;
+3. "move": reach ``box`` within tau at speed <= v_d in the free space (e.g. the
+   segment to its nearest point; ``geometry.defender_move_ok(boxes[d], box, ...)``
+   holds); "guard": go straight to ``aim`` at full speed and stay, for good;
+   "captured": the game is over.
 """
 
 from __future__ import annotations

@@ -131,6 +131,9 @@ def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
         if getattr(args, k, None) is not None:
             raise SpecError(f"--{k.replace('_', '-')} is not an option of a continuous spec",
                             source="<command line>")
+    if getattr(args, "engine", "fixpoint") != "fixpoint":
+        raise SpecError("--engine is not an option of a continuous spec (its solver is "
+                        "reachavoid.continuous.solve)", source="<command line>")
     return continuous_cli
 
 

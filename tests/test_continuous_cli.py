@@ -144,6 +144,10 @@ def test_grid_commands_refuse_continuous_specs(tmp_path: Path, capsys) -> None:
     assert "only for continuous specs" in capsys.readouterr().err
     assert main(["synth", str(spec), "--objective", "paper"]) == 2
     assert "not an option of a continuous spec" in capsys.readouterr().err
+    assert main(["synth", str(spec), "--engine", "omega"]) == 2
+    assert "--engine is not an option" in capsys.readouterr().err
+    assert main(["synth", str(spec), "--resolution", "400"]) == 2
+    assert "from 2 to 160" in capsys.readouterr().err
 
 
 def test_start_regions_verdict_holds_pointwise(tmp_path: Path) -> None:

@@ -24,8 +24,8 @@ __all__ = ["ContinuousScenario", "Point", "Polygon", "MAX_RESOLUTION"]
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
 
-#: The finest grid the bit-set solver accepts (cells along the longer side).
-MAX_RESOLUTION = 256
+#: The finest grid accepted (cells along the longer side): 160^4 state bits are 82 MB per set.
+MAX_RESOLUTION = 160
 
 
 def _number(v: Any, fname: str, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -88,7 +88,7 @@ class ContinuousScenario:
     attacker, defender
         Start points ``(x, y)`` or start regions (polygons).
     resolution
-        Cells along the longer side of the domain's bounding box (2 to 256).
+        Cells along the longer side of the domain's bounding box (2 to 160).
     tau
         The sampling period; ``None``: ``cells_per_period * h / max(v_a, v_d)``.
     cells_per_period

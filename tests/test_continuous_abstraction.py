@@ -24,6 +24,9 @@ CASES = {
     "open": ContinuousScenario(**OPEN, resolution=12, defender_speed=1.25),
     "open_slow": ContinuousScenario(**OPEN, resolution=10, defender_speed=0.8, cells_per_period=3.0),
     "wall": ContinuousScenario(**WALL, resolution=11, tau=0.7),
+    "block": ContinuousScenario(domain=(0.0, 0.0, 6.0, 4.0), obstacles=[[(2.5, 1.0), (3.5, 1.0), (3.5, 3.0), (2.5, 3.0)]],
+                                target=(4.5, 2.0), target_radius=0.2, capture_radius=0.8, attacker=(0.5, 0.5),
+                                defender=(1.5, 2.0), resolution=12, cells_per_period=3.0, defender_speed=1.25),
 }
 
 
@@ -193,3 +196,59 @@ def test_planned_dilation_equals_the_plain_one(name: str) -> None:
     z = pack(rng.random((40, g.size)) < 0.6)
     want = dilate(z, ab.moves[:, 0] * g.nx + ab.moves[:, 1], pack(ab.move_mask))
     assert np.array_equal(dilate_planned(z, plan), want)
+
+
+@pytest.mark.parametrize("moore", [True, False])
+def test_solver_matches_omegas_generic_moore_solver(moore: bool) -> None:
+    """The same finite game in omega (a Moore system, aut.moore = True), solved by gr1.solve_streett_game.
+
+    Variables: attacker cell a (environment), defender cell d and a latch w of the
+    terminal set (system); the system must keep w or G(a, d) or not touch(a), and
+    w' <-> (w or G(a, d)). Its winning states with w = 0 are W.
+    """
+    from omega.games import gr1
+    from omega.symbolic import temporal as trl
+
+    ab = build_abstraction(CASES["block"])
+    a_cells, d_cells, post_a, post_d, goal, safe = _explicit_game(ab)
+    na, nd = len(a_cells), len(d_cells)
+    aut = trl.Automaton()
+    aut.declare_variables(a=(0, na - 1), d=(0, nd - 1), w=(0, 1))
+    aut.varlist["env"] = ["a"]
+    aut.varlist["sys"] = ["d", "w"]
+
+    def any_of(pairs, x, y):
+        u = aut.false
+        for i, js in pairs:
+            if js:
+                u |= aut.add_expr(f"{x} = {i}") & aut.add_expr(" \\/ ".join(f"{y}' = {j}" for j in js))
+        return u
+
+    g = aut.false
+    for i, j in zip(*np.nonzero(goal)):
+        g |= aut.add_expr(f"a = {i} /\\ d = {j}")
+    touch = aut.false
+    for i in np.nonzero(~safe)[0]:
+        touch |= aut.add_expr(f"a = {i}")
+    w0, w1 = aut.add_expr("w = 0"), aut.add_expr("w' = 1")
+    aut.init["env"] = aut.true
+    aut.init["sys"] = aut.true
+    aut.action["env"] = any_of(enumerate(post_a), "a", "a")
+    inv = ~w0 | g | ~touch
+    latch = aut.bdd.apply("<=>", w1, ~w0 | g)
+    aut.action["sys"] = any_of(enumerate(post_d), "d", "d") & latch & inv
+    aut.win["<>[]"] = [aut.false]
+    aut.win["[]<>"] = [aut.true]
+    aut.moore = moore
+    aut.plus_one = True
+    z, _, _ = gr1.solve_streett_game(aut)
+    got = np.zeros((na, nd), bool)
+    for i in range(na):
+        for j in range(nd):
+            got[i, j] = (z & aut.add_expr(f"a = {i} /\\ d = {j} /\\ w = 0")) != aut.false
+    want = unpack(solve(ab).win, ab.grid.size)[np.ix_(a_cells, d_cells)]
+    assert 0 < want.sum() < want.size and (want & ~goal).any()  # the game adds to the terminal set
+    if moore:
+        assert np.array_equal(got, want)
+    else:
+        assert (got >= want).all() and (got & ~want).any()

@@ -225,8 +225,10 @@ def test_solver_matches_omegas_generic_moore_solver(moore: bool) -> None:
         return u
 
     g = aut.false
-    for i, j in zip(*np.nonzero(goal)):
-        g |= aut.add_expr(f"a = {i} /\\ d = {j}")
+    for i in range(na):
+        js = np.nonzero(goal[i])[0]
+        if js.size:
+            g |= aut.add_expr(f"a = {i}") & aut.add_expr(" \\/ ".join(f"d = {j}" for j in js))
     touch = aut.false
     for i in np.nonzero(~safe)[0]:
         touch |= aut.add_expr(f"a = {i}")
@@ -243,9 +245,9 @@ def test_solver_matches_omegas_generic_moore_solver(moore: bool) -> None:
     aut.plus_one = True
     z, _, _ = gr1.solve_streett_game(aut)
     got = np.zeros((na, nd), bool)
-    for i in range(na):
-        for j in range(nd):
-            got[i, j] = (z & aut.add_expr(f"a = {i} /\\ d = {j} /\\ w = 0")) != aut.false
+    for assignment in aut.pick_iter(z & w0, care_vars=["a", "d"]):
+        if assignment["a"] < na and assignment["d"] < nd:
+            got[assignment["a"], assignment["d"]] = True
     want = unpack(solve(ab).win, ab.grid.size)[np.ix_(a_cells, d_cells)]
     assert 0 < want.sum() < want.size and (want & ~goal).any()  # the game adds to the terminal set
     if moore:

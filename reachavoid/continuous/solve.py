@@ -73,6 +73,8 @@ def _shift_axis(x: np.ndarray, d: int, axis: int) -> np.ndarray:
     """out[k] = x[k + d] along ``axis``, all-ones where k + d is off the grid."""
     out = np.full_like(x, ALL)
     n = x.shape[axis]
+    if abs(d) >= n:
+        return out
     src = [slice(None)] * x.ndim
     dst = [slice(None)] * x.ndim
     src[axis] = slice(max(0, d), min(n, n + d))

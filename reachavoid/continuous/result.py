@@ -35,7 +35,7 @@ from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.abstraction import Abstraction, build_abstraction
 from reachavoid.continuous.certificates import point_guard
 from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.solve import ALL, Solution, solve
+from reachavoid.continuous.solve import Solution, solve
 
 __all__ = ["Action", "ContinuousResult", "solve_continuous", "GUARANTEE"]
 
@@ -155,21 +155,29 @@ class ContinuousResult:
         if bool(ab.guard.holds(np.array(a_cell), np.array(d_cell))):
             return Action("guard", d_cell, None, ab.guard.centre)
         cands = self._winning_moves(a_cell, d_cell)
+        # any winning move is sound; prefer the one after which the most attacker
+        # successors are terminal (capture or guard), then the one nearest the attacker
+        succ = self._attacker_successors(a_cell)
+        ends = self.in_terminal(succ[:, None], cands[None, :]).sum(axis=0)
         centres = (g.boxes[cands, :2] + g.boxes[cands, 2:]) / 2
         ac = (g.boxes[a_cell, :2] + g.boxes[a_cell, 2:]) / 2
-        best = int(cands[np.argmin(np.hypot(*(centres - ac).T))])
+        best = int(cands[np.lexsort((np.hypot(*(centres - ac).T), -ends))[0]])
         return Action("move", best, _box(g.boxes[best]), None)
+
+    def _attacker_successors(self, a: int) -> np.ndarray:
+        """PostA(a): the attacker cells of the stencil around a."""
+        g = self.abstraction.grid
+        ai, aj = divmod(a, g.nx)
+        i, j = ai + self.abstraction.stencil[:, 0], aj + self.abstraction.stencil[:, 1]
+        ok = (i >= 0) & (i < g.ny) & (j >= 0) & (j < g.nx)
+        c = i[ok] * g.nx + j[ok]
+        return c[g.attacker[c]]
 
     def _winning_moves(self, a: int, d: int) -> np.ndarray:
         """Defender cells D' in PostD(d) with (A', D') in W for every A' in PostA(a)."""
         ab = self.abstraction
         g = ab.grid
-        ai, aj = divmod(a, g.nx)
-        z = np.full(self.solution.win.shape[1], ALL)
-        for di, dj in ab.stencil:
-            i, j = ai + di, aj + dj
-            if 0 <= i < g.ny and 0 <= j < g.nx and g.attacker[i * g.nx + j]:
-                z &= self.solution.win[i * g.nx + j]
+        z = np.bitwise_and.reduce(self.solution.win[self._attacker_successors(a)], axis=0)
         flat = ab.moves[:, 0] * g.nx + ab.moves[:, 1]
         tgt = d + flat[ab.move_mask[:, d]]
         ok = self._bit(z[None, :], np.zeros_like(tgt), tgt)

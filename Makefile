@@ -41,6 +41,7 @@ test: lint pytest
 bench: $(STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
+	$(PY) bench/continuous.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
@@ -48,6 +49,7 @@ bench-teams: $(STAMP)
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
 	$(PY) bench/controller.py specs/example1.py
+	$(PY) bench/continuous.py --quick
 
 clean:
 	rm -rf build

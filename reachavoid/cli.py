@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``, ``reachavoid next DIR``.
+"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``, ``reachavoid next DIR``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2; results are written to a
@@ -39,11 +39,17 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
                         "the available memory, `ulimit -v` and a cgroup memory limit)")
 
 
-def _scenario(args: argparse.Namespace) -> Scenario:
+def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
     from reachavoid.resources import parse_size, require_memory
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    sc = load_spec(args.spec, max_memory=limit)
+    sc = loaded if loaded is not None else load_spec(args.spec, max_memory=limit)
+    if not isinstance(sc, Scenario):
+        raise SpecError(f"'{args.command}' needs a grid or polygon-cell spec (Scenario); this one is a "
+                        "ContinuousScenario (use synth, query)", source=args.spec)
+    for k in ("resolution", "tau", "cells_per_period"):
+        if getattr(args, k, None) is not None:
+            raise SpecError(f"--{k.replace('_', '-')} is only for continuous specs", source="<command line>")
     changes = {k: getattr(args, k) for k in OPTIONS if getattr(args, k, None) is not None}
     if changes.get("stay") is False and "game_stay" not in changes:
         changes["game_stay"] = False
@@ -125,8 +131,23 @@ def _progress(quiet: bool):
     return show
 
 
+def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
+    """The continuous game's command module, checking that no grid option was given."""
+    from reachavoid.continuous import cli as continuous_cli
+
+    for k in OPTIONS:
+        if getattr(args, k, None) is not None:
+            raise SpecError(f"--{k.replace('_', '-')} is not an option of a continuous spec",
+                            source="<command line>")
+    if getattr(args, "engine", "fixpoint") != "fixpoint":
+        raise SpecError("--engine is not an option of a continuous spec (its solver is "
+                        "reachavoid.continuous.solve)", source="<command line>")
+    return continuous_cli
+
+
 def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
+    from reachavoid.continuous.scenario import ContinuousScenario
     from reachavoid.outputs import update_summary, write_story
     from reachavoid.report import write_outputs
     from reachavoid.resources import parse_size
@@ -138,7 +159,11 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     clock = args.clock
     clock.add("imports", time.perf_counter() - t0)
     t0 = time.perf_counter()
-    sc = _scenario(args)
+    limit0 = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
+    loaded = load_spec(args.spec, max_memory=limit0)
+    if isinstance(loaded, ContinuousScenario):
+        return int(_continuous(args, loaded).synth(args, loaded))
+    sc = _scenario(args, loaded)
     out = _out_dir(args, sc)
     clock.add("load", time.perf_counter() - t0)
     if sc.defenders is not None or sc.attackers is not None:  # several robots: reachavoid.teams
@@ -168,6 +193,15 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         return 0
     print("\n".join(synth_lines(res, report, data, stages, total, out, files + more)))
     return 0
+
+
+def _cmd_query(args: argparse.Namespace) -> int:
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    loaded = load_spec(args.spec)
+    if not isinstance(loaded, ContinuousScenario):
+        raise SpecError("query needs a continuous spec (ContinuousScenario)", source=args.spec)
+    return int(_continuous(args, loaded).query(args, loaded))
 
 
 def _out_dir(args: argparse.Namespace, sc: Scenario) -> Path:
@@ -351,7 +385,20 @@ def _parser() -> argparse.ArgumentParser:
                    help="when unrealizable, search the nearest reading in which the defender wins "
                         "(default: for arenas of up to 400 cells)")
     _semantic_options(y)
+    from reachavoid.continuous.cli import add_options
+
+    add_options(y)
     y.set_defaults(func=_cmd_synth)
+
+    q = sub.add_parser("query", help="certified defender wins for start pairs (continuous specs)")
+    q.add_argument("spec", help="a continuous spec file, e.g. specs/continuous_open.py")
+    q.add_argument("--pairs", metavar="IN.csv", help="start pairs, header xa,ya,xd,yd")
+    q.add_argument("--out", metavar="OUT.csv", help="the pairs with a column defender_wins (0/1)")
+    q.add_argument("--attacker-at", dest="attacker_at", metavar="X,Y", help="one attacker start")
+    q.add_argument("--defender-at", dest="defender_at", metavar="X,Y", help="one defender start")
+    q.add_argument("--json", action="store_true", help="print the answer as JSON")
+    add_options(q)
+    q.set_defaults(func=_cmd_query)
 
     m = sub.add_parser("matrix", help="who wins under every objective, defender moves, stay, capture")
     m.add_argument("spec", help="a spec file, e.g. specs/example1.py")

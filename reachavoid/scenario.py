@@ -243,10 +243,13 @@ def load_module(path: str | Path) -> dict[str, Any]:
     return namespace
 
 
-def load_spec(path: str | Path, max_memory: int | str | None = None) -> Scenario:
+def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
     """Load the ``scenario`` of a spec file, named after the file, and validate its cells.
 
-    Before the cells are built, the memory the scenario needs is estimated
+    The result is a :class:`Scenario` (grid or polygon cells) or a
+    :class:`reachavoid.continuous.ContinuousScenario` (the robots' game, whose size
+    is bounded by its ``resolution``). For a :class:`Scenario`, before the cells are
+    built, the memory it needs is estimated
     (:func:`reachavoid.resources.require_memory`); a scenario that does not fit
     in ``max_memory`` (default: the available memory) is refused with a
     :class:`~reachavoid.resources.ResourceLimitError`.
@@ -254,9 +257,14 @@ def load_spec(path: str | Path, max_memory: int | str | None = None) -> Scenario
     ns = load_module(path)
     src = str(path)
     sc = ns.get("scenario")
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    if isinstance(sc, ContinuousScenario):
+        return replace(sc, name=Path(path).stem)
     if not isinstance(sc, Scenario):
         raise SpecError(
-            "the file must bind a module-level `scenario = Scenario(...)`", source=src, field="scenario"
+            "the file must bind a module-level `scenario = Scenario(...)` or `ContinuousScenario(...)`",
+            source=src, field="scenario",
         )
     sc = replace(sc, name=Path(path).stem)
     from reachavoid.partition import build_partition  # validates cells, target, initial sets

@@ -1,0 +1,398 @@
+"""Attacker and reference defender policies of the continuous game.
+
+Attackers (each ``plan(view)`` returns a polyline ``(times, points)`` over the
+period, at speed ``<= v_a`` in the arena's norm, every leg in the free space):
+
+* :class:`StraightAttacker` - full speed along a shortest free path to the
+  target (the straight segment in the open plane; a visibility-graph path
+  around obstacles);
+* :class:`EvasiveAttacker` - per sub-step, the heading that maximises progress
+  toward the target plus the *reach margin* ``|x_a - x_d(t)| - r`` against the
+  defender's committed motion, capped so that it runs straight when safe;
+* :class:`RandomAttacker` - a random walk of headings (seeded);
+* :class:`AdversarialAttacker` - per period, ``n`` headings (and standing
+  still) scored against the defender's committed segment in closed form
+  (capture during the period: rejected; target entered first: taken), then by
+  the *escape margin* of the straight run from the end point against the
+  defender's reach from its end point: ``min_s |p(s) - x_d| - r - v_d s / v_a``
+  along the path (positive means the analytic sure-escape criterion holds).
+
+Reference defenders (no synthesis; they drive the simulator's tests):
+
+* :class:`GuardDefender` - the analytic guard: full speed along a shortest path
+  to the aim (the target's centre), holding there;
+* :class:`ChaserDefender` - full speed toward the attacker's current position;
+* :class:`CellChaserDefender` - on a grid of square cells of side ``h``, moves
+  to the admissible cell (conditions (M1), (M2) of
+  :mod:`reachavoid.continuous.control`) nearest the attacker, with the cell
+  move program: it exercises that program in closed loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous.arena import Arena, speed_norm
+from reachavoid.continuous.control import DefenderController, Motion, chain
+from reachavoid.continuous.simulate import AttackerView, Observation, first_capture
+from reachavoid.errors import ControlError
+
+__all__ = [
+    "StraightAttacker",
+    "EvasiveAttacker",
+    "RandomAttacker",
+    "AdversarialAttacker",
+    "GuardDefender",
+    "ChaserDefender",
+    "CellChaserDefender",
+    "ATTACKERS",
+    "escape_margin",
+]
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _unit_headings(n: int, norm: str) -> np.ndarray:
+    """``n`` unit vectors in the norm (full speed in the box norm reaches its corners)."""
+    ang = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    H = np.column_stack([np.cos(ang), np.sin(ang)])
+    return H / speed_norm(H, norm)[:, None]
+
+
+def _walk(path: np.ndarray, dist: float, norm: str) -> np.ndarray:
+    """The points of ``path`` within arc length ``dist`` (in the norm), ending at that length."""
+    out = [path[0]]
+    left = dist
+    for q in path[1:]:
+        seg = float(speed_norm(q - out[-1], norm))
+        if seg <= left:
+            out.append(q)
+            left -= seg
+            if left <= 0:
+                break
+        else:
+            out.append(out[-1] + (q - out[-1]) * (left / seg))
+            break
+    return np.array(out)
+
+
+def _timed(points: np.ndarray, t0: float, t1: float, speed: float, norm: str) -> tuple[
+        np.ndarray, np.ndarray]:
+    """Polyline traversed at ``speed`` from ``t0``, holding until ``t1``."""
+    times = [t0]
+    pts = [points[0]]
+    for q in points[1:]:
+        d = float(speed_norm(q - pts[-1], norm))
+        if d == 0.0:
+            continue
+        times.append(min(t1, times[-1] + d / speed))
+        pts.append(q)
+    if times[-1] < t1:
+        times.append(t1)
+        pts.append(pts[-1])
+    times[-1] = t1
+    return np.array(times), np.array(pts)
+
+
+def _goal(arena: Arena) -> np.ndarray:
+    return np.asarray(arena.target_centre, float)
+
+
+def escape_margin(
+    arena: Arena, start: np.ndarray, defender: np.ndarray, samples: int = 64
+) -> float:
+    """``min_s |p(s) - x_d| - r - v_d s / v_a`` along a shortest path from ``start`` to the target.
+
+    ``s`` is the arc length travelled (Euclidean), sampled at ``samples``
+    points per leg up to where the target is reached. Positive: the straight
+    run from ``start`` stays out of every defender reach from ``defender``.
+    """
+    path = arena.shortest_path(start, _goal(arena))
+    best, s0 = math.inf, 0.0
+    for a, b in zip(path[:-1], path[1:]):
+        L = float(np.linalg.norm(b - a))
+        u = np.linspace(0.0, 1.0, samples)
+        P = a + u[:, None] * (b - a)
+        gap = np.array([arena.target_gap(x) for x in P]) if arena.target_polygon is not None else (
+            np.linalg.norm(P - arena.target_centre, axis=1) - arena.target_radius)
+        inside = np.nonzero(gap <= 0)[0]
+        stop = inside[0] + 1 if inside.size else samples
+        m = (np.linalg.norm(P[:stop] - defender, axis=1) - arena.capture_radius
+             - arena.defender_speed * (s0 + u[:stop] * L) / arena.attacker_speed)
+        best = min(best, float(np.min(m)))
+        if inside.size:
+            break
+        s0 += L
+    return best
+
+
+# ---------------------------------------------------------------- attackers
+
+
+@dataclass
+class StraightAttacker:
+    """Full speed along a shortest free path to the target's centre."""
+
+    name: str = "straight"
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        t0, t1 = float(view.times[0]), float(view.times[-1])
+        path = ar.shortest_path(view.attacker, _goal(ar))
+        pts = _walk(path, ar.attacker_speed * (t1 - t0), ar.norm)
+        return _timed(pts, t0, t1, ar.attacker_speed, ar.norm)
+
+
+def _step_candidates(
+    ar: Arena, x: np.ndarray, headings: np.ndarray, reach: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """End points of the free legs among ``x + reach * heading`` (and standing still)."""
+    ends = np.vstack([x + reach * headings, x[None]])
+    ok = np.array([ar.segment_free(x, e) for e in ends])
+    return ends[ok], np.nonzero(ok)[0]
+
+
+@dataclass
+class EvasiveAttacker:
+    """Per sub-step: progress to the target plus a capped margin against the defender's motion.
+
+    Parameters
+    ----------
+    headings
+        Number of headings tried per sub-step (plus the shortest-path heading).
+    cap
+        The margin ``|x_a - x_d| - r`` counts up to ``cap`` times the capture radius.
+    weight
+        Weight of the margin against progress (both in distance units).
+    """
+
+    headings: int = 24
+    cap: float = 2.0
+    weight: float = 1.5
+    name: str = "evasive"
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        H = _unit_headings(self.headings, ar.norm)
+        x = view.attacker.copy()
+        pts = [x]
+        for t, t_next in zip(view.times[:-1], view.times[1:]):
+            reach = ar.attacker_speed * float(t_next - t)
+            path = ar.shortest_path(x, _goal(ar))
+            direct = _walk(path, reach, ar.norm)
+            cand = np.vstack([H, ((direct[1] - x) / reach)[None]]) if len(direct) > 1 else H
+            ends, _ = _step_candidates(ar, x, cand, reach)
+            d_next = view.defender.position(float(t_next))
+            progress = -np.array([ar.target_gap(e) for e in ends])
+            margin = np.linalg.norm(ends - d_next, axis=1) - ar.capture_radius
+            score = progress + self.weight * np.minimum(margin, self.cap * ar.capture_radius)
+            x = ends[int(np.argmax(score))]
+            pts.append(x)
+        return np.asarray(view.times, float), np.array(pts)
+
+
+@dataclass
+class RandomAttacker:
+    """A random walk of headings: each sub-step turns by a normal angle (std ``turn``)."""
+
+    seed: int = 0
+    turn: float = 0.8
+    name: str = "random"
+    _rng: Any = field(default=None, repr=False)
+    _heading: float | None = field(default=None, repr=False)
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        if self._rng is None:
+            self._rng = np.random.default_rng(self.seed)
+        x = view.attacker.copy()
+        if self._heading is None:
+            g = _goal(ar) - x
+            self._heading = math.atan2(g[1], g[0])
+        pts = [x]
+        for t, t_next in zip(view.times[:-1], view.times[1:]):
+            reach = ar.attacker_speed * float(t_next - t) * float(self._rng.uniform(0.5, 1.0))
+            for _ in range(8):
+                self._heading += float(self._rng.normal(0.0, self.turn))
+                h = np.array([math.cos(self._heading), math.sin(self._heading)])
+                e = x + reach * h / float(speed_norm(h, ar.norm))
+                if ar.segment_free(x, e):
+                    x = e
+                    break
+            pts.append(x)
+        return np.asarray(view.times, float), np.array(pts)
+
+
+@dataclass
+class AdversarialAttacker:
+    """``headings`` headings per period against the committed motion, then the escape margin.
+
+    The attacker knows the defender's committed motion for the period; each
+    candidate (a straight leg at full speed, or standing still) is checked for
+    capture in closed form against it, then scored by :func:`escape_margin`
+    from its end point against the defender's end point, minus the remaining
+    distance to the target (a tie-break toward progress).
+    """
+
+    headings: int = 48
+    name: str = "adversarial"
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        t0, t1 = float(view.times[0]), float(view.times[-1])
+        reach = ar.attacker_speed * (t1 - t0)
+        x = view.attacker
+        path = ar.shortest_path(x, _goal(ar))
+        direct = _walk(path, reach, ar.norm)
+        H = _unit_headings(self.headings, ar.norm)
+        if len(direct) > 1:
+            H = np.vstack([H, ((direct[-1] - x) / reach)[None]])
+        ends, _ = _step_candidates(ar, x, H, reach)
+        best, best_score = x, -math.inf
+        for e in ends:
+            score = self._score(view, e, t0, t1)
+            if score > best_score:
+                best, best_score = e, score
+        return _timed(np.array([x, best]), t0, t1, ar.attacker_speed, ar.norm)
+
+    def _score(self, view: AttackerView, e: np.ndarray, t0: float, t1: float) -> float:
+        ar = view.arena
+        T, P = _timed(np.array([view.attacker, e]), t0, t1, ar.attacker_speed, ar.norm)
+        M = view.defender
+        grid = np.unique(np.concatenate([T, M.times]))
+        A = np.column_stack([np.interp(grid, T, P[:, 0]), np.interp(grid, T, P[:, 1])])
+        D = np.column_stack([np.interp(grid, M.times, M.points[:, 0]),
+                             np.interp(grid, M.times, M.points[:, 1])])
+        for i in range(len(grid) - 1):
+            cap, _ = first_capture(A[i] - D[i], A[i + 1] - D[i + 1], ar.capture_radius)
+            hit = ar.first_target_entry(A[i], A[i + 1])
+            if cap is not None and (hit is None or cap <= hit):
+                return -math.inf
+            if hit is not None:
+                return math.inf
+        return escape_margin(ar, e, M.end) - 1e-3 * ar.target_gap(e)
+
+
+#: Attacker policy classes by name.
+ATTACKERS: dict[str, type] = {
+    "straight": StraightAttacker,
+    "evasive": EvasiveAttacker,
+    "random": RandomAttacker,
+    "adversarial": AdversarialAttacker,
+}
+
+
+# ---------------------------------------------------------------- reference defenders
+
+
+def _follow(
+    ctrl: DefenderController, path: np.ndarray, t0: float, hold: float
+) -> Motion:
+    """Full speed along the waypoints of ``path`` with successive guard programs."""
+    motions: list[Motion] = []
+    p, frac, t = path[0], 1.0, t0
+    for k, w in enumerate(path[1:], start=1):
+        last = k == len(path) - 1
+        m = ctrl.guard(p, w, hold=hold if last else 0.0, t0=t, budget=frac)
+        reached = float(speed_norm(m.end - w, ctrl.norm)) <= 1e-12 * (1 + float(np.max(np.abs(w))))
+        if last or not reached:
+            motions.append(m)
+            break
+        # Reached a waypoint early: keep the arrival and continue with the rest of the period.
+        arrive = float(m.times[np.argmax(np.all(m.points == m.end, axis=1))])
+        motions.append(_truncate(m, arrive))
+        frac -= (arrive - t) / ctrl.tau
+        p, t = m.end, arrive
+        if frac <= 1e-12:
+            break
+    out = chain(motions)
+    end = t0 + ctrl.tau
+    if out.times[-1] < end * (1 - 1e-12) - 1e-12:
+        out = chain([out, ctrl.guard(out.end, out.end, t0=float(out.times[-1]),
+                                     budget=(end - float(out.times[-1])) / ctrl.tau)])
+    T = out.times.copy()
+    T[-1] = end  # the budgets add up to the period up to round-off
+    if np.any(np.diff(T) < 0):
+        raise ControlError(f"guard path: the legs overrun the period ({out.times[-1]} > {end})")
+    T.setflags(write=False)
+    return Motion(T, out.points, out.mode, out.status, out.solve_ms)
+
+
+def _truncate(m: Motion, t_end: float) -> Motion:
+    keep = m.times <= t_end
+    T, P = m.times[keep].copy(), m.points[keep].copy()
+    T.setflags(write=False)
+    P.setflags(write=False)
+    return Motion(T, P, m.mode, m.status, m.solve_ms)
+
+
+@dataclass
+class GuardDefender:
+    """The analytic guard: full speed along a shortest path to ``aim`` (default the target centre).
+
+    ``hold`` is the radius around ``aim`` within which it stays put.
+    """
+
+    controller: DefenderController
+    arena: Arena
+    aim: np.ndarray | None = None
+    hold: float = 0.0
+
+    def __call__(self, obs: Observation) -> Motion:
+        aim = _goal(self.arena) if self.aim is None else np.asarray(self.aim, float)
+        path = self.arena.shortest_path(obs.defender, aim)
+        return _follow(self.controller, path, obs.time, self.hold)
+
+
+@dataclass
+class ChaserDefender:
+    """Full speed toward the attacker's position at the sampling instant."""
+
+    controller: DefenderController
+    arena: Arena
+
+    def __call__(self, obs: Observation) -> Motion:
+        path = self.arena.shortest_path(obs.defender, obs.attacker)
+        return _follow(self.controller, path, obs.time, 0.0)
+
+
+@dataclass
+class CellChaserDefender:
+    """Cell moves on a grid of squares of side ``h``: the admissible cell nearest the attacker.
+
+    The grid is anchored at the domain's lower-left corner. A cell is
+    admissible if it lies in the domain and (M1), (M2) hold; the defender's
+    own cell always is (``dist = 0``), so a move always exists.
+    """
+
+    controller: DefenderController
+    arena: Arena
+    h: float
+
+    def _cell(self, i: int, j: int) -> np.ndarray:
+        x0, y0 = np.min(self.arena.domain, axis=0)
+        x, y = x0 + i * self.h, y0 + j * self.h
+        return np.array([[x, y], [x + self.h, y], [x + self.h, y + self.h], [x, y + self.h]])
+
+    def __call__(self, obs: Observation) -> Motion:
+        lo = np.min(self.arena.domain, axis=0)
+        i, j = (int(v) for v in np.floor((obs.defender - lo) / self.h))
+        source = self._cell(i, j)
+        k = int(math.ceil(self.controller.reach / self.h)) + 1
+        cells = [self._cell(i + di, j + dj) for di in range(-k, k + 1) for dj in range(-k, k + 1)]
+        cells.sort(key=lambda C: float(np.linalg.norm(C.mean(axis=0) - obs.attacker)))
+        for C in cells:  # the nearest admissible one; the own cell always is
+            if not all(self.arena.in_domain(v) for v in C):
+                continue
+            try:
+                self.controller.check_cell_move(source, C)
+            except ControlError:
+                continue
+            return self.controller.move_to_cell(obs.defender, source, C, goal=obs.attacker,
+                                                t0=obs.time)
+        raise ControlError(f"cell chaser: no admissible cell from {source.tolist()}")

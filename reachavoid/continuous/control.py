@@ -77,8 +77,10 @@ tight case of (M1) (``dist(p, C) = R`` up to round-off) an interior-point
 solver may return a point slightly outside the ball; the controller then uses
 the exact nearest point of ``C`` (closed form, or a linear program for the
 box), feasible by the lemma, and says so in :attr:`Motion.status`
-(``"nearest"``). The programs are built once per number of half-planes with
-the cell, the position and the goal as :class:`cvxpy.Parameter` s (DPP).
+(``"nearest"``). The programs are built once per process (per kind, number of
+half-planes and norm) and shared by every controller, with the cell, the
+position, the goal and the reach as :class:`cvxpy.Parameter` s (DPP); a
+re-solve costs about 2 ms.
 """
 
 from __future__ import annotations
@@ -86,7 +88,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -206,7 +208,7 @@ class _Program:
     q: Any
 
 
-@dataclass
+@dataclass(frozen=True)
 class DefenderController:
     """Convex programs for the defender's motion over one sampling period.
 
@@ -232,7 +234,6 @@ class DefenderController:
     tau: float
     norm: str = "disk"
     arena: Arena | None = None
-    _programs: dict[tuple[str, int], _Program] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("speed", "tau"):
@@ -387,10 +388,13 @@ class DefenderController:
             raise ControlError(f"{what}: the leg {p.tolist()} -> {q.tolist()} is not free")
 
     def _program(self, kind: str, m: int) -> _Program:
-        key = (kind, m)
-        if key not in self._programs:
-            self._programs[key] = _build(kind, m, self.reach, self.norm)
-        return self._programs[key]
+        key = (kind, m, self.norm)
+        if key not in _PROGRAMS:
+            _PROGRAMS[key] = _build(kind, m, self.norm)
+        prog = _PROGRAMS[key]
+        if kind == "cell":
+            prog.params["R"].value = self.reach * (1 - _SHRINK)
+        return prog
 
     def _solve(self, prog: _Program) -> tuple[np.ndarray | None, str]:
         import cvxpy as cp
@@ -407,7 +411,11 @@ class DefenderController:
         return np.asarray(prog.q.value, float).reshape(2), status
 
 
-def _build(kind: str, m: int, R: float, norm: str) -> _Program:
+#: Programs shared by every controller, by (kind, half-planes, norm); all data are parameters.
+_PROGRAMS: dict[tuple[str, int, str], _Program] = {}
+
+
+def _build(kind: str, m: int, norm: str) -> _Program:
     """A DPP program of the given kind (module docstring) with ``m`` half-planes."""
     import cvxpy as cp
 
@@ -426,7 +434,9 @@ def _build(kind: str, m: int, R: float, norm: str) -> _Program:
         cons = [A @ q <= b]
         params.update(A=A, b=b)
     if kind == "cell":
-        cons.append(cp.norm(q - p, ord_) <= R * (1 - _SHRINK))
+        reach = cp.Parameter(nonneg=True, name="R")
+        params["R"] = reach
+        cons.append(cp.norm(q - p, ord_) <= reach)
         obj = cp.norm(q - g, 2)
     else:
         hold, reach = cp.Parameter(nonneg=True, name="hold"), cp.Parameter(nonneg=True, name="R")

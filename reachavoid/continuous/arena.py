@@ -146,6 +146,18 @@ class Arena:
         A, b = self._domain_hs
         return bool(np.max(A @ np.asarray(p, float) - b) <= self.tol)
 
+    def in_domain_many(self, P: np.ndarray) -> np.ndarray:
+        """:meth:`in_domain` for each row of ``P`` (``(n, 2)``)."""
+        A, b = self._domain_hs
+        return np.asarray(np.max(np.asarray(P, float) @ A.T - b, axis=1) <= self.tol)
+
+    def segments_free(self, a: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """:meth:`segment_free` for the segments from ``a`` to each row of ``ends``."""
+        ok = self.in_domain_many(ends) & self.in_domain(a)
+        if self._shrunk_obstacles:
+            ok = np.array([bool(k) and self.segment_free(a, e) for k, e in zip(ok, ends)])
+        return ok
+
     def in_target(self, p: np.ndarray) -> bool:
         """``p`` in the closed target (disk or polygon)."""
         p = np.asarray(p, float)

@@ -77,8 +77,8 @@ tight case of (M1) (``dist(p, C) = R`` up to round-off) an interior-point
 solver may return a point slightly outside the ball; the controller then uses
 the exact nearest point of ``C`` (closed form, or a linear program for the
 box), feasible by the lemma, and says so in :attr:`Motion.status`
-(``"nearest"``). The programs are built once per process (per kind, number of
-half-planes and norm) and shared by every controller, with the cell, the
+(``"nearest"``). The programs are built once per process (per kind, norm and
+number of half-planes, padded to a power of two by repeating a row) and shared by every controller, with the cell, the
 position, the goal and the reach as :class:`cvxpy.Parameter` s (DPP); a
 re-solve costs about 2 ms.
 """
@@ -298,9 +298,10 @@ class DefenderController:
         self.check_cell_move(source, dest)
         A, b = _hs(dest, "dest")
         g = np.asarray(dest, float).mean(axis=0) if goal is None else np.asarray(goal, float)
-        prog = self._program("cell", len(b))
+        Ap, bp = _padded(A, b - 100 * _REL * scale)
+        prog = self._program("cell", len(bp))
         # Tightened by 1e-7 of the scale so that round-off keeps q inside C.
-        prog.params["A"].value, prog.params["b"].value = A, b - 100 * _REL * scale
+        prog.params["A"].value, prog.params["b"].value = Ap, bp
         prog.params["p"].value, prog.params["g"].value = p, g
         q, status = self._solve(prog)
         if q is None or not self._ok(q, p, A, b, scale):
@@ -363,8 +364,9 @@ class DefenderController:
                 raise ControlError(f"guard: position {p.tolist()} is not in the region")
             if self.arena is not None and not self.arena.polygon_free(np.asarray(region)):
                 raise ControlError("guard: the region meets an obstacle")
-            prog = self._program("region", len(b))
-            prog.params["A"].value, prog.params["b"].value = A, b
+            Ap, bp = _padded(A, b)
+            prog = self._program("region", len(bp))
+            prog.params["A"].value, prog.params["b"].value = Ap, bp
         prog.params["p"].value, prog.params["g"].value = p, a
         prog.params["hold"].value, prog.params["R"].value = float(hold), R
         q, status = self._solve(prog)
@@ -476,6 +478,17 @@ def _on_segment(p: np.ndarray, a: np.ndarray, q: np.ndarray, R: float, norm: str
     length = float(speed_norm(d, norm))
     lam = min(lam, R / length)
     return a.copy() if lam == 1.0 else p + lam * d
+
+
+def _padded(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The half-planes with the last one repeated up to a power of two >= 4 rows.
+
+    A repeated row leaves the polygon unchanged and lets polygons with 3..4,
+    5..8, ... sides share one compiled program.
+    """
+    m = max(4, 1 << (len(b) - 1).bit_length())
+    extra = m - len(b)
+    return np.vstack([A, np.repeat(A[-1:], extra, axis=0)]), np.concatenate([b, [b[-1]] * extra])
 
 
 def _hs(vertices: Any, name: str) -> tuple[np.ndarray, np.ndarray]:

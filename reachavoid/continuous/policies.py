@@ -51,6 +51,7 @@ __all__ = [
     "CellChaserDefender",
     "ATTACKERS",
     "escape_margin",
+    "escape_margins",
 ]
 
 
@@ -131,6 +132,23 @@ def escape_margin(
     return best
 
 
+def escape_margins(
+    arena: Arena, starts: np.ndarray, defender: np.ndarray, samples: int = 64
+) -> np.ndarray:
+    """:func:`escape_margin` for each row of ``starts`` (vectorised without obstacles)."""
+    starts = np.asarray(starts, float)
+    if arena.obstacles or arena.target_polygon is not None:
+        return np.array([escape_margin(arena, e, defender, samples) for e in starts])
+    c = arena.target_centre
+    L = np.maximum(np.linalg.norm(c - starts, axis=1) - arena.target_radius, 0.0)
+    u = (c - starts) / np.maximum(np.linalg.norm(c - starts, axis=1), 1e-300)[:, None]
+    s = np.linspace(0.0, 1.0, samples)[None, :] * L[:, None]  # arc length, (n, samples)
+    P = starts[:, None, :] + s[..., None] * u[:, None, :]
+    m = (np.linalg.norm(P - defender, axis=2) - arena.capture_radius
+         - arena.defender_speed * s / arena.attacker_speed)
+    return np.asarray(np.min(m, axis=1))
+
+
 # ---------------------------------------------------------------- attackers
 
 
@@ -153,7 +171,7 @@ def _step_candidates(
 ) -> tuple[np.ndarray, np.ndarray]:
     """End points of the free legs among ``x + reach * heading`` (and standing still)."""
     ends = np.vstack([x + reach * headings, x[None]])
-    ok = np.array([ar.segment_free(x, e) for e in ends])
+    ok = ar.segments_free(x, ends)
     return ends[ok], np.nonzero(ok)[0]
 
 
@@ -253,29 +271,44 @@ class AdversarialAttacker:
         if len(direct) > 1:
             H = np.vstack([H, ((direct[-1] - x) / reach)[None]])
         ends, _ = _step_candidates(ar, x, H, reach)
-        best, best_score = x, -math.inf
-        for e in ends:
-            score = self._score(view, e, t0, t1)
-            if score > best_score:
-                best, best_score = e, score
+        score = self._scores(view, ends, t0, t1)
+        best = ends[int(np.argmax(score))]
         return _timed(np.array([x, best]), t0, t1, ar.attacker_speed, ar.norm)
 
-    def _score(self, view: AttackerView, e: np.ndarray, t0: float, t1: float) -> float:
-        ar = view.arena
-        T, P = _timed(np.array([view.attacker, e]), t0, t1, ar.attacker_speed, ar.norm)
-        M = view.defender
-        grid = np.unique(np.concatenate([T, M.times]))
-        A = np.column_stack([np.interp(grid, T, P[:, 0]), np.interp(grid, T, P[:, 1])])
-        D = np.column_stack([np.interp(grid, M.times, M.points[:, 0]),
-                             np.interp(grid, M.times, M.points[:, 1])])
-        for i in range(len(grid) - 1):
-            cap, _ = first_capture(A[i] - D[i], A[i + 1] - D[i + 1], ar.capture_radius)
-            hit = ar.first_target_entry(A[i], A[i + 1])
-            if cap is not None and (hit is None or cap <= hit):
-                return -math.inf
-            if hit is not None:
-                return math.inf
-        return escape_margin(ar, e, M.end) - 1e-3 * ar.target_gap(e)
+    def _scores(self, view: AttackerView, ends: np.ndarray, t0: float, t1: float) -> np.ndarray:
+        """``-inf`` if captured first, ``+inf`` if in the target first, else the escape margin."""
+        ar, M, x = view.arena, view.defender, view.attacker
+        # Every candidate is one straight leg over the whole period (or a stay),
+        # so on the defender's breakpoints both robots move linearly.
+        frac = (M.times - t0) / (t1 - t0)
+        A = x[None, None, :] + frac[None, :, None] * (ends - x)[:, None, :]  # (n, k, 2)
+        W = A - M.points[None]
+        dW = W[:, 1:] - W[:, :-1]
+        dd = np.maximum(np.einsum("nki,nki->nk", dW, dW), 1e-300)
+        smin = np.clip(-np.einsum("nki,nki->nk", W[:, :-1], dW) / dd, 0.0, 1.0)
+        dmin = np.min(np.linalg.norm(W[:, :-1] + smin[..., None] * dW, axis=2), axis=1)
+        score = escape_margins(ar, ends, M.end) - 1e-3 * np.array([ar.target_gap(e) for e in ends])
+        for i, e in enumerate(ends):
+            hit = ar.first_target_entry(x, e)
+            if dmin[i] > ar.capture_radius:
+                if hit is not None:
+                    score[i] = math.inf
+                continue
+            cap = self._first_capture(A[i], M, ar.capture_radius)
+            t_hit = None if hit is None else t0 + hit * (t1 - t0)
+            if t_hit is not None and (cap is None or t_hit < cap):
+                score[i] = math.inf
+            elif cap is not None:
+                score[i] = -math.inf
+        return score
+
+    @staticmethod
+    def _first_capture(A: np.ndarray, M: Motion, r: float) -> float | None:
+        for i in range(len(M.times) - 1):
+            s, _ = first_capture(A[i] - M.points[i], A[i + 1] - M.points[i + 1], r)
+            if s is not None:
+                return float(M.times[i] + s * (M.times[i + 1] - M.times[i]))
+        return None
 
 
 #: Attacker policy classes by name.

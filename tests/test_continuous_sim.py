@@ -335,3 +335,25 @@ def test_play_serializes_to_json_with_its_checks() -> None:
     assert set(data["modes"]) == {"cell"}
     assert len(data["times"]) == len(data["attacker"]) == len(data["defender"])
     assert data["times"][-1] == pytest.approx(data["end_time"])
+
+
+def test_plot_and_gif_of_a_play_are_written(tmp_path) -> None:
+    from reachavoid.viz.continuous import animate_play, plot_play
+
+    arena = make_arena(SQUARE, [(6.6, 5.6), (7.4, 5.6), (7.4, 6.4), (6.6, 6.4)],
+                       obstacles=[[(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)]],
+                       capture_radius=0.6, attacker_speed=1.0, defender_speed=1.0)
+    ctrl = DefenderController(1.0, 0.5, arena=arena)
+    play = simulate(arena, np.array([1.0, 1.0]), np.array([9.0, 1.0]),
+                    GuardDefender(ctrl, arena), StraightAttacker(),
+                    SimSettings(tau=0.5, substeps=2, horizon=12.0))
+    assert play.violations == ()
+    # Guard criterion for a polygon target of circumradius 0.57 <= r: the defender is
+    # at the centre after |(7, 6) - (9, 1)| = 5.39 s (a free segment), the attacker
+    # needs at least its distance 7.25 to the square.
+    assert play.winner == "defender"
+    fig = plot_play(play, arena, path=tmp_path / "play.png")
+    assert fig.axes and (tmp_path / "play.png").stat().st_size > 1000
+    gif = animate_play(play, arena, tmp_path / "play.gif", max_frames=8)
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # atomic: no temp left

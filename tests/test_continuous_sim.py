@@ -357,3 +357,95 @@ def test_plot_and_gif_of_a_play_are_written(tmp_path) -> None:
     gif = animate_play(play, arena, tmp_path / "play.gif", max_frames=8)
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # atomic: no temp left
+
+
+# ---------------------------------------------------------------- closed loop around obstacles
+
+OBSTACLES = (
+    [(3.0, 3.0), (5.0, 3.0), (5.0, 5.0), (3.0, 5.0)],
+    [(6.0, 6.5), (8.5, 6.5), (8.5, 7.0), (6.0, 7.0)],
+)
+
+
+def _geodesic(a: np.ndarray, b: np.ndarray) -> tuple[float, np.ndarray]:
+    """Shortest path length and waypoints among the obstacles (own visibility graph, Dijkstra)."""
+    from scipy.sparse.csgraph import dijkstra
+    from shapely.geometry import LineString
+
+    polys = [Polygon(o) for o in OBSTACLES]
+    nodes = [np.asarray(a, float), np.asarray(b, float)]
+    nodes += [np.array(v, float) for o in OBSTACLES for v in o]
+
+    def visible(p: np.ndarray, q: np.ndarray) -> bool:
+        seg = LineString([p, q])
+        return not any(seg.relate_pattern(P, "T********") for P in polys)
+
+    n = len(nodes)
+    W = np.zeros((n, n))
+    for i in range(n):
+        for k in range(i + 1, n):
+            if visible(nodes[i], nodes[k]):
+                W[i, k] = W[k, i] = float(np.linalg.norm(nodes[i] - nodes[k])) or 1e-300
+    dist, pred = dijkstra(W, indices=0, return_predecessors=True)
+    route, j = [1], 1
+    while j != 0:
+        j = int(pred[j])
+        route.append(j)
+    return float(dist[1]), np.array([nodes[i] for i in route[::-1]])
+
+
+def _obstacle_games(kind: str, count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    free = [Polygon(o).buffer(0.05) for o in OBSTACLES]
+    out = []
+    while len(out) < count:
+        c = rng.uniform(1.0, 9.0, 2)
+        r, rho, vd = 0.8, 0.2, float(rng.choice([0.8, 1.0, 1.25]))
+        xa, xd = rng.uniform(0.0, 10.0, 2), rng.uniform(0.0, 10.0, 2)
+        if any(P.intersects(Point(c).buffer(rho + 0.05)) or P.contains(Point(xa))
+               or P.contains(Point(xd)) for P in free):
+            continue
+        if np.linalg.norm(xa - xd) <= r + 0.05 or np.linalg.norm(xa - c) <= rho + 0.05:
+            continue
+        ga, path_a = _geodesic(xa, c)
+        gd, _ = _geodesic(xd, c)
+        if kind == "guard":
+            # Lemma: the defender on its shortest path is within r - rho of c after
+            # (gd - (r - rho))^+ / vd; the attacker needs >= (ga - rho) / va (disk free).
+            if (ga - rho) / 1.0 - max(0.0, gd - (r - rho)) / vd >= 0.1:
+                out.append((xa, xd, c, vd, r, rho))
+        else:
+            # The attacker along its shortest path stays out of every Euclidean reach.
+            seg = np.linalg.norm(np.diff(path_a, axis=0), axis=1)
+            s = np.linspace(0.0, ga - rho, 3001)
+            cum = np.concatenate([[0.0], np.cumsum(seg)])
+            P = np.column_stack([np.interp(s, cum, path_a[:, 0]), np.interp(s, cum, path_a[:, 1])])
+            if np.min(np.linalg.norm(P - xd, axis=1) - vd * s - r) >= 0.05 and len(path_a) > 2:
+                out.append((xa, xd, c, vd, r, rho))
+    return out
+
+
+def test_closed_loop_around_obstacles_against_geodesic_criteria() -> None:
+    tau = 0.25
+    for k, (xa, xd, c, vd, r, rho) in enumerate(_obstacle_games("guard", 8, seed=31)):
+        arena = make_arena(SQUARE, c, target_radius=rho, obstacles=OBSTACLES, capture_radius=r,
+                           attacker_speed=1.0, defender_speed=vd)
+        ctrl = DefenderController(vd, tau, arena=arena)
+        st = SimSettings(tau=tau, substeps=3, horizon=_geodesic(xa, c)[0] + 1.0)
+        attackers = [StraightAttacker(), EvasiveAttacker(headings=12), RandomAttacker(seed=k)]
+        if k % 2 == 0:
+            attackers.append(AdversarialAttacker(headings=16))
+        for attacker in attackers:
+            play = simulate(arena, xa, xd, GuardDefender(ctrl, arena), attacker, st)
+            assert play.winner == "defender", (k, attacker.name, play.outcome, play.end_time)
+            assert play.violations == (), play.violations[:3]
+    for k, (xa, xd, c, vd, r, rho) in enumerate(_obstacle_games("escape", 8, seed=32)):
+        arena = make_arena(SQUARE, c, target_radius=rho, obstacles=OBSTACLES, capture_radius=r,
+                           attacker_speed=1.0, defender_speed=vd)
+        ctrl = DefenderController(vd, tau, arena=arena)
+        st = SimSettings(tau=tau, substeps=3, horizon=20.0)
+        for defender in (GuardDefender(ctrl, arena), ChaserDefender(ctrl, arena)):
+            play = simulate(arena, xa, xd, defender, StraightAttacker(), st)
+            assert play.winner == "attacker", (k, type(defender).__name__, play.outcome)
+            assert play.violations == (), play.violations[:3]
+            assert play.end_time == pytest.approx(_geodesic(xa, c)[0] - rho, abs=1e-5)

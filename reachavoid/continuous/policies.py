@@ -22,6 +22,10 @@ Reference defenders (no synthesis; they drive the simulator's tests):
 * :class:`GuardDefender` - the analytic guard: full speed along a shortest path
   to the aim (the target's centre), holding there;
 * :class:`ChaserDefender` - full speed toward the attacker's current position;
+* :class:`StrategyDefender` - the adaptor for a synthesized strategy: a
+  callable maps the observation to a :class:`CellMove` (source and destination
+  cell polygons) or a :class:`Guard` (an aim point), and the controller makes
+  it a motion (a guard follows a shortest free path to its aim);
 * :class:`CellChaserDefender` - on a grid of square cells of side ``h``, moves
   to the admissible cell (conditions (M1), (M2) of
   :mod:`reachavoid.continuous.control`) nearest the attacker, with the cell
@@ -31,6 +35,7 @@ Reference defenders (no synthesis; they drive the simulator's tests):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +54,9 @@ __all__ = [
     "GuardDefender",
     "ChaserDefender",
     "CellChaserDefender",
+    "CellMove",
+    "Guard",
+    "StrategyDefender",
     "ATTACKERS",
     "escape_margin",
     "escape_margins",
@@ -429,3 +437,54 @@ class CellChaserDefender:
             return self.controller.move_to_cell(obs.defender, source, C, goal=obs.attacker,
                                                 t0=obs.time)
         raise ControlError(f"cell chaser: no admissible cell from {source.tolist()}")
+
+
+@dataclass(frozen=True)
+class CellMove:
+    """Decision of a strategy: move from the cell ``source`` into ``dest`` (vertex arrays).
+
+    ``goal`` is the point the controller pulls the end point toward (default
+    the centroid of ``dest``).
+    """
+
+    source: np.ndarray
+    dest: np.ndarray
+    goal: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Guard:
+    """Decision of a strategy: run to ``aim`` (along a shortest free path) and hold within ``hold``."""
+
+    aim: np.ndarray
+    hold: float = 0.0
+
+
+@dataclass
+class StrategyDefender:
+    """A defender policy from a decision function (the synthesized strategy's per-state choice).
+
+    ``decide(obs)`` returns a :class:`CellMove` or a :class:`Guard`; a cell move
+    goes through :meth:`DefenderController.move_to_cell` (which checks (M1),
+    (M2) and the position), a guard through :meth:`DefenderController.guard`
+    along :meth:`Arena.shortest_path`.
+
+    Raises
+    ------
+    ControlError
+        If the decision is neither, or the controller refuses it.
+    """
+
+    controller: DefenderController
+    arena: Arena
+    decide: Callable[[Observation], CellMove | Guard]
+
+    def __call__(self, obs: Observation) -> Motion:
+        d = self.decide(obs)
+        if isinstance(d, CellMove):
+            return self.controller.move_to_cell(obs.defender, d.source, d.dest, goal=d.goal,
+                                                t0=obs.time)
+        if isinstance(d, Guard):
+            path = self.arena.shortest_path(obs.defender, np.asarray(d.aim, float))
+            return _follow(self.controller, path, obs.time, d.hold)
+        raise ControlError(f"strategy decision must be a CellMove or a Guard, got {d!r}")

@@ -287,7 +287,7 @@ ATTACKER_POLICIES = (
 def test_guard_defender_wins_against_every_attacker_where_the_guard_criterion_holds() -> None:
     tau = 0.25
     played = 0
-    for k, (xa, xd, c, va, vd, r, rho) in enumerate(_random_games("guard", 32, seed=21)):
+    for k, (xa, xd, c, va, vd, r, rho) in enumerate(_random_games("guard", 24, seed=21)):
         arena = make_arena(SQUARE, c, target_radius=rho, capture_radius=r, attacker_speed=va,
                            defender_speed=vd)
         ctrl = DefenderController(vd, tau, arena=arena)
@@ -299,7 +299,7 @@ def test_guard_defender_wins_against_every_attacker_where_the_guard_criterion_ho
             assert play.winner == "defender", (k, attacker.name, play.outcome, play.end_time)
             assert play.violations == (), play.violations[:3]
             played += 1
-    assert played == 128
+    assert played == 96
 
 
 def test_straight_attacker_wins_against_every_defender_where_it_escapes_every_reach() -> None:

@@ -161,12 +161,17 @@ def _motion(
     legs: list[np.ndarray], t0: float, tau: float, speed: float, norm: str, mode: str,
     status: str, start: float,
 ) -> Motion:
-    """Legs ``[p0, p1, ...]`` traversed at ``speed``, then hold until ``t0 + tau``."""
+    """Legs ``[p0, p1, ...]`` traversed at ``speed``, then hold until ``t0 + tau``.
+
+    A leg shorter than ``1e-12`` times the scale is dropped (the robot stays),
+    so that no leg has a duration below the time resolution; the end point
+    moves by at most that much, far inside the ``1e-9`` tolerance of the checks.
+    """
     pts = [legs[0]]
     times = [t0]
     for q in legs[1:]:
         d = float(speed_norm(q - pts[-1], norm))
-        if d == 0.0:
+        if d <= 1e-12 * (1.0 + float(np.max(np.abs(q)))) or times[-1] + d / speed == times[-1]:
             continue
         pts.append(q)
         times.append(times[-1] + d / speed)

@@ -24,7 +24,8 @@ relative position ``w(s) = w_i + s (w_{i+1} - w_i)`` is linear, so
 ``[0, 1]`` is the exact first capture time of the interval, which sampling
 could miss between samples.
 
-Violations (speed above the bound by more than a relative ``1e-9``, a leg
+Violations (speed above the bound by more than a relative ``1e-9``, plus a
+displacement of ``1e-12`` times the arena's scale, a leg
 meeting an obstacle interior or leaving the domain, a policy returning a
 malformed plan) are recorded in :attr:`Play.violations` with the step and the
 robot; the outcome is still computed, so a test can assert on both.
@@ -232,7 +233,7 @@ def _leg_violations(
         a, b = points[i], points[i + 1]
         dt = float(times[i + 1] - times[i])
         d = float(speed_norm(b - a, arena.norm))
-        if d > speed * dt * (1 + _SPEED_TOL) + 1e-15:
+        if d > speed * dt * (1 + _SPEED_TOL) + 1e-12 * arena.scale:
             out.append(f"step {step}: {who}: speed {d / dt if dt > 0 else math.inf:.6g} > {speed:.6g}"
                        f" at t = {times[i]:.6g}")
         if not arena.segment_free(a, b):

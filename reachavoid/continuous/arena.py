@@ -33,6 +33,7 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from reachavoid.errors import SpecError
 
@@ -334,11 +335,11 @@ def _positive(value: Any, name: str, strict: bool = True) -> float:
 
 
 def make_arena(
-    domain: Sequence[float] | Sequence[Sequence[float]],
-    target: Sequence[float] | Sequence[Sequence[float]],
+    domain: ArrayLike,
+    target: ArrayLike,
     *,
     target_radius: float = 0.0,
-    obstacles: Sequence[Sequence[Sequence[float]]] = (),
+    obstacles: Sequence[ArrayLike] = (),
     capture_radius: float,
     attacker_speed: float,
     defender_speed: float,

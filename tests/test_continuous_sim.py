@@ -338,7 +338,7 @@ def test_play_serializes_to_json_with_its_checks() -> None:
 
 
 def test_plot_and_gif_of_a_play_are_written(tmp_path) -> None:
-    from reachavoid.viz.continuous import animate_play, plot_play
+    from reachavoid.viz.continuous import animate_play, plot_play, write_play
 
     arena = make_arena(SQUARE, [(6.6, 5.6), (7.4, 5.6), (7.4, 6.4), (6.6, 6.4)],
                        obstacles=[[(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)]],
@@ -356,6 +356,9 @@ def test_plot_and_gif_of_a_play_are_written(tmp_path) -> None:
     assert fig.axes and (tmp_path / "play.png").stat().st_size > 1000
     gif = animate_play(play, arena, tmp_path / "play.gif", max_frames=8)
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    paths = write_play(play, arena, tmp_path / "out", stem="guard", gif=False)
+    assert json.loads(paths["json"].read_text())["winner"] == "defender"
+    assert paths["png"].exists() and "gif" not in paths
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # atomic: no temp left
 
 

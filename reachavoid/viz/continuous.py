@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from reachavoid.continuous.simulate import Play
     from reachavoid.viz._common import PathLike
 
-__all__ = ["plot_play", "animate_play"]
+__all__ = ["plot_play", "animate_play", "write_play"]
 
 
 def _outcome(play: Play) -> str:
@@ -161,3 +161,29 @@ def animate_play(
                 writer.grab_frame()
 
     return _atomic(gif_path, write)
+
+
+def write_play(
+    play: Play, arena: Arena, out_dir: PathLike, stem: str = "play", gif: bool = True,
+    title: str | None = None,
+) -> dict[str, Path]:
+    """Write ``<stem>.json`` (:meth:`Play.to_json`), ``<stem>.png`` and ``<stem>.gif`` atomically.
+
+    Returns the paths by kind (``"json"``, ``"png"``, ``"gif"``).
+    """
+    import json
+
+    from reachavoid.viz._common import _atomic
+
+    out = Path(out_dir)
+    paths = {"json": out / f"{stem}.json", "png": out / f"{stem}.png"}
+    text = json.dumps(play.to_json(), indent=1)
+
+    def dump(tmp: str) -> None:
+        Path(tmp).write_text(text)
+
+    _atomic(paths["json"], dump)
+    plot_play(play, arena, path=paths["png"], title=title)
+    if gif:
+        paths["gif"] = animate_play(play, arena, out / f"{stem}.gif")
+    return paths

@@ -70,3 +70,24 @@ def test_certified_defender_uses_cell_moves_then_guards() -> None:
     assert play.winner == "defender" and play.violations == ()
     assert defender.actions[0] == "move"  # no certificate at the start: the game's move
     assert set(play.modes) <= {"cell", "guard"}
+
+
+def test_simulate_spec_writes_every_play_and_says_which_defender_ran(tmp_path) -> None:
+    import json
+
+    from reachavoid.continuous.sim_command import simulate_spec, summary_lines
+
+    res = result_mod.solve_continuous(_scenario().with_options(resolution=16))
+    out = simulate_spec(res, tmp_path, policies=["straight", "random"], gif=False)
+    assert [r["name"] for r in out] == ["straight", "random"]
+    for r in out:
+        assert r["certified_start"] and r["defender_policy"] == "certified"
+        assert r["winner"] == "defender" and all(r["checks"].values())
+        assert json.loads((tmp_path / f"{r['name']}.json").read_text())["winner"] == "defender"
+    assert len(summary_lines(out)) == 2
+    # A start the tool does not certify (attacker next to the target): the chaser runs, and says so.
+    far = _scenario().with_options(attacker=(7.5, 7.0), defender=(1.0, 1.0), resolution=16)
+    res = result_mod.solve_continuous(far)
+    (r,) = simulate_spec(res, tmp_path / "far", policies=["straight"], gif=False)
+    assert not r["certified_start"] and r["defender_policy"].startswith("chaser")
+    assert r["winner"] == "attacker"  # it runs straight in: |p(t) - x_d| > v_d t + r throughout

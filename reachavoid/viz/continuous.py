@@ -165,9 +165,9 @@ def animate_play(
 
 def write_play(
     play: Play, arena: Arena, out_dir: PathLike, stem: str = "play", gif: bool = True,
-    title: str | None = None,
+    title: str | None = None, extra: dict[str, Any] | None = None,
 ) -> dict[str, Path]:
-    """Write ``<stem>.json`` (:meth:`Play.to_json`), ``<stem>.png`` and ``<stem>.gif`` atomically.
+    """Write ``<stem>.json`` (``extra`` then :meth:`Play.to_json`), ``.png`` and ``.gif`` atomically.
 
     Returns the paths by kind (``"json"``, ``"png"``, ``"gif"``).
     """
@@ -177,7 +177,7 @@ def write_play(
 
     out = Path(out_dir)
     paths = {"json": out / f"{stem}.json", "png": out / f"{stem}.png"}
-    text = json.dumps(play.to_json(), indent=1)
+    text = json.dumps({**(extra or {}), **play.to_json()}, indent=1)
 
     def dump(tmp: str) -> None:
         Path(tmp).write_text(text)

@@ -135,6 +135,8 @@ def test_cell_move_refuses_obstacles_and_positions_outside_the_source() -> None:
     with pytest.raises(ControlError, match=r"\(M2\)"):
         ctrl.check_cell_move(D, C)
     ctrl.check_cell_move(D, D + np.array([0.0, 0.9]))  # away from the obstacle
+    with pytest.raises(ControlError, match="outside the domain"):
+        ctrl.check_cell_move(D, D + np.array([0.0, -0.9]))
     with pytest.raises(ControlError, match="not in the source"):
         ctrl.move_to_cell(np.array([1.6, 1.0]), D, D + np.array([0.0, 0.9]))
     with pytest.raises(ControlError):
@@ -162,6 +164,16 @@ def test_guard_runs_at_full_speed_along_the_segment_and_holds() -> None:
             assert np.linalg.norm(a - x) <= max(0.0, dist - 1.3 * s) + 1e-6
     held = ctrl.guard(np.array([5.0, 5.0]), np.array([5.1, 5.0]), hold=0.2)
     assert np.linalg.norm(held.end - np.array([5.0, 5.0])) <= 1e-3
+    # Region mode: the end point stays in the given convex region, within the reach.
+    K = np.array([[4.0, 4.0], [5.2, 4.0], [5.2, 6.0], [4.0, 6.0]])
+    for a in (np.array([9.0, 5.0]), np.array([5.1, 9.0]), np.array([4.5, 4.5])):
+        q = ctrl.guard(np.array([5.0, 5.0]), a, region=K).end
+        assert Polygon(K).distance(Point(q)) <= 1e-8 and np.linalg.norm(q - 5.0) <= R * (1 + 1e-7)
+        # the minimiser of |q - a| over the reach disk within K (checked by dense sampling)
+        ang, rad = np.meshgrid(np.linspace(0, 2 * np.pi, 361), np.linspace(0, R, 101))
+        pts = np.column_stack([5 + (rad * np.cos(ang)).ravel(), 5 + (rad * np.sin(ang)).ravel()])
+        pts = pts[(pts[:, 0] <= 5.2) & (pts[:, 0] >= 4.0)]
+        assert np.linalg.norm(q - a) <= np.min(np.linalg.norm(pts - a, axis=1)) + 1e-6
 
 
 # ---------------------------------------------------------------- simulator: continuous checks

@@ -270,8 +270,11 @@ class DefenderController:
                 f"cell move: (M1) fails: a vertex of the source is {worst:.6g} from the "
                 f"destination, more than the reach v*tau = {R:.6g}"
             )
-        if self.arena is not None and not self.arena.polygon_free(np.vstack([V, dest])):
-            raise ControlError("cell move: (M2) fails: conv(source ∪ dest) meets an obstacle")
+        if self.arena is not None:
+            if not all(self.arena.in_domain(v) for v in np.vstack([V, dest])):
+                raise ControlError("cell move: a vertex of the cells lies outside the domain")
+            if not self.arena.polygon_free(np.vstack([V, dest])):
+                raise ControlError("cell move: (M2) fails: conv(source ∪ dest) meets an obstacle")
 
     def move_to_cell(
         self,
@@ -365,15 +368,19 @@ class DefenderController:
             prog.params["d"].value = a - p
         else:
             A, b = _hs(region, "region")
-            if np.max(A @ p - b) > _REL * _scale(region, region, p):
+            scale = _scale(region, region, p)
+            if np.max(A @ p - b) > _REL * scale:
                 raise ControlError(f"guard: position {p.tolist()} is not in the region")
             if self.arena is not None and not self.arena.polygon_free(np.asarray(region)):
                 raise ControlError("guard: the region meets an obstacle")
-            Ap, bp = _padded(A, b)
+            # Tightened like the cell move; p itself stays feasible (the hold term).
+            Ap, bp = _padded(A, np.maximum(b - 100 * _REL * scale, A @ p))
             prog = self._program("region", len(bp))
             prog.params["A"].value, prog.params["b"].value = Ap, bp
         prog.params["p"].value, prog.params["g"].value = p, a
-        prog.params["hold"].value, prog.params["R"].value = float(hold), R
+        # The segment's answer is clipped to the reach exactly; the region's is tightened.
+        prog.params["hold"].value = float(hold)
+        prog.params["R"].value = R if region is None else R * (1 - _SHRINK)
         q, status = self._solve(prog)
         if q is None:
             raise ControlError(f"guard: solver status {status}")
@@ -381,6 +388,8 @@ class DefenderController:
             q = _on_segment(p, a, q, R, self.norm)
         elif float(speed_norm(q - p, self.norm)) > R * (1 + _REL):
             raise ControlError("guard: the solution exceeds the reach")
+        elif np.max(A @ q - b) > _REL * scale:
+            raise ControlError("guard: the solution leaves the region")
         self._check_leg(p, q, "guard")
         return _motion([p, q], t0, self.tau * frac, self.speed, self.norm, "guard", status, start)
 

@@ -4,7 +4,11 @@ The game (the same as reachavoid's continuous game in an open square): both
 robots single integrators in the square ``[0, L]^2``, ``x_a' = u``, ``|u|_2 <= v_a``
 (the attacker, the control, minimising) and ``x_d' = d``, ``|d|_2 <= v_d`` (the
 defender, the disturbance, maximising); the attacker wins if it reaches the
-disk ``|x_a - c| <= rho`` before ``|x_a - x_d| <= r``.
+disk ``|x_a - c| <= rho`` before ``|x_a - x_d| <= r``. The grid covers
+``[0, L]^4`` with hj_reachability's default boundary condition (values
+extrapolated outward), so the square is a window on the open plane rather than
+a wall; both analytic criteria below hold in the plane and in the square alike
+(the straight runs they use stay in the convex square).
 
 Reach-avoid value (Fisac et al., "Reach-avoid problems with time-varying
 dynamics, targets and constraints", HSCC 2015): with ``l(x) = |x_a - c| - rho``

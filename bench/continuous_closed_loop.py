@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SPECS = ("specs/continuous_open.py", "specs/continuous_obstacles.py")
 
 
-def certified_starts(res, count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` certified pairs ``(xa, ya, xd, yd)``: game-only wins first, then any."""
+def certified_starts(res, count: int, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """``count`` certified pairs ``(xa, ya, xd, yd)`` (game-only wins first) and how many are."""
     lo, hi = res.abstraction.grid.boxes[:, :2].min(0), res.abstraction.grid.boxes[:, 2:].max(0)
     P = np.column_stack([rng.uniform(lo[0], hi[0], 20000), rng.uniform(lo[1], hi[1], 20000),
                          rng.uniform(lo[0], hi[0], 20000), rng.uniform(lo[1], hi[1], 20000)])
@@ -37,7 +37,7 @@ def certified_starts(res, count: int, rng: np.random.Generator) -> np.ndarray:
     game_only = P[far & res.game_wins(*cols) & ~res.start_certificate(*cols)]
     anyway = P[far & res.defender_wins(*cols)]
     take = game_only[: count // 2]
-    return np.vstack([take, anyway[: count - len(take)]])
+    return np.vstack([take, anyway[: count - len(take)]]), len(take)
 
 
 def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
@@ -50,7 +50,7 @@ def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
         sc = sc.with_options(resolution=resolution)
     res = core.solve_continuous(sc)
     rng = np.random.default_rng(seed)
-    starts = certified_starts(res, -(-plays // len(ATTACKERS)), rng)
+    starts, game_only = certified_starts(res, -(-plays // len(ATTACKERS)), rng)
     t0 = time.perf_counter()
     wins = bad = n = 0
     steps: list[float] = []
@@ -63,6 +63,7 @@ def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
             steps += list(play.solve_ms)
     ms = np.array(steps) if steps else np.zeros(1)
     return {"spec": path, "resolution": sc.resolution, "plays": n, "starts": int(len(starts)),
+            "game_only_starts": game_only,
             "attacker_wins": wins, "plays_with_violations": bad,
             "median_step_ms": round(float(np.median(ms)), 2),
             "max_step_ms": round(float(ms.max()), 2),

@@ -464,3 +464,17 @@ def test_closed_loop_around_obstacles_against_geodesic_criteria() -> None:
             assert play.winner == "attacker", (k, type(defender).__name__, play.outcome)
             assert play.violations == (), play.violations[:3]
             assert play.end_time == pytest.approx(_geodesic(xa, c)[0] - rho, abs=1e-5)
+
+
+def test_adversarial_bend_lookahead_keeps_the_guard_criterion_sound() -> None:
+    # The one-bend lookahead only adds candidates; from guard-criterion starts it
+    # must still lose (a quick re-check with the option on).
+    for xa, xd, c, va, vd, r, rho in _random_games("guard", 4, seed=23):
+        arena = make_arena(SQUARE, c, target_radius=rho, capture_radius=r, attacker_speed=va,
+                           defender_speed=vd)
+        ctrl = DefenderController(vd, 0.25, arena=arena)
+        st = SimSettings(tau=0.25, substeps=2,
+                         horizon=(float(np.linalg.norm(c - xa)) - rho) / va + 1.0)
+        play = simulate(arena, xa, xd, GuardDefender(ctrl, arena),
+                        AdversarialAttacker(headings=24, bend=True), st)
+        assert play.winner == "defender" and play.violations == ()

@@ -19,8 +19,9 @@ The finite abstraction moves the defender from its cell ``D`` to a cell ``C``
     (M1)  max over p in D of dist(p, C) <= R,  and
     (M2)  conv(D ∪ C) meets no obstacle interior
 
-(``dist`` in the norm of the speed bound). The program, for the exact position
-``p``, is::
+(``dist`` in the norm of the speed bound); with an arena the controller also
+checks that both cells lie in the (convex) domain, so that ``conv(D ∪ C)`` does
+too. The program, for the exact position ``p``, is::
 
     minimise    |q - g|_2
     subject to  A_C q <= b_C,   |q - p| <= R
@@ -77,10 +78,14 @@ tight case of (M1) (``dist(p, C) = R`` up to round-off) an interior-point
 solver may return a point slightly outside the ball; the controller then uses
 the exact nearest point of ``C`` (closed form, or a linear program for the
 box), feasible by the lemma, and says so in :attr:`Motion.status`
-(``"nearest"``). The programs are built once per process (per kind, norm and
-number of half-planes, padded to a power of two by repeating a row) and shared by every controller, with the cell, the
-position, the goal and the reach as :class:`cvxpy.Parameter` s (DPP); a
-re-solve costs about 2 ms.
+(``"nearest"``). An abstraction that decides (M1) with a margin (a move is
+allowed only if the worst vertex is within ``R - eps``) passes these checks
+whenever it allows a move.
+
+The programs are built once per process (per kind, norm and number of
+half-planes, padded to a power of two by repeating a row) and shared by every
+controller, with the cell, the position, the goal and the reach as
+:class:`cvxpy.Parameter` s (DPP); a re-solve costs about 2 ms.
 """
 
 from __future__ import annotations

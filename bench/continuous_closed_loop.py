@@ -7,7 +7,8 @@ are played in continuous time against every attacker policy of
 the number of plays, attacker wins (must be 0), plays with a violated check
 (must be 0), the median and maximum controller step in ms, and the seconds.
 
-Usage: ``python bench/continuous_closed_loop.py [--plays 500] [--resolution 32] [SPEC ...]``
+Usage: ``python bench/continuous_closed_loop.py [--plays 500] [--resolution 32]
+[--speed-ratio 0.8 1 1.25] [SPEC ...]``
 (default specs: specs/continuous_open.py and specs/continuous_obstacles.py).
 """
 
@@ -40,7 +41,8 @@ def certified_starts(res, count: int, rng: np.random.Generator) -> tuple[np.ndar
     return np.vstack([take, anyway[: count - len(take)]]), len(take)
 
 
-def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
+def run_spec(path: str, plays: int, resolution: int | None, seed: int,
+             ratio: float | None = None) -> dict:
     from reachavoid.continuous import result as core
     from reachavoid.continuous.closed_loop import simulate_certified
     from reachavoid.continuous.policies import ATTACKERS
@@ -48,6 +50,8 @@ def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
     sc = runpy.run_path(str(ROOT / path))["scenario"]
     if resolution is not None:
         sc = sc.with_options(resolution=resolution)
+    if ratio is not None:
+        sc = sc.with_options(defender_speed=ratio * sc.attacker_speed)
     res = core.solve_continuous(sc)
     rng = np.random.default_rng(seed)
     starts, game_only = certified_starts(res, -(-plays // len(ATTACKERS)), rng)
@@ -62,7 +66,8 @@ def run_spec(path: str, plays: int, resolution: int | None, seed: int) -> dict:
             bad += bool(play.violations)
             steps += list(play.solve_ms)
     ms = np.array(steps) if steps else np.zeros(1)
-    return {"spec": path, "resolution": sc.resolution, "plays": n, "starts": int(len(starts)),
+    return {"spec": path, "resolution": sc.resolution,
+            "speed_ratio": round(sc.defender_speed / sc.attacker_speed, 4), "plays": n, "starts": int(len(starts)),
             "game_only_starts": game_only,
             "attacker_wins": wins, "plays_with_violations": bad,
             "median_step_ms": round(float(np.median(ms)), 2),
@@ -76,12 +81,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plays", type=int, default=500, help="plays per spec (all policies)")
     ap.add_argument("--resolution", type=int, default=None, help="override the spec's resolution")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--speed-ratio", type=float, nargs="+", default=[None],
+                    help="v_d / v_a values to override the spec's (e.g. 0.8 1 1.25)")
     args = ap.parse_args(argv)
     status = 0
     for spec in args.specs:
-        row = run_spec(spec, args.plays, args.resolution, args.seed)
-        print(json.dumps(row), flush=True)
-        status |= int(row["attacker_wins"] > 0 or row["plays_with_violations"] > 0)
+        for ratio in args.speed_ratio:
+            row = run_spec(spec, args.plays, args.resolution, args.seed, ratio)
+            print(json.dumps(row), flush=True)
+            status |= int(row["attacker_wins"] > 0 or row["plays_with_violations"] > 0)
     return status
 
 

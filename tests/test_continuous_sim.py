@@ -199,6 +199,35 @@ def test_first_capture_matches_brute_force_sampling() -> None:
     assert checked > 50
 
 
+def test_check_period_capture_matches_dense_sampling_of_both_polylines() -> None:
+    # Random attacker polylines (own breakpoints) against random defender motions
+    # (other breakpoints): the merged closed-form check against 20,001 samples.
+    arena = make_arena(SQUARE, (9.9, 9.9), capture_radius=0.4, attacker_speed=3.0,
+                       defender_speed=3.0)
+    rng = np.random.default_rng(9)
+    ts = np.linspace(0.0, 1.0, 20_001)
+    found = 0
+    for _ in range(150):
+        a_t = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, 3)]))
+        a_p = np.cumsum(np.vstack([rng.uniform(3, 7, (1, 2)), rng.normal(0, 0.4, (4, 2))]), axis=0)
+        d_t = np.array([0.0, float(rng.uniform(0.2, 0.9)), 1.0])
+        d0 = a_p[0] + rng.normal(0, 0.7, 2)
+        d1 = d0 + rng.normal(0, 0.5, 2)
+        motion = Motion(d_t, np.array([d0, d1, d1]), "guard", "exact", 0.0)
+        chk = check_period(arena, 0, a_t, a_p, motion)
+        A = np.column_stack([np.interp(ts, a_t, a_p[:, 0]), np.interp(ts, a_t, a_p[:, 1])])
+        D = np.column_stack([np.interp(ts, d_t, motion.points[:, 0]),
+                             np.interp(ts, d_t, motion.points[:, 1])])
+        dist = np.linalg.norm(A - D, axis=1)
+        hit = np.nonzero(dist <= 0.4)[0]
+        if dist.min() < 0.4 - 1e-3:
+            assert chk.capture is not None and abs(chk.capture - ts[hit[0]]) <= 1e-4
+            found += 1
+        elif dist.min() > 0.4 + 1e-3:
+            assert chk.capture is None
+    assert found >= 30
+
+
 def _hold(p: np.ndarray, t0: float, tau: float) -> Motion:
     T = np.array([t0, t0 + tau])
     return Motion(T, np.array([p, p]), "stay", "exact", 0.0)

@@ -3,6 +3,7 @@ SPEC ?= example1
 PY := .venv/bin/python
 RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
+BENCH_STAMP := .venv/.bench-installed
 
 .PHONY: setup synth matrix games simulate notebooks docs test lint pytest bench bench-quick bench-teams clean
 
@@ -38,7 +39,13 @@ pytest: $(STAMP)
 
 test: lint pytest
 
-bench: $(STAMP)
+# The [bench] extra (hj_reachability with jax, the continuous game's numerical baseline)
+# is installed only for the benchmarks, so that setup stays fast.
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install -q 'hj-reachability==0.7.0' 'jax==0.10.2'
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
 	$(PY) bench/continuous.py

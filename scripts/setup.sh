@@ -15,11 +15,9 @@ fi
 VPIP=".venv/bin/python -m pip"
 $VPIP install -q --upgrade pip 'setuptools<81' wheel
 $VPIP install -q 'dd==0.6.0' 'omega==0.4.0' 'polytope>=0.2.5' 'cvxpy>=1.5' numpy scipy \
-    networkx matplotlib graphviz pillow
+    networkx matplotlib graphviz pillow shapely
 $VPIP install -q --no-build-isolation --no-deps 'tulip==1.4.0'
 $VPIP install -q pytest pytest-xdist hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel pdoc
-# The [bench] extra: hj_reachability (jax), the numerical baseline of the continuous game.
-$VPIP install -q 'hj-reachability==0.7.0' 'jax==0.10.2'
 $VPIP install -q --no-build-isolation --no-deps -e .
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \
     || { echo "setup: dependency import check failed" >&2; exit 1; }

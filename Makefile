@@ -49,14 +49,16 @@ bench: $(BENCH_STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
 	$(PY) bench/continuous.py
+	$(PY) bench/continuous_vs_hj.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
 
-bench-quick: $(STAMP)
+bench-quick: $(BENCH_STAMP)
 	$(PY) bench/run.py --quick
 	$(PY) bench/controller.py specs/example1.py
 	$(PY) bench/continuous.py --quick
+	$(PY) bench/continuous_vs_hj.py --quick
 
 clean:
 	rm -rf build

@@ -78,13 +78,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import cvxpy as cp
 import numpy as np
-from scipy.optimize import linprog
 
 from .errors import ControlError, PartitionError, SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
+    import cvxpy as cp
     import polytope
 
 __all__ = ["ControlSettings", "ControlResult", "TransitionController"]
@@ -93,7 +92,7 @@ INPUT_SETS = ("box", "disk")
 _EPS = 1e-6  # tightening of the state constraints in the program (distance units)
 _EPS_U = 1e-6  # relative tightening of umax in the program
 _X0_TOL = 1e-9  # tolerance on x0 being in the source cell (relative to the cell scale)
-_SOLVER = cp.CLARABEL
+_SOLVER = "CLARABEL"  # cvxpy.CLARABEL; cvxpy itself is imported where programs are built
 # Feasible programs converge in ~10-20 iterations; a barely infeasible one (the
 # facet just out of reach at this entry step) can stall, so cap the iterations.
 _SOLVER_OPTS: dict[str, Any] = {"max_iter": 60}
@@ -485,6 +484,8 @@ class TransitionController:
         return self._programs[key]
 
     def _build(self, P: _Cell, Q: _Cell | None, f: _Facet | None) -> _Program:
+        import cvxpy as cp  # heavy (about 1.3 s): only where a program is built
+
         s = self.settings
         H = s.horizon
         X = cp.Variable((H + 1, 2), name="x")
@@ -527,6 +528,8 @@ class TransitionController:
         return _Program(prob, x0, goal, U, rp, rq, rg, M)
 
     def _run(self, prog: _Program, move: str, j: int | None = None) -> str:
+        import cvxpy as cp
+
         at = "" if j is None else f" (entry step {j})"
         try:
             with warnings.catch_warnings():
@@ -626,6 +629,8 @@ def _vertices(A: np.ndarray, b: np.ndarray, tol: float) -> np.ndarray:
 
 
 def _make_cell(name: str, cell: Any) -> _Cell:
+    from scipy.optimize import linprog
+
     if hasattr(cell, "A") and hasattr(cell, "b"):
         A, b = cell.A, cell.b
     else:

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import linprog
 
 from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
@@ -141,6 +140,8 @@ def mixed_value(matrix: np.ndarray) -> float:
     puts any weight on that row, so the supremum is the LP value of the game
     restricted to the all-finite columns (+inf when there are none).
     """
+    from scipy.optimize import linprog  # only for --mixed: keeps `games` fast to start
+
     finite = matrix[:, np.isfinite(matrix).all(axis=0)]
     if finite.shape[1] == 0:
         return float("inf")

@@ -15,14 +15,16 @@ import itertools
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import polytope as pc
-from scipy.spatial import ConvexHull
 
 from reachavoid import _quiet  # noqa: F401  (silences polytope's import-time logging)
 from reachavoid.errors import PartitionError, SpecError
 from reachavoid.scenario import GridArena, PolygonArena, Scenario
+
+if TYPE_CHECKING:  # polytope and scipy.spatial load only for polygon arenas (0.4 s at start-up)
+    import polytope as pc
 
 __all__ = ["Partition", "build_partition", "partition_of", "grid_name", "padded"]
 
@@ -115,6 +117,8 @@ class Partition:
 
     def polytope(self, k: int) -> pc.Polytope:
         """Cell k as a :class:`polytope.Polytope`."""
+        import polytope as pc
+
         a, b = self.hrep(k)
         return pc.Polytope(a, b)
 
@@ -286,6 +290,9 @@ def _touch(p: np.ndarray, q: np.ndarray, tol: float) -> bool:
 
 
 def _polygons(arena: PolygonArena) -> Partition:
+    import polytope as pc
+    from scipy.spatial import ConvexHull
+
     names = [n for n, _ in arena.polygons]
     dup = {n for n in names if names.count(n) > 1}
     if dup:

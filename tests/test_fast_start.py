@@ -1,0 +1,43 @@
+"""Start-up stays light: the heavy libraries load only in the commands that use them.
+
+Checked on ``sys.modules`` in a fresh interpreter (not by timing).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+HEAVY = ("cvxpy", "matplotlib", "tulip", "polytope", "jax", "dask")
+
+
+def _loaded(code: str) -> set[str]:
+    probe = code + "\nimport sys, json\nprint(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import reachavoid.cli",
+        "import reachavoid.cli as c; c._parser()",
+        "import reachavoid.synthesis, reachavoid.verify, reachavoid.report",
+        # the games command on a grid: partition, abstraction and the table
+        "from reachavoid import load_spec\n"
+        "from reachavoid.abstraction import build_abstraction\n"
+        "from reachavoid.games import build_games\n"
+        "build_games(build_abstraction(load_spec('specs/example1.py')))",
+    ],
+)
+def test_no_heavy_imports(code: str) -> None:
+    heavy = _loaded(code) & set(HEAVY)
+    assert not heavy, f"{code!r} imports {sorted(heavy)}"
+
+
+def test_probe_sees_heavy_imports() -> None:
+    """The probe itself detects a heavy import (so the test above can fail)."""
+    assert "polytope" in _loaded("import polytope")

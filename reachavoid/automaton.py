@@ -162,7 +162,9 @@ def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds
     """One play of the attacker's counterstrategy against a :class:`Chaser`.
 
     Returns the ``(attacker, defender)`` cells per round, from the start, until
-    the attacker stands on the target or ``rounds`` rounds have passed.
+    the attacker stands on the target, a state repeats (both players are
+    positional, so the play then cycles forever; the repeated state is the last
+    entry) or ``rounds`` rounds have passed.
     """
     if res.counter is None:
         raise ValueError("counter_play needs an unrealizable result")
@@ -175,6 +177,7 @@ def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds
     k = a == d
     play = [(part.names[a], part.names[d])]
     swap = res.scenario.capture == "swap"
+    seen = {(a, d, k)}
     for _ in range(rounds):
         if a == ab.target and not k:
             break
@@ -185,4 +188,7 @@ def counter_play(res: SynthesisResult, defender_start: int | None = None, rounds
         k = bool(k or an == dn or (swap and an == d and dn == a))
         a, d = int(an), dn
         play.append((part.names[a], part.names[d]))
+        if (a, d, k) in seen:
+            break
+        seen.add((a, d, k))
     return play

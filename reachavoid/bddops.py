@@ -13,6 +13,11 @@ import numpy as np
 
 __all__ = ["require_cudd", "from_table", "evaluate", "int_table_bits"]
 
+#: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
+#: assignment (about 12 us each) instead of dumping its whole graph to arrays
+#: (about 0.4 ms for a 250-node BDD, growing with the BDD): single queries stay cheap.
+_FEW = 16
+
 
 def require_cudd(bdd) -> None:
     """Fail loudly unless ``bdd`` is a CUDD manager (``dd.cudd``): 70x faster than autoref."""
@@ -82,6 +87,8 @@ def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
     m = lengths.pop() if lengths else 1
     if int(u) & ~1 == one:
         return np.full(m, not u.negated)
+    if m <= _FEW:
+        return _evaluate_few(bdd, u, columns, m)
     index: dict[int, int] = {}
     var: list[str] = []
     low: list[int] = []
@@ -130,3 +137,17 @@ def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
         parity[idx] ^= np.where(bit, hi_c[nd], lo_c[nd])
         live[idx] = cur[idx] != terminal
     return ~parity
+
+
+def _evaluate_few(bdd, u, columns: Mapping[str, np.ndarray], m: int) -> np.ndarray:
+    """:func:`evaluate` for a few assignments: one CUDD restriction (``let``) per assignment."""
+    support = bdd.support(u)
+    missing = sorted(v for v in support if v not in columns)
+    if missing:
+        raise KeyError(f"no values given for BDD variables {missing}")
+    cols = {v: np.asarray(columns[v], dtype=bool) for v in support}
+    out = np.zeros(m, dtype=bool)
+    for i in range(m):
+        r = bdd.let({v: bool(c[i]) for v, c in cols.items()}, u)
+        out[i] = r == bdd.true
+    return out

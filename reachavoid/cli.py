@@ -127,7 +127,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
     t0 = time.perf_counter()
-    report = check(res)
+    report = check(res, args.check)
     res.timings["check"] = time.perf_counter() - t0
     out = Path(args.out) if args.out else Path("build") / sc.name
     data, files = write_outputs(res, report, out)
@@ -257,6 +257,9 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--json", action="store_true", help="print summary.json")
     y.add_argument("--engine", choices=("fixpoint", "omega"), default="fixpoint",
                    help="dedicated fixpoints (default) or omega's generic GR(1) solver")
+    y.add_argument("--check", choices=("auto", "symbolic", "explicit"), default="auto",
+                   help="independent check: symbolic closure at every size, plus the explicit one "
+                        "on small arenas (auto) or up to 10^6 pairs (explicit)")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     _semantic_options(y)
     y.set_defaults(func=_cmd_synth)

@@ -15,17 +15,20 @@ import numpy as np
 
 from reachavoid.automaton import counter_play, enumerate_automaton
 from reachavoid.errors import SizeLimitError
-from reachavoid.games import CSV_LIMIT, build_games
+from reachavoid.games import CSV_LIMIT
 from reachavoid.spectext import TEXT_LIMIT, spec_text
-from reachavoid.synthesis import SynthesisResult
+from reachavoid.synthesis import ENUMERATION_LIMIT, SynthesisResult
 from reachavoid.verify import CheckReport
 
 __all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DRAW_LIMIT"]
 
 #: Winning pairs listed in summary.json up to this many.
 WINNING_LIST_LIMIT = 10_000
-#: Automata drawn up to this many states.
+#: Automata enumerated and drawn up to this many states.
 DRAW_LIMIT = 400
+#: games.csv is written by ``synth`` up to this many games (about 1 s); larger
+#: tables only on request, with ``reachavoid games --table``.
+REPORT_CSV_LIMIT = 100_000
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
@@ -65,6 +68,8 @@ def summary(res: SynthesisResult, report: CheckReport, extra: dict[str, Any] | N
             "transitions": report.transitions,
             "strategy": report.strategy_checked,
             "counterstrategy": report.counter_checked,
+            "products": report.products,
+            "explicit_transitions": report.explicit_transitions,
         },
     }
     if part.size * part.size <= WINNING_LIST_LIMIT:
@@ -85,8 +90,6 @@ def _solved(objective: str) -> str:
 
 def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple[dict, list[Path]]:
     """Write summary.json, spec.txt, games.csv, strategy.dot/.png, winning_region.png."""
-    from reachavoid import viz  # only here: plotting stays out of the algorithms
-
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     extra: dict[str, Any] = {"files": {}}
@@ -104,41 +107,49 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
     else:
         note("spec", None, f"more than {TEXT_LIMIT} cells")
     pairs = part.size * part.size
-    if res.spec.games is not None or pairs <= CSV_LIMIT:
-        games = res.spec.games or build_games(res.spec.abstraction)
+    games = res.spec.games
+    if games is None:  # a free defender plays no games: none are computed for the report
+        note("games", None, "the defender is free: no matrix games are played (see `reachavoid games`)")
+    else:
         extra["games"] = games.count_note()
-        if games.n_games <= CSV_LIMIT:
+        if games.n_games <= REPORT_CSV_LIMIT:
             p = out / "games.csv"
             games.write_csv(p)
             note("games", p)
         else:
-            note("games", None, f"more than {CSV_LIMIT} games")
-    else:
-        note("games", None, f"{pairs} pairs: the table is built for the game-guided defender only")
+            note("games", None, f"more than {REPORT_CSV_LIMIT} games (`reachavoid games --table CSV` "
+                 f"writes up to {CSV_LIMIT})")
     extra["strategy_states"] = None
     if res.realizable:
-        try:
-            auto = enumerate_automaton(res)
+        try:  # enumerated only to be drawn, and only up to the drawing limit
+            auto = enumerate_automaton(res, limit=DRAW_LIMIT)
             extra["strategy_states"] = auto.size
             p = out / "strategy.dot"
+            from reachavoid import viz  # only where a figure is drawn (matplotlib: 0.3 s)
+
             dot = viz.automaton_dot(auto, title=f"{res.scenario.name}: defender automaton")
             atomic_write(p, dot)
             note("strategy_dot", p)
-            if auto.size <= DRAW_LIMIT:
-                p = out / "strategy.png"
-                viz.render_dot(dot, p)
-                note("strategy_png", p)
+            p = out / "strategy.png"
+            viz.render_dot(dot, p)
+            note("strategy_png", p)
         except SizeLimitError as exc:
             note("strategy_dot", None, str(exc))
+            note("strategy_png", None, str(exc))
     else:
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
-    try:
-        p = out / "winning_region.png"
-        viz.save(viz.plot_winning_region(res), p)
-        note("winning_region", p)
-    except SizeLimitError as exc:
-        note("winning_region", None, str(exc))
+    if pairs > ENUMERATION_LIMIT:
+        note("winning_region", None, f"{pairs} pairs: winning sets are enumerated up to {ENUMERATION_LIMIT}")
+    else:
+        from reachavoid import viz
+
+        try:
+            p = out / "winning_region.png"
+            viz.save(viz.plot_winning_region(res), p)
+            note("winning_region", p)
+        except SizeLimitError as exc:
+            note("winning_region", None, str(exc))
     data = summary(res, report, extra)
     p = out / "summary.json"
     atomic_write(p, json.dumps(data, indent=2) + "\n")

@@ -403,6 +403,11 @@ class SynthesisResult:
         BDD of the defender's winning states (typed).
     witness
         For each attacker start (cell index): a winning defender start, or -1.
+    attacker
+        The attacker's strategy on the losing states, also when the game is
+        realizable (``counter`` is it when the game is not): with the
+        strategy's layers it certifies the whole winning set
+        (:func:`reachavoid.verify.check`). None from the ``omega`` engine.
     """
 
     spec: GR1Spec
@@ -414,6 +419,7 @@ class SynthesisResult:
     witness: dict[int, int]
     iterations: int
     timings: dict[str, float] = field(default_factory=dict)
+    attacker: CounterStrategy | None = None
 
     @property
     def scenario(self) -> Scenario:
@@ -530,9 +536,11 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
     t1 = time.perf_counter()
     witness = _witness(spec, win)
     realizable = all(d >= 0 for d in witness.values())
+    attacker = counter
     if realizable:
         counter = None  # the strategy also wins from every winning state of an unrealizable game
     return SynthesisResult(
+        attacker=attacker,
         spec=spec,
         engine=engine,
         realizable=realizable,

@@ -14,36 +14,61 @@ by the fixpoints of :mod:`reachavoid.synthesis`:
   legal and every legal defender reply stays losing; under ``reach-avoid`` the
   closed loop has no cycle before the attacker stands on the target.
 
-Together the two certify the whole winning set. Arenas above ``CHECK_LIMIT``
-pairs get the symbolic check :func:`check_symbolic` instead: safety of the
-winning set and progress through the strategy's layers, with omega's own
-quantifiers rather than the fixpoints' relational products.
+Together the two certify the whole winning set, and also the query code of
+the strategies (what ``next`` answers). :func:`check` always runs the symbolic
+check by closure (:mod:`reachavoid.closure`), which certifies the sets at every
+size; the explicit check runs on top of it on small arenas
+(``EXPLICIT_AUTO_LIMIT``) or on request (``method="explicit"``, up to
+``CHECK_LIMIT`` pairs). docs/SEMANTICS.md says what each establishes.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from reachavoid.errors import VerificationError
+from reachavoid.closure import check_closure
+from reachavoid.errors import SizeLimitError, VerificationError
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["CHECK_LIMIT", "CheckReport", "check", "check_symbolic"]
+__all__ = ["CHECK_LIMIT", "CHECKS", "EXPLICIT_AUTO_LIMIT", "CheckReport", "check", "check_symbolic"]
 
 #: Largest number of cell pairs checked explicitly.
 CHECK_LIMIT = 1_000_000
+#: The explicit check runs by default up to this many pairs (milliseconds there).
+EXPLICIT_AUTO_LIMIT = 2_500
+#: Values of ``check(method=...)`` and of ``synth --check``.
+CHECKS = ("auto", "symbolic", "explicit")
 
 
 @dataclass(frozen=True)
 class CheckReport:
-    """What was checked: ``method`` is 'explicit' or 'symbolic'."""
+    """What was checked.
+
+    Attributes
+    ----------
+    method
+        ``'symbolic'`` (closure, every size) or ``'symbolic+explicit'``.
+    states, transitions
+        Typed states classified (winning or losing) and attacker moves from
+        them, each checked against every defender reply (symbolic check).
+    strategy_checked, counter_checked
+        The defender's strategy (W is winning) and the attacker's (its
+        complement is losing) were certified; both together certify W.
+    products
+        Relational products of the symbolic check.
+    explicit_transitions
+        Closed-loop transitions enumerated by the explicit check (0 if it did not run).
+    """
 
     method: str
     states: int
     transitions: int
     strategy_checked: bool
     counter_checked: bool
+    products: int = 0
+    explicit_transitions: int = 0
 
 
 class _Rules:
@@ -199,8 +224,8 @@ def _check_counter(res: SynthesisResult, rules: _Rules, win: np.ndarray) -> int:
     if k.any():
         i = int(np.argmax(k))
         raise _fail(res, "winning set", a[i], d[i], "a captured state is claimed losing")
-    assert res.counter is not None
-    an = res.counter.next_many(a, d, k)
+    assert res.attacker is not None
+    an = res.attacker.next_many(a, d, k)
     legal = (rules.attacker_moves(a, d, k) == an[:, None]).any(axis=1) & (an >= 0)
     if not legal.all():
         i = int(np.argmin(legal))
@@ -234,14 +259,23 @@ def _check_counter(res: SynthesisResult, rules: _Rules, win: np.ndarray) -> int:
     return count
 
 
-def check(res: SynthesisResult) -> CheckReport:
-    """Check a synthesis result explicitly (or symbolically above ``CHECK_LIMIT``).
+def check(res: SynthesisResult, method: str = "auto") -> CheckReport:
+    """Check a synthesis result; raises :class:`VerificationError` on the first refuted claim.
 
-    Raises :class:`VerificationError` on the first refuted claim.
+    The symbolic check by closure (:mod:`reachavoid.closure`) runs at every
+    size. The explicit check runs as well with ``method="explicit"`` (up to
+    ``CHECK_LIMIT`` pairs), and with ``"auto"`` on arenas up to
+    ``EXPLICIT_AUTO_LIMIT`` pairs, where it costs milliseconds.
     """
+    if method not in CHECKS:
+        raise ValueError(f"unknown check {method!r}; valid: {', '.join(CHECKS)}")
     n = res.spec.abstraction.partition.size
+    sym = check_symbolic(res)
+    explicit = method == "explicit" or (method == "auto" and n * n <= EXPLICIT_AUTO_LIMIT)
+    if not explicit:
+        return sym
     if n * n > CHECK_LIMIT:
-        return check_symbolic(res)
+        raise SizeLimitError(f"{n * n} pairs: the explicit check runs up to {CHECK_LIMIT} pairs")
     rules = _Rules(res)
     win = res.winning_mask()
     for a0, d0 in res.witness.items():
@@ -250,42 +284,22 @@ def check(res: SynthesisResult) -> CheckReport:
     trans = 0
     if res.strategy is not None:
         trans += _check_strategy(res, rules, win)
-    if res.counter is not None:
+    if res.attacker is not None:
         trans += _check_counter(res, rules, win)
-    return CheckReport("explicit", n * n, trans, res.strategy is not None, res.counter is not None)
+    return replace(sym, method="symbolic+explicit", explicit_transitions=trans)
 
 
 def check_symbolic(res: SynthesisResult) -> CheckReport:
-    """The strategy's layers re-checked with omega's own quantifiers (no ``and_exists``).
-
-    Checks ``W => Safe``, ``layers[0] => Goal`` and, for every layer ``L_i``
-    (``L_{-1} = W``), ``(L_i \\ L_{i-1}) /\\ EnvTrans => \\E d', k'. SysTrans /\\ Safe' /\\ L_{i-1}'``:
-    the defender can always move toward the goal and never leave W.
-    """
-    spec = res.spec
-    aut = spec.aut
-    inv = res.winning & spec.typed
-    name = res.scenario.name
-    if (inv & ~spec.safe) != aut.false:
-        raise VerificationError(f"{name}: a claimed winning state is unsafe")
-    strat = res.strategy
-    if strat is None:
-        return CheckReport("symbolic", 0, 0, False, False)
-    layers = strat.layers
-    if layers[-1] != res.winning:
-        raise VerificationError(f"{name}: the strategy's last layer is not the winning set")
-    if len(layers) > 1 and (layers[0] & ~spec.goal) != aut.false:
-        raise VerificationError(f"{name}: the strategy's first layer is not inside the goal")
-    svars = aut.varlist["env"] + aut.varlist["sys"]
-    sys_p = [v + "'" for v in aut.varlist["sys"]]
-    env_p = [v + "'" for v in aut.varlist["env"]]
-    sys_eff = spec.sys_trans & aut.replace_with_primed(svars, spec.safe)
-    prev = aut.false
-    for i, layer in enumerate(layers):
-        goal = layers[i - 1] if i > 0 else layers[-1]
-        reply = aut.exist(sys_p, sys_eff & aut.replace_with_primed(svars, goal))
-        ok = aut.forall(env_p, ~spec.env_trans | reply)
-        if (layer & ~prev & spec.typed & ~ok) != aut.false:
-            raise VerificationError(f"{name}: the strategy cannot progress from layer {i}")
-        prev = layer
-    return CheckReport("symbolic", 0, len(layers), True, False)
+    """The symbolic check by closure of the winning set, the strategy and the attacker's strategy."""
+    strat, att = res.strategy, res.attacker
+    rep = check_closure(
+        res.spec,
+        res.winning,
+        res.witness,
+        strat.layers if strat is not None else None,
+        att.rings if att is not None else None,
+        att.targets if att is not None else None,
+    )
+    return CheckReport(
+        "symbolic", rep.states, rep.transitions, rep.strategy_checked, rep.counter_checked, rep.products
+    )

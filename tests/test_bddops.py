@@ -21,7 +21,7 @@ def test_from_table_and_evaluate_match_brute_force(seed: int) -> None:
     if seed % 3 == 0:  # structured tables too (few distinct sub-functions)
         table = np.broadcast_to(rng.random((2,) + (1,) * (n - 1)) < 0.5, (2,) * n).copy()
     u = from_table(bdd, axes, table)
-    m = 300
+    m = 300 if seed % 2 else 7  # the array walk and the few-assignment path
     cols = {v: rng.random(m) < 0.5 for v in names}
     got = evaluate(bdd, u, cols)
     for i in range(m):

@@ -56,10 +56,10 @@ def test_random_scenario_matches_oracle(seed: int) -> None:
     assert np.array_equal(got, mask), f"{sc}: {np.argwhere(got != mask)[:5]}"
     assert res.realizable == expected.realizable
     assert res.winning_count() == int(mask.sum())
-    report = check(res)
-    assert report.method == "explicit"
-    assert report.strategy_checked
-    assert report.counter_checked == (not res.realizable)
+    report = check(res)  # the symbolic closure check and, on these small arenas, the explicit one
+    assert report.method == "symbolic+explicit"
+    assert report.strategy_checked and report.counter_checked
+    assert report.states == part.size * part.size * (2 if sc.capture == "swap" else 1)
     onehot = synthesize(sc.with_options(encoding="onehot"))
     assert np.array_equal(onehot.winning_mask(), mask)
     assert onehot.realizable == res.realizable

@@ -1,0 +1,225 @@
+"""The symbolic check by closure: a certificate of the whole winning set at every size.
+
+Written apart from the fixpoints of :mod:`reachavoid.synthesis` (it calls none
+of them): it takes the claimed winning set ``W``, the strategy's layers and the
+attacker's rings as *claims*, and checks each with a few relational products
+(``dd.cudd.and_exists``) over the specification's own relations, ``EnvTrans``
+and ``SysEff = SysTrans /\\ Safe'`` of :mod:`reachavoid.spec`. With ``X'`` the
+primed copy of a set ``X``:
+
+- ``CPre(X)  = \\A a'. EnvTrans => \\E d', k'. SysEff /\\ X'`` (the defender can keep the next state in X);
+- ``APre(X)  = \\E a'. EnvTrans /\\ \\A d', k'. SysEff => X'`` (the attacker can keep it in X).
+
+What holds when the check passes (proofs in docs/SEMANTICS.md, "What the checks establish"):
+
+1. *Defender side.* ``W`` is safe (``reach-avoid``, ``capture``) and every
+   state of ``W`` is winning: for a safety game ``W <= CPre(W)`` (closure);
+   for a reachability game the layers are nested, ``L_0 <= Goal``,
+   ``L_last = W`` and every ring ``L_i \\ L_{i-1} <= CPre(L_{i-1})`` (a rank
+   that drops every round until the goal).
+2. *Attacker side.* Every typed state outside ``W`` is losing: the rings
+   ``R_0, R_1, ...`` of the attacker's strategy cover ``Lose = typed \\ W``
+   exactly and ``R_i <= APre(Lose_i)`` where ``Lose_i`` is the complement of
+   the ring's target set. Safety game: ``R_0 <= ~Safe`` and
+   ``Lose_i <= R_0 \\/ ... \\/ R_{i-1}`` (the attacker's rank drops until it
+   stands on the target). Reachability game: ``Lose_i <= Lose`` and
+   ``Lose /\\ Goal`` is empty (the play stays out of the goal forever).
+3. The reported initial verdicts agree with ``W`` on the initial pairs.
+
+Together 1 and 2 say ``W`` is exactly the winning set (the check trusts the
+relations of the spec, which the explicit check and the tests' oracles
+re-derive independently from docs/SEMANTICS.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import dd.cudd as cudd
+import numpy as np
+
+from reachavoid.bddops import evaluate
+from reachavoid.errors import VerificationError
+from reachavoid.spec import GR1Spec
+
+__all__ = ["ClosureReport", "check_closure"]
+
+
+@dataclass(frozen=True)
+class ClosureReport:
+    """What the symbolic check certified.
+
+    Attributes
+    ----------
+    states
+        Typed states (attacker cell, defender cell, flag) classified: winning plus losing.
+    transitions
+        Attacker moves ``(state, a')`` from those states, every one checked against
+        every defender reply.
+    products
+        Relational products computed.
+    strategy_checked, counter_checked
+        The defender side (W winning) and the attacker side (its complement losing).
+    """
+
+    states: int
+    transitions: int
+    products: int
+    strategy_checked: bool
+    counter_checked: bool
+
+
+class _Ops:
+    """The two predecessors over one spec, with a product counter."""
+
+    def __init__(self, spec: GR1Spec) -> None:
+        aut = spec.aut
+        self.spec = spec
+        self.bdd = aut.bdd
+        self.env_p = [v + "'" for v in _bits(aut, aut.varlist["env"])]
+        self.sys_p = [v + "'" for v in _bits(aut, aut.varlist["sys"])]
+        self.sys_eff = spec.sys_trans & spec.prime(spec.safe)
+        self.products = 0
+
+    def cpre_fails(self, ring: Any, x: Any) -> Any:
+        """States of ``ring`` outside ``CPre(x)``: an attacker move no defender reply answers in x."""
+        # (restricting the relations to the ring first makes the products 100x slower, measured)
+        reply = cudd.and_exists(self.sys_eff, self.spec.prime(x), self.sys_p)
+        self.products += 2
+        return ring & cudd.and_exists(self.spec.env_trans, ~reply, self.env_p)
+
+    def apre_fails(self, ring: Any, x: Any) -> Any:
+        """States of ``ring`` outside ``APre(x)``: every attacker move has a defender reply out of x."""
+        escape = cudd.and_exists(self.sys_eff, self.spec.prime(~x), self.sys_p)
+        good = cudd.and_exists(self.spec.env_trans, ~escape, self.env_p)
+        self.products += 2
+        return ring & ~good
+
+
+def _bits(aut, names: list[str]) -> list[str]:
+    out: list[str] = []
+    for v in names:
+        info = aut.vars[v]
+        out += list(info["bitnames"]) if info["type"] == "int" else [v]
+    return out
+
+
+def _refute(spec: GR1Spec, bad: Any, what: str) -> None:
+    """Raise with one decoded state of ``bad`` unless it is empty."""
+    if bad == spec.aut.false:
+        return
+    aut = spec.aut
+    enc = spec.encoding
+    care = enc.vars_of("a") + enc.vars_of("d") + (["k"] if enc.with_flag else [])
+    pick = aut.pick(aut.exist([v for v in aut.vars if v.endswith("'")], bad), care_vars=care)
+    names = spec.abstraction.partition.names
+    where = ""
+    if pick is not None:
+        try:
+            where = f" at attacker {names[enc.decode('a', pick)]}, defender {names[enc.decode('d', pick)]}"
+        except (KeyError, ValueError, IndexError):
+            where = f" at {pick}"
+    raise VerificationError(f"{spec.scenario.name}: symbolic check: {what}{where}")
+
+
+def _defender_side(ops: _Ops, win: Any, layers: tuple, safety: bool) -> None:
+    spec = ops.spec
+    f = spec.aut.false
+    _refute(spec, win & ~spec.typed, "a claimed winning state is not a state of the game")
+    if safety:
+        _refute(spec, win & ~spec.safe, "a claimed winning state is unsafe")
+    if len(layers) == 1:  # safety game: W is a trap for the attacker
+        if layers[0] != win:
+            raise VerificationError(f"{spec.scenario.name}: symbolic check: the strategy's set is not W")
+        _refute(spec, ops.cpre_fails(win, win), "the defender cannot keep the play in W")
+        return
+    if layers[-1] != win:
+        raise VerificationError(f"{spec.scenario.name}: symbolic check: the strategy's last layer is not W")
+    _refute(spec, layers[0] & ~spec.goal, "the strategy's first layer is not inside the goal")
+    for i in range(1, len(layers)):
+        lower, layer = layers[i - 1], layers[i]
+        _refute(spec, lower & ~layer, f"the strategy's layers {i - 1} and {i} are not nested")
+        ring = layer & ~lower
+        if ring != f:
+            _refute(spec, ops.cpre_fails(ring, lower), f"the defender cannot progress from layer {i}")
+
+
+def _attacker_side(ops: _Ops, win: Any, rings: tuple, targets: tuple, safety_only: bool) -> None:
+    spec = ops.spec
+    f = spec.aut.false
+    lose = spec.typed & ~win
+    name = spec.scenario.name
+    cover = f
+    for r in rings:
+        _refute(spec, r & (cover | win), "the attacker's rings overlap each other or W")
+        cover |= r
+    _refute(spec, lose & ~cover, "a claimed losing state is in no ring of the attacker's strategy")
+    if safety_only:
+        _refute(spec, rings[0] & spec.safe, "the attacker's first ring is not on the target")
+    else:
+        _refute(spec, lose & spec.goal, "a claimed losing state is captured")
+    below = f
+    for i, (r, tgt) in enumerate(zip(rings, targets)):
+        escape = spec.typed & ~tgt  # where the attacker keeps the play from ring i
+        if safety_only and i > 0:
+            _refute(spec, escape & ~below, f"the attacker's ring {i} does not lead to a lower ring")
+        elif not safety_only:
+            _refute(spec, escape & win, f"the attacker's ring {i} lets the play into W")
+        if r != f and not (safety_only and i == 0):
+            _refute(spec, ops.apre_fails(r, escape), f"the attacker cannot keep its rank at ring {i}")
+        below |= r
+    if cover != lose:  # (already implied; kept as the statement of the theorem)
+        raise VerificationError(f"{name}: symbolic check: the rings are not the losing set")
+
+
+def _initial(spec: GR1Spec, win: Any, witness: dict[int, int]) -> None:
+    """The verdict per attacker start agrees with W on the initial pairs."""
+    ab = spec.abstraction
+    enc = spec.encoding
+    starts_d = np.array(ab.initial("defender"))
+    names = ab.partition.names
+    for a0, d0 in witness.items():
+        a = np.full(len(starts_d), a0)
+        cols = {**enc.columns("a", a), **enc.columns("d", starts_d)}
+        if enc.with_flag:
+            cols["k"] = a == starts_d
+        ok = evaluate(enc.bdd, win & spec.typed & spec.sys_init, cols)
+        if d0 >= 0 and not ok[list(starts_d).index(d0)]:
+            raise VerificationError(f"{spec.scenario.name}: the witness start {names[d0]} is not winning")
+        if d0 < 0 and ok.any():
+            raise VerificationError(f"{spec.scenario.name}: attacker start {names[a0]} is reported lost, "
+                                    f"but {names[int(starts_d[np.argmax(ok)])]} wins")
+
+
+def check_closure(
+    spec: GR1Spec,
+    win: Any,
+    witness: dict[int, int],
+    layers: tuple | None,
+    rings: tuple | None,
+    targets: tuple | None,
+) -> ClosureReport:
+    """Certify ``win`` as the winning set (see the module docstring); raises :class:`VerificationError`.
+
+    ``layers`` are the defender strategy's nested layers, ``rings``/``targets``
+    the attacker strategy's (None: that side is not checked).
+    """
+    ops = _Ops(spec)
+    objective = spec.scenario.objective
+    safety = objective in ("reach-avoid", "capture")
+    _initial(spec, win, witness)
+    if layers is not None:
+        _defender_side(ops, win, layers, safety)
+    if rings is not None and targets is not None:
+        _attacker_side(ops, win, rings, targets, safety_only=objective == "reach-avoid")
+    aut = spec.aut
+    care = _bits(aut, aut.varlist["env"] + aut.varlist["sys"])
+    moves = aut.bdd.count(spec.typed & spec.env_trans, nvars=len(care) + len(ops.env_p))
+    return ClosureReport(
+        states=int(aut.bdd.count(spec.typed, nvars=len(care))),
+        transitions=int(moves),
+        products=ops.products,
+        strategy_checked=layers is not None,
+        counter_checked=rings is not None,
+    )

@@ -1,6 +1,7 @@
-"""One benchmark run: ``python bench/engines.py ENGINE N DEFENDER_MOVES PLACEMENT`` prints JSON.
+"""One baseline run: ``python bench/engines.py ENGINE SPEC`` prints JSON.
 
-Engines (each run in its own process by bench/run.py, so peak RSS is per engine):
+bench/run.py times this whole process (imports included), as it times this
+project's own command ``reachavoid synth SPEC``. Engines:
 
 - ``reachavoid``: this project's pipeline (games, GR(1) emission, dedicated
   fixpoints, a queryable layered strategy);
@@ -10,8 +11,7 @@ Engines (each run in its own process by bench/run.py, so peak RSS is per engine)
 - ``explicit``: a vectorized numpy attractor over all pairs (free defender only);
 - ``gr1py``: the enumerative GR(1) solver of the test-suite's oracle.
 
-Instances: n x n grid, reach-avoid, integer encoding, target P2n, attacker P11,
-defender P(n)1 (``far``) or P3n next to the target (``near``).
+Instances: bench/instances.py.
 """
 
 from __future__ import annotations
@@ -26,21 +26,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from reachavoid import GridArena, Scenario  # noqa: E402
+from reachavoid import Scenario, load_spec  # noqa: E402
 from reachavoid.abstraction import build_abstraction  # noqa: E402
 from reachavoid.games import build_games  # noqa: E402
-from reachavoid.partition import grid_name  # noqa: E402
 from reachavoid.spec import build_spec  # noqa: E402
 from reachavoid.synthesis import solve  # noqa: E402
-
-
-def scenario(n: int, moves: str, placement: str) -> Scenario:
-    defender = grid_name(n, 1, n, n) if placement == "far" else grid_name(3, n, n, n)
-    return Scenario(
-        arena=GridArena(n, n), target=grid_name(2, n, n, n), attacker=grid_name(1, 1, n, n),
-        defender=defender, objective="reach-avoid", defender_moves=moves, stay=True,
-        capture="same-cell", encoding="integer", name=f"grid{n}",
-    )
 
 
 def _front(sc: Scenario):
@@ -100,8 +90,8 @@ def run_tulip(sc: Scenario) -> dict:
 
 def run_explicit(sc: Scenario) -> dict:
     """Vectorized safety game over all pairs: free defender, reach-avoid, same-cell, stay."""
-    if sc.defender_moves != "free" or sc.capture != "same-cell":
-        raise SystemExit("explicit baseline: free defender, same-cell capture only")
+    if sc.defender_moves != "free" or sc.capture != "same-cell" or sc.objective != "reach-avoid":
+        raise SystemExit("explicit baseline: free defender, reach-avoid, same-cell capture only")
     t = time.perf_counter()
     ab = build_abstraction(sc)
     n = ab.partition.size
@@ -147,10 +137,10 @@ def run_gr1py(sc: Scenario) -> dict:
 
     n = sc.arena.rows
     t = time.perf_counter()
-    arena, names = grid_arena(n, n)
+    arena, names = grid_arena(n, n, list(sc.arena.obstacles))
     idx = {x: k for k, x in enumerate(names)}
     res = solve_gr1py(arena, idx[sc.target], [idx[x] for x in sc.attacker], [idx[x] for x in sc.defender],
-                      neighbours=4, stay=True, capture="same-cell", objective="reach-avoid",
+                      neighbours=4, stay=True, capture="same-cell", objective=sc.objective,
                       defender_moves=sc.defender_moves)
     return {"realizable": res.realizable, "winning": len(res.winning), "times": {"solve": time.perf_counter() - t},
             "bdd_nodes": None}
@@ -161,9 +151,9 @@ ENGINES = {"reachavoid": run_reachavoid, "omega": run_omega, "tulip": run_tulip,
 
 
 def main() -> None:
-    engine, n, moves, placement = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
+    engine, spec = sys.argv[1], sys.argv[2]
     t = time.perf_counter()
-    out = ENGINES[engine](scenario(n, moves, placement))
+    out = ENGINES[engine](load_spec(spec))
     out["total"] = time.perf_counter() - t
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(out))

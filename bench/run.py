@@ -1,9 +1,14 @@
-"""``make bench`` / ``make bench-quick``: the engines on n x n grids, one process per run.
+"""``make bench`` / ``make bench-quick``: whole commands, each in its own process, against baselines.
 
-Prints a table (grid, instance, engine, seconds per stage, peak RSS, BDD nodes,
-realizable), the ratios of every baseline's time to this project's engine on
-the same instance measured in this run, checks that all engines agree, writes
-bench/results.csv and bench/scaling.png (log-log).
+For every instance of bench/instances.py this runs the command a user runs,
+``reachavoid synth SPEC --quiet --json --out DIR``, and times the whole process
+(wall clock, and peak RSS from the child's ``wait4`` resource usage); the stages
+inside it come from its summary.json. Every baseline (bench/engines.py: omega's
+generic solver, the explicit attractor, TuLiP, gr1py) runs on the same instance
+in its own process in the same run, timed the same way, where it finishes.
+Prints one row per run, the ratio of each baseline's wall time to ours, whether
+all agree on the verdict and the winning count, and the goal table of issue 12;
+writes bench/results.csv.
 """
 
 from __future__ import annotations
@@ -11,152 +16,190 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 PY = sys.executable
+sys.path.insert(0, str(HERE))
 
-# (engine, defender moves) -> largest n, full and quick runs
+from instances import Instance  # noqa: E402
+
+BASELINES = ("omega", "explicit", "tulip", "gr1py")
+# (engine, kind, defender moves) -> largest n in the full and the quick plan
 PLAN_FULL = {
-    ("reachavoid", "free"): 256, ("reachavoid", "game"): 64,
-    ("omega", "free"): 256, ("omega", "game"): 64,
-    ("explicit", "free"): 64,
-    ("tulip", "free"): 8, ("tulip", "game"): 4,  # TuLiP needs over 60 s at 16x16 free, 8x8 game
-    ("gr1py", "free"): 4, ("gr1py", "game"): 4,
+    ("reachavoid", "open", "free"): 256, ("reachavoid", "open", "game"): 64,
+    ("reachavoid", "obst", "free"): 64, ("reachavoid", "obst", "game"): 32,
+    ("omega", "open", "free"): 256, ("omega", "open", "game"): 64,
+    ("omega", "obst", "free"): 32, ("omega", "obst", "game"): 16,
+    ("explicit", "open", "free"): 64, ("explicit", "obst", "free"): 64,
+    ("tulip", "open", "free"): 8, ("tulip", "open", "game"): 4,
+    ("gr1py", "open", "free"): 4, ("gr1py", "open", "game"): 4,
 }
 PLAN_QUICK = {
-    ("reachavoid", "free"): 32, ("reachavoid", "game"): 16,
-    ("omega", "free"): 16, ("omega", "game"): 16,
-    ("explicit", "free"): 16,
-    ("tulip", "free"): 4, ("tulip", "game"): 4,
-    ("gr1py", "free"): 4, ("gr1py", "game"): 4,
+    ("reachavoid", "open", "free"): 64, ("reachavoid", "open", "game"): 16,
+    ("reachavoid", "obst", "free"): 32, ("reachavoid", "obst", "game"): 16,
+    ("omega", "open", "free"): 32, ("omega", "open", "game"): 16,
+    ("omega", "obst", "free"): 16, ("omega", "obst", "game"): 16,
+    ("explicit", "open", "free"): 32, ("explicit", "obst", "free"): 32,
+    ("tulip", "open", "free"): 4, ("gr1py", "open", "free"): 4,
 }
-SIZES = (4, 8, 16, 32, 64, 128, 256)
-TIMEOUT = 120.0  # per run; the plans keep the baselines to sizes they finish in about 60 s
-#: Published here for reference only (DESIGN: a C++ GR(1) synthesizer over CUDD, free defender).
-REFERENCE_CPP = {64: 3.0, 128: 23.0, 256: 104.0}
-GOAL = {("free", 64): 1.5, ("free", 128): 12.0, ("free", 256): 60.0,
-        ("game", 64): 3.0, ("game", 128): 25.0, ("game", 256): 120.0}
+OPEN_SIZES = (4, 8, 16, 32, 64, 128, 256)
+OBST_SIZES = (16, 32, 64)
+OBJECTIVES = ("reach-avoid", "paper", "capture")
+TIMEOUT = 180.0
+#: Issue 12's goals, whole process, seconds (worst placement).
+GOAL = {("open", "free", 64): 0.8, ("open", "free", 128): 1.5, ("open", "free", 256): 4.0,
+        ("open", "game", 64): 2.0, ("open", "game", 128): 12.0, ("open", "game", 256): 60.0,
+        ("obst", "free", 64): 8.0}
 
 
-def run_one(engine: str, n: int, moves: str, placement: str) -> dict:
-    cmd = [PY, str(HERE / "engines.py"), engine, str(n), moves, placement]
-    t = time.perf_counter()
-    try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT)
-    except subprocess.TimeoutExpired:
-        return {"error": f"timeout after {TIMEOUT:.0f} s"}
-    if out.returncode != 0:
-        last = (out.stderr.strip().splitlines() or ["?"])[-1]
-        return {"error": last[:120]}
-    data = json.loads(out.stdout.strip().splitlines()[-1])
-    data["wall"] = time.perf_counter() - t
-    return data
+def timed(cmd: list[str], cwd: Path) -> dict:
+    """Run ``cmd`` in its own process: wall seconds, peak RSS (MB), exit status and stdout."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=cwd, env=env)
+        deadline = t + TIMEOUT
+        while True:
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.perf_counter() > deadline:
+                proc.kill()
+                os.wait4(proc.pid, 0)
+                return {"error": f"timeout after {TIMEOUT:.0f} s"}
+            time.sleep(0.005)
+        wall = time.perf_counter() - t
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        text, etext = out.read().decode(), err.read().decode()
+    if proc.returncode != 0:
+        last = (etext.strip().splitlines() or ["?"])[-1]
+        return {"error": f"exit {proc.returncode}: {last[:110]}"}
+    return {"wall": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": text}
+
+
+def run_ours(spec: Path, work: Path) -> dict:
+    r = timed([PY, "-m", "reachavoid.cli", "synth", str(spec), "--quiet", "--json",
+               "--out", str(work / spec.stem)], ROOT)
+    if "error" in r:
+        return r
+    data = json.loads(r.pop("stdout"))
+    stages = data["timings"]
+    r.update(realizable=data["realizable"], winning=data["winning_count"], stages=stages,
+             check=data["check"]["method"], nodes=data["bdd_nodes"]["winning"])
+    return r
+
+
+def run_baseline(engine: str, spec: Path) -> dict:
+    r = timed([PY, str(HERE / "engines.py"), engine, str(spec)], ROOT)
+    if "error" in r:
+        return r
+    data = json.loads(r.pop("stdout").strip().splitlines()[-1])
+    r.update(realizable=data["realizable"], winning=data.get("winning"), stages=data["times"],
+             nodes=data.get("bdd_nodes"))
+    return r
+
+
+def plan(quick: bool) -> list[tuple[Instance, list[str]]]:
+    table = PLAN_QUICK if quick else PLAN_FULL
+    out = []
+    for kind, sizes, objectives in (("open", OPEN_SIZES, ("reach-avoid",)), ("obst", OBST_SIZES, OBJECTIVES)):
+        for n in sizes:
+            for moves in ("free", "game"):
+                for objective in objectives:
+                    for placement in ("far", "near"):
+                        inst = Instance(kind, n, moves, placement, objective)
+                        engines = [e for e in ("reachavoid", *BASELINES) if n <= table.get((e, kind, moves), 0)]
+                        if engines and engines[0] == "reachavoid":
+                            out.append((inst, engines))
+    return out
+
+
+def _row(inst: Instance, engine: str, r: dict) -> str:
+    head = f"{inst.kind:<4} {inst.n:>4} {inst.moves:<4} {inst.placement:<4} {inst.objective:<11} {engine:<10}"
+    if "error" in r:
+        return f"{head} {r['error']}"
+    st = r["stages"]
+    inner = sum(v for k, v in st.items() if k in ("abstraction", "games", "spec", "solve", "initial", "check"))
+    parts = " ".join(f"{k} {st[k]:.2f}" for k in ("games", "spec", "solve", "check") if k in st)
+    return (f"{head} {r['wall']:7.2f} s {r['peak_rss_mb']:6.0f} MB  {'W' if r['realizable'] else 'L'} "
+            f"{r['winning'] if r['winning'] is not None else '-':>9}  [{parts}; outside stages {r['wall'] - inner:.2f}]")
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="small sizes only (under a minute)")
+    ap.add_argument("--quick", action="store_true", help="small sizes only")
+    ap.add_argument("--only", default="", help="run only instances whose name contains this")
     args = ap.parse_args()
-    plan = PLAN_QUICK if args.quick else PLAN_FULL
     rows: list[dict] = []
-    header = f"{'grid':>7} {'moves':<5} {'place':<5} {'engine':<10} {'games':>7} {'spec':>7} {'solve':>8} {'total':>8} {'RSS MB':>7} {'nodes':>7} realizable"
-    print(header)
-    print("-" * len(header))
-    for n in SIZES:
-        for moves in ("free", "game"):
-            for placement in ("far", "near"):
-                for engine in ("reachavoid", "omega", "explicit", "tulip", "gr1py"):
-                    if n > plan.get((engine, moves), 0):
-                        continue
-                    r = run_one(engine, n, moves, placement)
-                    row = {"n": n, "moves": moves, "placement": placement, "engine": engine, **r}
-                    rows.append(row)
-                    if "error" in r:
-                        print(f"{n:>4}x{n:<2} {moves:<5} {placement:<5} {engine:<10} {r['error']}")
-                        continue
-                    t = r["times"]
-                    print(
-                        f"{n:>4}x{n:<2} {moves:<5} {placement:<5} {engine:<10} {t.get('games', 0):7.2f} "
-                        f"{t.get('spec', t.get('emit', 0)):7.2f} {t['solve']:8.2f} {r['total']:8.2f} "
-                        f"{r['peak_rss_mb']:7.0f} {r.get('bdd_nodes') or '-':>7} {r['realizable']}"
-                    )
-                    sys.stdout.flush()
-    ok = _report(rows)
+    print(f"{'kind':<4} {'n':>4} {'def':<4} {'at':<4} {'objective':<11} {'engine':<10} "
+          f"{'wall':>9} {'RSS':>9}  verdict, winning pairs  [stages inside, s]")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for inst, engines in plan(args.quick):
+            if args.only and args.only not in inst.name:
+                continue
+            spec = inst.write(work)
+            for engine in engines:
+                r = run_ours(spec, work) if engine == "reachavoid" else run_baseline(engine, spec)
+                rows.append({"instance": inst, "engine": engine, **r})
+                print(_row(inst, engine, r), flush=True)
+    ok = _ratios(rows)
+    _goals(rows)
     _write(rows)
     return 0 if ok else 1
 
 
-def _report(rows: list[dict]) -> bool:
-    ours = {(r["n"], r["moves"], r["placement"]): r for r in rows if r["engine"] == "reachavoid" and "error" not in r}
-    print("\nratios: baseline seconds / reachavoid seconds on the same instance, this run")
+def _ratios(rows: list[dict]) -> bool:
+    ours = {r["instance"]: r for r in rows if r["engine"] == "reachavoid" and "error" not in r}
+    print("\nratios, whole process: baseline wall / reachavoid wall on the same instance, this run")
     ok = True
     for r in rows:
-        if r["engine"] == "reachavoid" or "error" in r:
+        mine = ours.get(r["instance"])
+        if r["engine"] == "reachavoid" or "error" in r or mine is None:
             continue
-        mine = ours.get((r["n"], r["moves"], r["placement"]))
-        if mine is None:
-            continue
-        agree = mine["realizable"] == r["realizable"] and (
-            r.get("winning") is None or mine["winning"] == r["winning"]
-        )
+        agree = mine["realizable"] == r["realizable"] and r["winning"] in (None, mine["winning"])
         ok &= agree
-        print(f"  {r['n']:>4}x{r['n']:<4}{r['moves']:<5} {r['placement']:<5} {r['engine']:<9} "
-              f"{r['total'] / mine['total']:8.1f}x   {'agrees' if agree else 'DISAGREES'}")
-    print("\ngoal table (reachavoid total seconds, worst placement):")
-    for (moves, n), goal in sorted(GOAL.items()):
-        got = [ours[(n, moves, p)]["total"] for p in ("far", "near") if (n, moves, p) in ours]
-        if got:
-            rss = max(ours[(n, moves, p)]["peak_rss_mb"] for p in ("far", "near") if (n, moves, p) in ours)
-            verdict = "meets" if max(got) <= goal else f"misses by {max(got) - goal:.1f} s"
-            ref = f"; C++ GR(1) reference {REFERENCE_CPP[n]:.0f} s (not run here)" if moves == "free" else ""
-            print(f"  {n}x{n} {moves}: {max(got):.2f} s (goal {goal} s, {verdict}), peak {rss:.0f} MB{ref}")
-        else:
-            print(f"  {n}x{n} {moves}: not run in this plan")
+        print(f"  {r['instance'].name:<40} {r['engine']:<9} {r['wall'] / mine['wall']:8.1f}x  "
+              f"{'agrees' if agree else 'DISAGREES'}")
     if not ok:
         print("\nENGINES DISAGREE: this is a bug")
     return ok
 
 
+def _goals(rows: list[dict]) -> None:
+    print("\ngoals (reachavoid, whole process, worst placement and objective):")
+    for (kind, moves, n), goal in GOAL.items():
+        got = [r for r in rows if r["engine"] == "reachavoid" and "error" not in r
+               and (r["instance"].kind, r["instance"].moves, r["instance"].n) == (kind, moves, n)]
+        if not got:
+            print(f"  {kind} {n}x{n} {moves}: not run in this plan")
+            continue
+        worst = max(r["wall"] for r in got)
+        rss = max(r["peak_rss_mb"] for r in got)
+        verdict = "meets" if worst <= goal else f"misses by {worst - goal:.1f} s"
+        print(f"  {kind} {n}x{n} {moves}: {worst:.2f} s, {rss:.0f} MB (goal {goal} s: {verdict})")
+
+
 def _write(rows: list[dict]) -> None:
-    fields = ["n", "moves", "placement", "engine", "realizable", "winning", "games", "spec", "solve",
-              "total", "peak_rss_mb", "bdd_nodes", "error"]
+    fields = ["instance", "engine", "wall", "peak_rss_mb", "realizable", "winning", "stages", "error"]
     tmp = HERE / "results.csv.tmp"
     with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         for r in rows:
-            t = r.get("times", {})
-            w.writerow({**{k: r.get(k) for k in fields}, "games": t.get("games"), "spec": t.get("spec"),
-                        "solve": t.get("solve")})
+            w.writerow({**{k: r.get(k) for k in fields}, "instance": r["instance"].name,
+                        "stages": json.dumps(r.get("stages"))})
     tmp.replace(HERE / "results.csv")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for (engine, moves) in sorted({(r["engine"], r["moves"]) for r in rows}):
-        pts = sorted((r["n"] ** 2, r["total"]) for r in rows
-                     if r["engine"] == engine and r["moves"] == moves and r["placement"] == "far" and "error" not in r)
-        if pts:
-            ax.plot(*zip(*pts), marker="o", label=f"{engine} ({moves} defender)")
-    ref = sorted((n * n, t) for n, t in REFERENCE_CPP.items())
-    ax.plot(*zip(*ref), "k--", label="C++ GR(1) over CUDD (reference, not run here)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("cells (n x n grid)")
-    ax.set_ylabel("seconds, full pipeline")
-    ax.set_title("reach-avoid on n x n grids: time to a queryable strategy")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(HERE / "scaling.png.tmp.png", dpi=120)
-    (HERE / "scaling.png.tmp.png").replace(HERE / "scaling.png")
-    print(f"\nwrote {HERE / 'results.csv'} and {HERE / 'scaling.png'}")
+    print(f"\nwrote {HERE / 'results.csv'}")
 
 
 if __name__ == "__main__":

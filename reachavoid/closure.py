@@ -71,7 +71,16 @@ class ClosureReport:
 
 
 class _Ops:
-    """The two predecessors over one spec, with a product counter."""
+    """The two predecessors over one spec, with a product counter.
+
+    ``APre`` is computed through the duality ``typed \\ APre(X) = CPre(typed \\ X)``
+    (negate the two quantifiers of its definition). ``CPre`` is two relational
+    products through ``EnvTrans`` and ``SysEff`` for a free defender; for the
+    game-guided one, whose replies depend on the attacker's current cell, the
+    set over (a, d, a') of the relational form is 3x slower than the solve, so
+    it is computed per move (:meth:`_cpre_moves`), from the abstraction's move
+    arrays and the security relations, which gives the same set.
+    """
 
     def __init__(self, spec: GR1Spec) -> None:
         aut = spec.aut
@@ -81,20 +90,108 @@ class _Ops:
         self.sys_p = [v + "'" for v in _bits(aut, aut.varlist["sys"])]
         self.sys_eff = spec.sys_trans & spec.prime(spec.safe)
         self.products = 0
+        self.moves = _Moves(spec) if spec.scenario.defender_moves == "game" else None
+
+    def cpre(self, x: Any) -> Any:
+        if self.moves is not None:
+            out, n = self.moves.cpre(x)
+            self.products += n
+            return out
+        reply = cudd.and_exists(self.sys_eff, self.spec.prime(x), self.sys_p)
+        self.products += 2
+        return self.spec.typed & ~cudd.and_exists(self.spec.env_trans, ~reply, self.env_p)
 
     def cpre_fails(self, ring: Any, x: Any) -> Any:
         """States of ``ring`` outside ``CPre(x)``: an attacker move no defender reply answers in x."""
         # (restricting the relations to the ring first makes the products 100x slower, measured)
-        reply = cudd.and_exists(self.sys_eff, self.spec.prime(x), self.sys_p)
-        self.products += 2
-        return ring & cudd.and_exists(self.spec.env_trans, ~reply, self.env_p)
+        return ring & ~self.cpre(x)
 
     def apre_fails(self, ring: Any, x: Any) -> Any:
         """States of ``ring`` outside ``APre(x)``: every attacker move has a defender reply out of x."""
-        escape = cudd.and_exists(self.sys_eff, self.spec.prime(~x), self.sys_p)
-        good = cudd.and_exists(self.spec.env_trans, ~escape, self.env_p)
-        self.products += 2
-        return ring & ~good
+        return ring & self.cpre(self.spec.typed & ~x)
+
+
+class _Moves:
+    """``CPre`` move by move for the game-guided defender (round steps 1-5 of docs/SEMANTICS.md).
+
+    With ``a -> g_c(a)`` the attacker's move slots, ``d -> f_r(d)`` the
+    defender's game-move slots with security relation ``Sec_r(d, a)``, ``h_j``
+    its ordinary moves and ``X_s = X /\\ Safe`` (the next state must be safe):
+
+    - absorbing states (captured; on the target unless ``paper``): ``X_s`` itself;
+    - on the target under ``paper``: the attacker stays, ``\\/_j X_s(a, h_j(d))``;
+    - otherwise ``/\\_c (no slot c at a \\/ \\/_r Sec_r /\\ X_s(g_c(a), f_r(d)))``,
+
+    with the capture flag of the next state set per slot pair (swap capture).
+    """
+
+    def __init__(self, spec: GR1Spec) -> None:
+        enc, ab, sc = spec.encoding, spec.abstraction, spec.scenario
+        bdd = enc.bdd
+        self.spec, self.enc = spec, enc
+        at_t = enc.cell("a", ab.target)
+        stop = spec.captured | (at_t if sc.objective != "paper" else bdd.false)
+        self.stop = spec.typed & stop
+        self.live = spec.typed & ~stop & ~at_t
+        self.on_target = spec.typed & ~stop & at_t
+        self.att = [enc.func("a", ab.moves[:, c]) for c in range(ab.moves.shape[1])]
+        self.valid = [spec.aut.exist(enc.vars_of("a", True), g) for g in self.att]
+        self.game = [enc.func("d", ab.game_moves[:, r]) for r in range(ab.game_moves.shape[1])]
+        self.free = [enc.func("d", ab.moves[:, j]) for j in range(ab.moves.shape[1])]
+        self.sec = list(spec.security)
+        self.a_ren = {b: b + "'" for b in _bits(spec.aut, enc.vars_of("a"))}
+        self.d_ren = {b: b + "'" for b in _bits(spec.aut, enc.vars_of("d"))}
+        self.a_p, self.d_p = list(self.a_ren.values()), list(self.d_ren.values())
+        self.swap = enc.with_flag
+        if self.swap:  # k' of a move: the two land in one cell or exchange cells
+            self.cross = enc.equal(True, True) | (enc.equal(True, False) & enc.equal(False, True))
+
+    def _caught(self, g: Any, f: Any) -> Any:
+        """States where the move pair (g, f) ends in a capture: a set over (a, d)."""
+        return cudd.and_exists(g & f, self.cross, self.a_p + self.d_p)
+
+    def cpre(self, x: Any) -> tuple[Any, int]:
+        bdd = self.enc.bdd
+        xs = x & self.spec.safe
+        parts = [bdd.let({"k": False}, xs), bdd.let({"k": True}, xs)] if self.swap else [xs]
+        n = 0
+        shifted_d: dict[tuple[str, int], list] = {}
+
+        def by_defender(kind: str, r: int) -> list:  # X_s(a', f_r(d)), per flag value
+            nonlocal n
+            if (kind, r) not in shifted_d:
+                f = (self.game if kind == "game" else self.free)[r]
+                shifted_d[(kind, r)] = [
+                    bdd.let(self.a_ren, cudd.and_exists(f, bdd.let(self.d_ren, p), self.d_p)) for p in parts
+                ]
+                n += len(parts)
+            return shifted_d[(kind, r)]
+
+        def landed(g: Any, kind: str, r: int) -> Any:  # X_s(g(a), f_r(d)) with the right k'
+            nonlocal n
+            got = [cudd.and_exists(g, p, self.a_p) for p in by_defender(kind, r)]
+            n += len(got)
+            if not self.swap:
+                return got[0]
+            f = (self.game if kind == "game" else self.free)[r]
+            return bdd.ite(self._caught(g, f), got[1], got[0])
+
+        out = self.stop & xs
+        pre = self.live
+        for g, valid in zip(self.att, self.valid):
+            answer = bdd.false
+            for r, sec in enumerate(self.sec):
+                if sec != bdd.false:
+                    answer |= sec & landed(g, "game", r)
+            pre &= ~valid | answer
+        out |= pre
+        if self.on_target != bdd.false:
+            stay = self.enc.stay("a")
+            some = bdd.false
+            for j in range(len(self.free)):
+                some |= landed(stay, "free", j)
+            out |= self.on_target & some
+        return out & self.spec.typed, n
 
 
 def _bits(aut, names: list[str]) -> list[str]:

@@ -17,7 +17,7 @@ from reachavoid.automaton import counter_play, enumerate_automaton
 from reachavoid.errors import SizeLimitError
 from reachavoid.games import CSV_LIMIT
 from reachavoid.spectext import TEXT_LIMIT, spec_text
-from reachavoid.synthesis import ENUMERATION_LIMIT, SynthesisResult
+from reachavoid.synthesis import SynthesisResult
 from reachavoid.verify import CheckReport
 
 __all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DRAW_LIMIT"]
@@ -26,6 +26,8 @@ __all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DR
 WINNING_LIST_LIMIT = 10_000
 #: Automata enumerated and drawn up to this many states.
 DRAW_LIMIT = 400
+#: winning_region.png is drawn up to this many cells (above, matplotlib takes 1-3 s).
+REGION_LIMIT = 100
 #: games.csv is written by ``synth`` up to this many games (about 1 s); larger
 #: tables only on request, with ``reachavoid games --table``.
 REPORT_CSV_LIMIT = 100_000
@@ -106,7 +108,6 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
         note("spec", p)
     else:
         note("spec", None, f"more than {TEXT_LIMIT} cells")
-    pairs = part.size * part.size
     games = res.spec.games
     if games is None:  # a free defender plays no games: none are computed for the report
         note("games", None, "the defender is free: no matrix games are played (see `reachavoid games`)")
@@ -139,8 +140,9 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
     else:
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
-    if pairs > ENUMERATION_LIMIT:
-        note("winning_region", None, f"{pairs} pairs: winning sets are enumerated up to {ENUMERATION_LIMIT}")
+    if part.size > REGION_LIMIT:
+        note("winning_region", None, f"{part.size} cells: the picture is drawn up to {REGION_LIMIT} cells "
+             "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
     else:
         from reachavoid import viz
 

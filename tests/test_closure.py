@@ -126,3 +126,23 @@ def test_initial_verdict_is_checked() -> None:
         if flipped_some == 6:
             break
     assert flipped_some == 6
+
+
+def test_move_by_move_cpre_equals_the_relational_one() -> None:
+    """The check's two CPre forms (game-guided defender) give the same sets on random games."""
+    from reachavoid.closure import _Ops
+
+    compared = 0
+    for seed in range(60):
+        sc, _, _ = _scenario(seed)
+        if sc.defender_moves != "game":
+            continue
+        res = synthesize(sc)
+        ops = _Ops(res.spec)
+        rel = _Ops(res.spec)
+        rel.moves = None
+        spec = res.spec
+        for x in (*res.strategy.layers, spec.typed & spec.safe, spec.typed, spec.typed & ~res.winning):
+            assert ops.cpre(x) == rel.cpre(x)
+            compared += 1
+    assert compared > 20

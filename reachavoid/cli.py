@@ -54,11 +54,12 @@ def _print_json(obj: Any) -> None:
 
 def _cmd_games(args: argparse.Namespace) -> int:
     from reachavoid.abstraction import build_abstraction
-    from reachavoid.games import build_games
+    from reachavoid.games import build_games, count_note, game_at
 
     sc = _scenario(args)
-    table = build_games(build_abstraction(sc))
+    ab = build_abstraction(sc)  # the whole table only for --table; one game needs one matrix
     if args.table:
+        table = build_games(ab, keep_values=True)
         out = Path(args.table)
         out.parent.mkdir(parents=True, exist_ok=True)
         rows = table.write_csv(out)
@@ -67,7 +68,7 @@ def _cmd_games(args: argparse.Namespace) -> int:
         if not (args.defender and args.attacker):
             raise SpecError("give both --defender and --attacker", source="<command line>")
         try:
-            game = table.game(args.defender, args.attacker, mixed=args.mixed)
+            game = game_at(ab, args.defender, args.attacker, mixed=args.mixed)
         except SpecError as exc:
             raise exc.located("<command line>") from None
         except ValueError as exc:
@@ -77,7 +78,7 @@ def _cmd_games(args: argparse.Namespace) -> int:
         else:
             print(_format_game(game))
     elif not args.table:
-        print(table.count_note())
+        print(count_note(ab))
     return 0
 
 

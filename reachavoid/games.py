@@ -26,13 +26,15 @@ import numpy as np
 from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
 
-__all__ = ["Game", "GameTable", "build_games", "TIE_RTOL", "CSV_LIMIT"]
+__all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT"]
 
 #: Relative tolerance under which two row minima are a tie (both security moves).
 TIE_RTOL = 1e-9
 #: Largest number of pairs written to a CSV decision table.
 CSV_LIMIT = 2_000_000
 _BLOCK_ENTRIES = 4_000_000
+#: ``build_games`` keeps the games' values by default up to this many pairs.
+VALUES_LIMIT = 100_000
 
 
 def payoff(centres: np.ndarray, target: int, dest_d: np.ndarray, dest_a: np.ndarray) -> np.ndarray:
@@ -193,48 +195,12 @@ class GameTable:
         return [int(c) for r, c in enumerate(self.abstraction.game_moves[d]) if c >= 0 and bits >> r & 1]
 
     def game(self, defender: str, attacker: str, mixed: bool = False) -> Game:
-        """The full game at one pair, by cell names."""
-        ab = self.abstraction
-        part = ab.partition
-        d, a = part.cell(defender, "defender"), part.cell(attacker, "attacker")
-        if self.is_terminal(d, a):
-            why = "captured" if a == d else "the attacker is on the target"
-            raise ValueError(f"no game at defender {defender}, attacker {attacker}: {why}")
-        rows = [int(x) for x in ab.game_moves[d] if x >= 0]
-        cols = [int(x) for x in ab.game_moves[a] if x >= 0]
-        matrix = payoff(part.centres, ab.target, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
-        rmin = matrix.min(axis=1) if cols else np.full(len(rows), np.inf)
-        maximin = float(rmin.max()) if rows else -np.inf
-        minimax = float(matrix.max(axis=0).min()) if rows and cols else (np.inf if rows else -np.inf)
-        secure = _ties(rmin, np.array(maximin)) if rows else np.zeros(0, dtype=bool)
-        return Game(
-            defender=part.names[d],
-            attacker=part.names[a],
-            rows=tuple(part.names[x] for x in rows),
-            cols=tuple(part.names[x] for x in cols),
-            matrix=matrix,
-            maximin=maximin,
-            minimax=minimax,
-            security_moves=tuple(part.names[x] for r, x in enumerate(rows) if secure[r]),
-            saddle_point=bool(maximin == minimax),
-            mixed_value=mixed_value(matrix) if mixed and rows and cols else None,
-        )
+        """The full game at one pair, by cell names (:func:`game_at`)."""
+        return game_at(self.abstraction, defender, attacker, mixed)
 
     def count_note(self) -> str:
         """How many games were solved, against the paper's count nm(nm-2)."""
-        part = self.abstraction.partition
-        cells = part.size + len(part.obstacles)
-        paper = cells * (cells - 2)
-        text = f"{self.n_games} games solved"
-        if self.n_games != paper:
-            text += (
-                f"; the paper's nm(nm-2) = {paper} counts {cells} cells, removes the {cells} pairs "
-                f"with both players in one cell and the {cells} with the attacker on the target, "
-                "and so removes the pair (target, target) twice (+1)"
-            )
-            if part.obstacles:
-                text += f"; here {len(part.obstacles)} obstacle cells are not in the game"
-        return text
+        return count_note(self.abstraction)
 
     def write_csv(self, path: str | Path) -> int:
         """Write the decision table (the generated eq. (17)); returns the number of rows."""
@@ -263,18 +229,71 @@ class GameTable:
         return rows
 
 
+def game_at(ab: Abstraction, defender: str, attacker: str, mixed: bool = False) -> Game:
+    """The full game at one pair of cells, by name; needs no table (one small matrix)."""
+    part = ab.partition
+    d, a = part.cell(defender, "defender"), part.cell(attacker, "attacker")
+    if a == d or a == ab.target:
+        why = "captured" if a == d else "the attacker is on the target"
+        raise ValueError(f"no game at defender {defender}, attacker {attacker}: {why}")
+    rows = [int(x) for x in ab.game_moves[d] if x >= 0]
+    cols = [int(x) for x in ab.game_moves[a] if x >= 0]
+    matrix = payoff(part.centres, ab.target, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    rmin = matrix.min(axis=1) if cols else np.full(len(rows), np.inf)
+    maximin = float(rmin.max()) if rows else -np.inf
+    minimax = float(matrix.max(axis=0).min()) if rows and cols else (np.inf if rows else -np.inf)
+    secure = _ties(rmin, np.array(maximin)) if rows else np.zeros(0, dtype=bool)
+    return Game(
+        defender=part.names[d],
+        attacker=part.names[a],
+        rows=tuple(part.names[x] for x in rows),
+        cols=tuple(part.names[x] for x in cols),
+        matrix=matrix,
+        maximin=maximin,
+        minimax=minimax,
+        security_moves=tuple(part.names[x] for r, x in enumerate(rows) if secure[r]),
+        saddle_point=bool(maximin == minimax),
+        mixed_value=mixed_value(matrix) if mixed and rows and cols else None,
+    )
+
+
+def n_games(ab: Abstraction) -> int:
+    """Number of non-terminal pairs: N^2 minus the N captured and the N on-target pairs, plus (t, t)."""
+    n = ab.partition.size
+    return n * n - 2 * n + 1
+
+
+def count_note(ab: Abstraction) -> str:
+    """How many games there are, against the paper's count nm(nm-2)."""
+    part = ab.partition
+    count = n_games(ab)
+    cells = part.size + len(part.obstacles)
+    paper = cells * (cells - 2)
+    text = f"{count} games solved"
+    if count != paper:
+        text += (
+            f"; the paper's nm(nm-2) = {paper} counts {cells} cells, removes the {cells} pairs "
+            f"with both players in one cell and the {cells} with the attacker on the target, "
+            "and so removes the pair (target, target) twice (+1)"
+        )
+        if part.obstacles:
+            text += f"; here {len(part.obstacles)} obstacle cells are not in the game"
+    return text
+
+
 def build_games(abstraction: Abstraction, keep_values: bool | None = None) -> GameTable:
     """Solve the matrix game of every non-terminal pair, vectorized by blocks.
 
-    ``keep_values`` (default: arenas up to 4096 cells) keeps the maximin and
-    minimax arrays; the security masks are always kept.
+    ``keep_values`` (default: up to ``VALUES_LIMIT`` pairs) keeps the maximin
+    and minimax arrays, which only the CSV table shows (they double the time);
+    the security masks are always kept.
     """
     part = abstraction.partition
     n, t = part.size, abstraction.target
     moves = abstraction.game_moves
     k = moves.shape[1]
     if keep_values is None:
-        keep_values = n <= 4096
+        keep_values = n * n <= VALUES_LIMIT
     security = np.zeros((n, n), dtype=np.uint16)
     maximin = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
     minimax = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None

@@ -1,7 +1,9 @@
 """``make bench`` / ``make bench-quick``: whole commands, each in its own process, against baselines.
 
 For every instance of bench/instances.py this runs the command a user runs,
-``reachavoid synth SPEC --quiet --json --out DIR``, and times the whole process
+``reachavoid synth SPEC --quiet --json --no-figures --out DIR`` (the verdict,
+summary.json, spec.txt, games.csv where small, a queryable strategy and both
+checks; the baselines draw no pictures either), and times the whole process
 (wall clock, and peak RSS from the child's ``wait4`` resource usage); the stages
 inside it come from its summary.json. Every baseline (bench/engines.py: omega's
 generic solver, the explicit attractor, TuLiP, gr1py) runs on the same instance
@@ -87,7 +89,7 @@ def timed(cmd: list[str], cwd: Path) -> dict:
 
 
 def run_ours(spec: Path, work: Path) -> dict:
-    r = timed([PY, "-m", "reachavoid.cli", "synth", str(spec), "--quiet", "--json",
+    r = timed([PY, "-m", "reachavoid.cli", "synth", str(spec), "--quiet", "--json", "--no-figures",
                "--out", str(work / spec.stem)], ROOT)
     if "error" in r:
         return r

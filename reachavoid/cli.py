@@ -131,7 +131,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     report = check(res, args.check)
     res.timings["check"] = time.perf_counter() - t0
     out = Path(args.out) if args.out else Path("build") / sc.name
-    data, files = write_outputs(res, report, out)
+    data, files = write_outputs(res, report, out, figures=args.figures)
     if args.json:
         _print_json(data)
         return 0
@@ -261,6 +261,9 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--check", choices=("auto", "symbolic", "explicit"), default="auto",
                    help="independent check: symbolic closure at every size, plus the explicit one "
                         "on small arenas (auto) or up to 10^6 pairs (explicit)")
+    y.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
+                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 100 cells); "
+                        "about 1-3 s")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     _semantic_options(y)
     y.set_defaults(func=_cmd_synth)

@@ -90,8 +90,11 @@ def _solved(objective: str) -> str:
     }[objective]
 
 
-def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple[dict, list[Path]]:
-    """Write summary.json, spec.txt, games.csv, strategy.dot/.png, winning_region.png."""
+def write_outputs(
+    res: SynthesisResult, report: CheckReport, out: Path, figures: bool = True
+) -> tuple[dict, list[Path]]:
+    """Write summary.json, spec.txt, games.csv and, with ``figures``, strategy.dot/.png and
+    winning_region.png."""
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     extra: dict[str, Any] = {"files": {}}
@@ -122,38 +125,60 @@ def write_outputs(res: SynthesisResult, report: CheckReport, out: Path) -> tuple
                  f"writes up to {CSV_LIMIT})")
     extra["strategy_states"] = None
     if res.realizable:
-        try:  # enumerated only to be drawn, and only up to the drawing limit
-            auto = enumerate_automaton(res, limit=DRAW_LIMIT)
-            extra["strategy_states"] = auto.size
-            p = out / "strategy.dot"
-            from reachavoid import viz  # only where a figure is drawn (matplotlib: 0.3 s)
-
-            dot = viz.automaton_dot(auto, title=f"{res.scenario.name}: defender automaton")
-            atomic_write(p, dot)
-            note("strategy_dot", p)
-            p = out / "strategy.png"
-            viz.render_dot(dot, p)
-            note("strategy_png", p)
-        except SizeLimitError as exc:
-            note("strategy_dot", None, str(exc))
-            note("strategy_png", None, str(exc))
+        _automaton(res, out, note, extra, figures)
     else:
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
-    if part.size > REGION_LIMIT:
-        note("winning_region", None, f"{part.size} cells: the picture is drawn up to {REGION_LIMIT} cells "
-             "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
-    else:
-        from reachavoid import viz
-
-        try:
-            p = out / "winning_region.png"
-            viz.save(viz.plot_winning_region(res), p)
-            note("winning_region", p)
-        except SizeLimitError as exc:
-            note("winning_region", None, str(exc))
+    _region(res, out, note, figures)
     data = summary(res, report, extra)
     p = out / "summary.json"
     atomic_write(p, json.dumps(data, indent=2) + "\n")
     written.append(p)
     return data, written
+
+
+_NO_FIGURES = "figures were not asked for (--no-figures)"
+
+
+def _automaton(res: SynthesisResult, out: Path, note, extra: dict, figures: bool) -> None:
+    """strategy.dot and strategy.png: enumerated only to be drawn, and only up to DRAW_LIMIT states."""
+    if not figures:
+        note("strategy_dot", None, _NO_FIGURES)
+        note("strategy_png", None, _NO_FIGURES)
+        return
+    try:
+        auto = enumerate_automaton(res, limit=DRAW_LIMIT)
+    except SizeLimitError as exc:
+        note("strategy_dot", None, str(exc))
+        note("strategy_png", None, str(exc))
+        return
+    from reachavoid import viz  # only where a figure is drawn (matplotlib: 0.6 s)
+
+    extra["strategy_states"] = auto.size
+    p = out / "strategy.dot"
+    dot = viz.automaton_dot(auto, title=f"{res.scenario.name}: defender automaton")
+    atomic_write(p, dot)
+    note("strategy_dot", p)
+    p = out / "strategy.png"
+    viz.render_dot(dot, p)
+    note("strategy_png", p)
+
+
+def _region(res: SynthesisResult, out: Path, note, figures: bool) -> None:
+    """winning_region.png, up to REGION_LIMIT cells."""
+    size = res.spec.abstraction.partition.size
+    if not figures:
+        note("winning_region", None, _NO_FIGURES)
+        return
+    if size > REGION_LIMIT:
+        note("winning_region", None, f"{size} cells: the picture is drawn up to {REGION_LIMIT} cells "
+             "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
+        return
+    from reachavoid import viz
+
+    try:
+        p = out / "winning_region.png"
+        viz.save(viz.plot_winning_region(res), p)
+        note("winning_region", p)
+    except SizeLimitError as exc:
+        note("winning_region", None, str(exc))

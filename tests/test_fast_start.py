@@ -41,3 +41,18 @@ def test_no_heavy_imports(code: str) -> None:
 def test_probe_sees_heavy_imports() -> None:
     """The probe itself detects a heavy import (so the test above can fail)."""
     assert "polytope" in _loaded("import polytope")
+
+
+def test_synth_without_figures_loads_no_plotting(tmp_path) -> None:
+    """``synth --no-figures`` writes no picture and never imports matplotlib or graphviz."""
+    out = tmp_path / "ex1"
+    code = (
+        "from reachavoid.cli import main\n"
+        f"assert main(['synth', 'specs/example1.py', '--objective', 'reach-avoid', '--no-stay', "
+        f"'--quiet', '--no-figures', '--out', {str(out)!r}]) == 0"
+    )
+    loaded = _loaded(code)
+    assert not loaded & {"matplotlib", "graphviz", "cvxpy", "tulip"}, sorted(loaded & set(HEAVY))
+    assert (out / "summary.json").exists() and not list(out.glob("*.png"))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["realizable"] and "not written" in summary["files"]["strategy_png"]

@@ -30,6 +30,8 @@ from reachavoid.partition import Partition
 
 __all__ = ["Encoding", "IntegerEncoding", "OneHotEncoding", "make_encoding", "ONEHOT_LIMIT"]
 
+#: Truth tables of cell-pair relations are built in blocks of at most 2**PAIRS_BLOCK_BITS entries.
+PAIRS_BLOCK_BITS = 22
 #: Largest arena for the one-hot encoding (its relations grow with the number of pairs).
 ONEHOT_LIMIT = 400
 
@@ -175,10 +177,26 @@ class IntegerEncoding(Encoding):
         return u
 
     def pairs(self, table):
-        big = np.zeros((1 << self.width, 1 << self.width), dtype=bool)
-        big[np.ix_(self.slot, self.slot)] = np.asarray(table, dtype=bool)
-        axes = self._axes("d", False) + self._axes("a", False)
-        return from_table(self.bdd, axes, big.reshape((2,) * (2 * self.width)))
+        """Built block by block: one truth table per value of the defender's high bits
+        (at most ``PAIRS_BLOCK`` entries each), so no 2^(2w)-entry table is ever allocated."""
+        table = np.asarray(table, dtype=bool)
+        w = self.width
+        high = max(0, min(w, 2 * w - PAIRS_BLOCK_BITS))  # defender bits fixed per block
+        low = w - high
+        d_bits = self.bits["d"]  # little-endian: d_bits[i] has weight 2**i
+        axes = [b for b in int_table_bits(d_bits[:low])] + self._axes("a", False)
+        block_of = self.slot >> low
+        u = self.bdd.false
+        for p in np.unique(block_of[table.any(axis=1)]).tolist():
+            rows = np.nonzero(block_of == p)[0]
+            big = np.zeros((1 << low, 1 << w), dtype=bool)
+            big[np.ix_(self.slot[rows] & ((1 << low) - 1), self.slot)] = table[rows]
+            part = from_table(self.bdd, axes, big.reshape((2,) * (low + w)))
+            for i in range(low, w):  # the block's defender high bits
+                v = self.bdd.var(d_bits[i])
+                part &= v if (p >> (i - low)) & 1 else ~v
+            u |= part
+        return u
 
     def equal(self, pa, pd):
         u = self.bdd.true

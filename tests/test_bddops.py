@@ -45,3 +45,25 @@ def test_constants_and_errors() -> None:
         from dd import autoref
 
         require_cudd(autoref.BDD())
+
+
+@pytest.mark.parametrize("block_bits", [2, 5, 22])
+def test_pairs_blockwise_matches_the_table(block_bits: int, monkeypatch) -> None:
+    """The integer encoding's blockwise pair relation equals its table on random masks."""
+    from reachavoid import GridArena, Scenario, encoding
+    from reachavoid.partition import build_partition
+
+    monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", block_bits)
+    rng = np.random.default_rng(block_bits)
+    sc = Scenario(arena=GridArena(5, 6, obstacles=("P22", "P34")), target="P11", attacker="P12", defender="P13")
+    part = build_partition(sc)
+    enc = encoding.IntegerEncoding(part, with_flag=False)
+    n = part.size
+    table = rng.random((n, n)) < 0.3
+    table[rng.integers(n)] = False  # an empty row too
+    u = enc.pairs(table)
+    d, a = np.divmod(np.arange(n * n), n)
+    cols = {**enc.columns("d", d), **enc.columns("a", a)}
+    assert np.array_equal(evaluate(enc.bdd, u, cols), table.reshape(-1))
+    assert u == u & enc.typed("d") & enc.typed("a")
+    del u

@@ -85,7 +85,8 @@ def timed(cmd: list[str], cwd: Path) -> dict:
     if proc.returncode != 0:
         last = (etext.strip().splitlines() or ["?"])[-1]
         return {"error": f"exit {proc.returncode}: {last[:110]}"}
-    return {"wall": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": text}
+    cpu = usage.ru_utime + usage.ru_stime
+    return {"wall": wall, "cpu": cpu, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": text}
 
 
 def run_ours(spec: Path, work: Path) -> dict:
@@ -132,7 +133,7 @@ def _row(inst: Instance, engine: str, r: dict) -> str:
     st = r["stages"]
     inner = sum(v for k, v in st.items() if k in ("abstraction", "games", "spec", "solve", "initial", "check"))
     parts = " ".join(f"{k} {st[k]:.2f}" for k in ("games", "spec", "solve", "check") if k in st)
-    return (f"{head} {r['wall']:7.2f} s {r['peak_rss_mb']:6.0f} MB  {'W' if r['realizable'] else 'L'} "
+    return (f"{head} {r['wall']:7.2f} s {r['cpu']:7.2f} s {r['peak_rss_mb']:6.0f} MB  {'W' if r['realizable'] else 'L'} "
             f"{r['winning'] if r['winning'] is not None else '-':>9}  [{parts}; outside stages {r['wall'] - inner:.2f}]")
 
 
@@ -143,7 +144,7 @@ def main() -> int:
     args = ap.parse_args()
     rows: list[dict] = []
     print(f"{'kind':<4} {'n':>4} {'def':<4} {'at':<4} {'objective':<11} {'engine':<10} "
-          f"{'wall':>9} {'RSS':>9}  verdict, winning pairs  [stages inside, s]")
+          f"{'wall':>9} {'CPU':>9} {'RSS':>9}  verdict, winning pairs  [stages inside, s]")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         for inst, engines in plan(args.quick):
@@ -162,7 +163,8 @@ def main() -> int:
 
 def _ratios(rows: list[dict]) -> bool:
     ours = {r["instance"]: r for r in rows if r["engine"] == "reachavoid" and "error" not in r}
-    print("\nratios, whole process: baseline wall / reachavoid wall on the same instance, this run")
+    print("\nratios, whole process: baseline / reachavoid on the same instance, this run "
+          "(CPU = user + system of the process: robust when the machine is shared)")
     ok = True
     for r in rows:
         mine = ours.get(r["instance"])
@@ -170,8 +172,8 @@ def _ratios(rows: list[dict]) -> bool:
             continue
         agree = mine["realizable"] == r["realizable"] and r["winning"] in (None, mine["winning"])
         ok &= agree
-        print(f"  {r['instance'].name:<40} {r['engine']:<9} {r['wall'] / mine['wall']:8.1f}x  "
-              f"{'agrees' if agree else 'DISAGREES'}")
+        print(f"  {r['instance'].name:<40} {r['engine']:<9} wall {r['wall'] / mine['wall']:7.1f}x  "
+              f"CPU {r['cpu'] / mine['cpu']:7.1f}x  {'agrees' if agree else 'DISAGREES'}")
     if not ok:
         print("\nENGINES DISAGREE: this is a bug")
     return ok
@@ -186,13 +188,15 @@ def _goals(rows: list[dict]) -> None:
             print(f"  {kind} {n}x{n} {moves}: not run in this plan")
             continue
         worst = max(r["wall"] for r in got)
+        cpu = max(r["cpu"] for r in got)
         rss = max(r["peak_rss_mb"] for r in got)
         verdict = "meets" if worst <= goal else f"misses by {worst - goal:.1f} s"
-        print(f"  {kind} {n}x{n} {moves}: {worst:.2f} s, {rss:.0f} MB (goal {goal} s: {verdict})")
+        print(f"  {kind} {n}x{n} {moves}: wall {worst:.2f} s, CPU {cpu:.2f} s, {rss:.0f} MB "
+              f"(goal {goal} s wall: {verdict})")
 
 
 def _write(rows: list[dict]) -> None:
-    fields = ["instance", "engine", "wall", "peak_rss_mb", "realizable", "winning", "stages", "error"]
+    fields = ["instance", "engine", "wall", "cpu", "peak_rss_mb", "realizable", "winning", "stages", "error"]
     tmp = HERE / "results.csv.tmp"
     with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)

@@ -226,7 +226,9 @@ def _defender_side(ops: _Ops, win: Any, layers: tuple, safety: bool) -> None:
     _refute(spec, win & ~spec.typed, "a claimed winning state is not a state of the game")
     if safety:
         _refute(spec, win & ~spec.safe, "a claimed winning state is unsafe")
-    if len(layers) == 1:  # safety game: W is a trap for the attacker
+    if not layers:
+        raise VerificationError(f"{spec.scenario.name}: symbolic check: the strategy has no layers")
+    if spec.scenario.objective == "reach-avoid":  # safety game: W is a trap for the attacker
         if layers[0] != win:
             raise VerificationError(f"{spec.scenario.name}: symbolic check: the strategy's set is not W")
         _refute(spec, ops.cpre_fails(win, win), "the defender cannot keep the play in W")

@@ -63,6 +63,9 @@ def _mutations(res):
             out.append((f"layer {i} dropped", dataclasses.replace(
                 res, strategy=dataclasses.replace(res.strategy, layers=cut))))
             break
+    if res.scenario.objective != "reach-avoid" and (res.winning & ~spec.goal & spec.typed) != bdd.false:
+        out.append(("one layer: W claimed to be the goal", dataclasses.replace(
+            res, strategy=dataclasses.replace(res.strategy, layers=(res.winning,)))))
     att = res.attacker
     if att is not None and len(att.rings) > 2 and att.rings[2] != bdd.false:
         # the attacker at ring 2 claims to get by with keeping the defender out of less

@@ -65,7 +65,8 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
 
     Uses that a row minimum depends only on (defender destination, attacker
     cell): ``min_c L(d', G(a)_c)``; and a column maximum only on (defender
-    cell, attacker destination). Returns ``(maximin, minimax, security)``.
+    cell, attacker destination). Returns ``(maximin, minimax, security bits)``, the bits
+    as in :attr:`GameTable.security`.
     """
     n, k = moves.shape
     rows = moves[d_idx]  # (nd, K)
@@ -81,21 +82,28 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     for c in range(k):
         np.minimum(rmin_t, np.where(cv[:, c][:, None], lcols[cols[:, c]], np.inf), out=rmin_t)
     rmin = np.ascontiguousarray(rmin_t.T)  # (n_need, N)
-    vals = np.where(rv[:, :, None], rmin[pos[np.where(rv, rows, need[0] if need.size else 0)]], -np.inf)
-    maximin = vals.max(axis=1)  # (nd, N)
-    # rows tied with the maximin: vals <= maximin always, so one comparison with a threshold
-    # (relative tolerance for finite values; infinities tie only with themselves)
+    # maximin[d, a] = max_r rmin[G_r(d), a], one contiguous row gather per move slot r
+    # (no (nd, K, N) array); the security bit r is set where row r ties with the maximin:
+    # vals <= maximin always, so one comparison with a threshold (relative tolerance
+    # for finite values; infinities tie only with themselves)
+    at = pos[np.where(rv, rows, need[0] if need.size else 0)]  # (nd, K) rows of rmin
+    maximin = np.full((len(d_idx), n), -np.inf)
+    for r in range(k):
+        g = rmin[at[:, r]]
+        np.maximum(maximin, g if rv[:, r].all() else np.where(rv[:, r][:, None], g, -np.inf), out=maximin)
     fin = np.isfinite(maximin)
     thr = maximin.copy()
     thr[fin] -= TIE_RTOL * np.abs(maximin[fin])
-    sec = rv[:, :, None] & (vals >= thr[:, None, :])
+    bits = np.zeros((len(d_idx), n), dtype=np.uint16)
+    for r in range(k):
+        bits |= ((rmin[at[:, r]] >= thr) & rv[:, r][:, None]).astype(np.uint16) << np.uint16(r)
     if not with_minimax:
-        return maximin, None, sec.transpose(0, 2, 1)
+        return maximin, None, bits
     cmax = np.where(rv[:, :, None], lrows[pos[np.where(rv, rows, 0)]], -np.inf).max(axis=1)
     minimax = np.full((len(d_idx), n), np.inf)
     for c in range(k):
         np.minimum(minimax, np.where(cv[:, c], cmax[:, cols[:, c]], np.inf), out=minimax)
-    return maximin, minimax, sec.transpose(0, 2, 1)
+    return maximin, minimax, bits
 
 
 @dataclass(frozen=True)
@@ -298,12 +306,10 @@ def build_games(abstraction: Abstraction, keep_values: bool | None = None) -> Ga
     maximin = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
     minimax = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
     step = max(1, _BLOCK_ENTRIES // max(1, n * k))
-    weights = (1 << np.arange(k)).astype(np.uint16)
     a_all = np.arange(n)
     for lo in range(0, n, step):
         d_idx = np.arange(lo, min(n, lo + step))
-        mx, mn, sec = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
-        bits = (sec.astype(np.uint16) * weights).sum(axis=-1, dtype=np.uint16)
+        mx, mn, bits = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
         security[lo : lo + len(d_idx)] = bits
         if maximin is not None and minimax is not None and mn is not None:
             maximin[lo : lo + len(d_idx)] = mx

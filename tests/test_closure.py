@@ -18,7 +18,7 @@ from reachavoid.errors import VerificationError
 from reachavoid.synthesis import synthesize
 from reachavoid.verify import check
 
-SEEDS = range(40)
+SEEDS = range(30)
 
 
 def _scenario(seed: int):

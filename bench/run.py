@@ -120,7 +120,8 @@ def plan(quick: bool) -> list[tuple[Instance, list[str]]]:
                 for objective in objectives:
                     for placement in ("far", "near"):
                         inst = Instance(kind, n, moves, placement, objective)
-                        engines = [e for e in ("reachavoid", *BASELINES) if n <= table.get((e, kind, moves), 0)]
+                        engines = [e for e in ("reachavoid", *BASELINES) if n <= table.get((e, kind, moves), 0)
+                                   and (e != "explicit" or objective == "reach-avoid")]  # where it applies
                         if engines and engines[0] == "reachavoid":
                             out.append((inst, engines))
     return out

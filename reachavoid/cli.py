@@ -124,6 +124,14 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     from reachavoid.verify import check
 
     sc = _scenario(args)
+    if args.check == "explicit":  # refuse before solving, not after
+        from reachavoid.partition import build_partition
+        from reachavoid.verify import CHECK_LIMIT
+
+        pairs = build_partition(sc).size ** 2
+        if pairs > CHECK_LIMIT:
+            raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
+                            "use --check auto or symbolic", source="<command line>", field="check")
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")

@@ -56,3 +56,16 @@ def test_synth_without_figures_loads_no_plotting(tmp_path) -> None:
     assert (out / "summary.json").exists() and not list(out.glob("*.png"))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["realizable"] and "not written" in summary["files"]["strategy_png"]
+
+
+def test_explicit_check_on_a_large_arena_is_refused_in_one_line(tmp_path, capsys) -> None:
+    from reachavoid.cli import main
+
+    spec = tmp_path / "big.py"
+    spec.write_text("from reachavoid import GridArena, Scenario\n"
+                    "scenario = Scenario(arena=GridArena(40, 40), target='P2_40', attacker='P1_1', "
+                    "defender='P40_1', defender_moves='free')\n")
+    assert main(["synth", str(spec), "--check", "explicit", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("reachavoid: error:") and "--check explicit" in err[0]
+    assert not (tmp_path / "o").exists()

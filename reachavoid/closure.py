@@ -278,7 +278,11 @@ def _initial(spec: GR1Spec, win: Any, witness: dict[int, int]) -> None:
     enc = spec.encoding
     starts_d = np.array(ab.initial("defender"))
     names = ab.partition.names
+    if set(witness) != set(ab.initial("attacker")):
+        raise VerificationError(f"{spec.scenario.name}: the verdicts do not cover exactly the attacker's starts")
     for a0, d0 in witness.items():
+        if d0 >= 0 and d0 not in starts_d:
+            raise VerificationError(f"{spec.scenario.name}: the witness {names[d0]} is not a defender start")
         a = np.full(len(starts_d), a0)
         cols = {**enc.columns("a", a), **enc.columns("d", starts_d)}
         if enc.with_flag:

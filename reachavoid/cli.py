@@ -26,6 +26,31 @@ class _Parser(argparse.ArgumentParser):
         raise SpecError(f"{message} (see '{self.prog} --help')", source="<command line>")
 
 
+class _LazyChoices(Sequence[str]):
+    """argparse choices read from a module only when they are used (``simulate`` loads the
+    solver's chain: importing it for every command cost 0.25 s of ``reachavoid --help``)."""
+
+    def __init__(self, module: str, name: str) -> None:
+        self._where = (module, name)
+
+    def _values(self) -> tuple[str, ...]:
+        import importlib
+
+        return tuple(getattr(importlib.import_module(self._where[0]), self._where[1]))
+
+    def __getitem__(self, i):
+        return self._values()[i]
+
+    def __len__(self) -> int:
+        return len(self._values())
+
+    def __contains__(self, x: object) -> bool:
+        return x in self._values()
+
+    def __iter__(self):
+        return iter(self._values())
+
+
 def _semantic_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("semantics (override the spec file; see docs/SEMANTICS.md)")
     for opt in ("objective", "capture", "encoding"):
@@ -282,12 +307,11 @@ def _parser() -> argparse.ArgumentParser:
     _semantic_options(m)
     m.set_defaults(func=_cmd_matrix)
 
-    from reachavoid.simulate import ATTACKER_POLICIES
-
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     s.add_argument("--attacker-path", metavar="P11,P12,...", help="a scripted attacker path")
-    s.add_argument("--attacker-policy", choices=ATTACKER_POLICIES, help="an attacker policy")
+    s.add_argument("--attacker-policy", choices=_LazyChoices("reachavoid.simulate", "ATTACKER_POLICIES"),
+                   metavar="POLICY", help="an attacker policy: %(choices)s")
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")

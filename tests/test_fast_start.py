@@ -12,6 +12,8 @@ import sys
 import pytest
 
 HEAVY = ("cvxpy", "matplotlib", "tulip", "polytope", "jax", "dask")
+#: Not heavy, but not needed to parse a command line or to run ``games`` (0.25 s).
+SOLVER = ("omega", "networkx", "dd")
 
 
 def _loaded(code: str) -> set[str]:
@@ -25,6 +27,8 @@ def _loaded(code: str) -> set[str]:
     [
         "import reachavoid.cli",
         "import reachavoid.cli as c; c._parser()",
+        # parsing a command other than simulate does not load the solver's chain
+        "import reachavoid.cli as c; c._parser().parse_args(['games', 'specs/example1.py'])",
         "import reachavoid.synthesis, reachavoid.verify, reachavoid.report",
         # the games command on a grid: partition, abstraction and the table
         "from reachavoid import load_spec\n"
@@ -34,8 +38,11 @@ def _loaded(code: str) -> set[str]:
     ],
 )
 def test_no_heavy_imports(code: str) -> None:
-    heavy = _loaded(code) & set(HEAVY)
+    loaded = _loaded(code)
+    heavy = loaded & set(HEAVY)
     assert not heavy, f"{code!r} imports {sorted(heavy)}"
+    if "synthesis" not in code:
+        assert not loaded & set(SOLVER), f"{code!r} imports {sorted(loaded & set(SOLVER))}"
 
 
 def test_probe_sees_heavy_imports() -> None:

@@ -179,8 +179,10 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     if not res.realizable and "counterstrategy_play" in data:
         play = " -> ".join(f"{a}/{d}" for a, d in data["counterstrategy_play"])
         print(f"  attacker's evasion (attacker/defender cells) against a chasing defender: {play}")
-    print(f"  checked independently ({report.method}): strategy"
-          + (" and counterstrategy" if report.counter_checked else ""))
+    checked = [x for x, ok in (("strategy", report.strategy_checked),
+                               ("counterstrategy", report.counter_checked)) if ok]
+    print(f"  checked independently ({report.method}): "
+          + (" and ".join(checked) if checked else "the initial verdicts only (no strategy to check)"))
     t = data["timings"]
     print("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items()))
     print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")

@@ -126,7 +126,7 @@ def write_outputs(
     extra["strategy_states"] = None
     if res.realizable:
         _automaton(res, out, note, extra, figures)
-    else:
+    elif res.counter is not None:  # (omega's generic engine gives no counterstrategy)
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
     _region(res, out, note, figures)

@@ -292,14 +292,17 @@ def check(res: SynthesisResult, method: str = "auto") -> CheckReport:
 def check_symbolic(res: SynthesisResult) -> CheckReport:
     """The symbolic check by closure of the winning set, the strategy and the attacker's strategy."""
     strat, att = res.strategy, res.attacker
-    rep = check_closure(
-        res.spec,
-        res.winning,
-        res.witness,
-        strat.layers if strat is not None else None,
-        att.rings if att is not None else None,
-        att.targets if att is not None else None,
-    )
+    spec = res.spec
+    layers = strat.layers if strat is not None else None
+    rings = att.rings if att is not None else None
+    targets = att.targets if att is not None else None
+    # Without strategies (omega's engine), W alone is a certificate of one side:
+    # of the defender's for a safety game (closure), of the attacker's for a reachability one.
+    if layers is None and res.scenario.objective == "reach-avoid":
+        layers = (res.winning,)
+    if rings is None and res.scenario.objective != "reach-avoid":
+        rings, targets = (spec.typed & ~res.winning,), (res.winning,)
+    rep = check_closure(spec, res.winning, res.witness, layers, rings, targets)
     return CheckReport(
         "symbolic", rep.states, rep.transitions, rep.strategy_checked, rep.counter_checked, rep.products
     )

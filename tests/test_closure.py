@@ -149,3 +149,23 @@ def test_move_by_move_cpre_equals_the_relational_one() -> None:
             assert ops.cpre(x) == rel.cpre(x)
             compared += 1
     assert compared > 20
+
+
+def test_omega_engine_results_are_certified_by_their_winning_set() -> None:
+    """Without strategies, W certifies one side; a state moved across W is still refuted."""
+    checked = 0
+    for seed in range(8):
+        sc, _, _ = _scenario(seed)
+        res = synthesize(sc, engine="omega")
+        rep = check(res, "symbolic")
+        assert rep.strategy_checked == (sc.objective == "reach-avoid") or rep.counter_checked
+        mask = res.winning_mask()
+        side = np.argwhere(~mask) if sc.objective == "reach-avoid" else np.argwhere(mask & ~np.eye(len(mask), dtype=bool))
+        if len(side):
+            a, d = side[0]
+            s = _state(res, int(a), int(d))
+            bad = (res.winning & ~s) | (~res.winning & s)
+            with pytest.raises(VerificationError):
+                check(dataclasses.replace(res, winning=bad), "symbolic")
+            checked += 1
+    assert checked > 0

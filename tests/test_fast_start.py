@@ -76,3 +76,12 @@ def test_explicit_check_on_a_large_arena_is_refused_in_one_line(tmp_path, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("reachavoid: error:") and "--check explicit" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_synth_with_omega_engine_on_an_unrealizable_spec(tmp_path, capsys) -> None:
+    """omega's generic engine gives no strategies: the run says what was checked and does not fail."""
+    from reachavoid.cli import main
+
+    assert main(["synth", "specs/example1.py", "--engine", "omega", "--no-figures", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "UNREALIZABLE" in out and "counterstrategy" in out  # W alone certifies the attacker's side here

@@ -71,8 +71,10 @@ def synth_lines(res, report, data: dict, stages: Mapping[str, float], total: flo
         lines.append("  attacker's evasion (attacker/defender cells) against a chasing defender: "
                      + format_play(data["counterstrategy_play"]))
     lines += _nearest_lines(data)
-    lines.append(f"  checked independently ({report.method}): strategy"
-                 + (" and counterstrategy" if report.counter_checked else ""))
+    checked = [x for x, ok in (("strategy", report.strategy_checked),
+                               ("counterstrategy", report.counter_checked)) if ok]
+    lines.append(f"  checked independently ({report.method}): "
+                 + (" and ".join(checked) if checked else "the initial verdicts only (no strategy to check)"))
     lines.append("  " + time_line(stages, total))
     lines.append(f"  files: {out}/ (" + ", ".join(sorted({p.name for p in files})) + ")")
     for key, why in skipped(data.get("files", {})):

@@ -190,13 +190,12 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     if isinstance(loaded, ContinuousScenario):
         return int(_continuous(args, loaded).synth(args, loaded))
     sc = _scenario(args, loaded)
-    out = _out_dir(args, sc)
-    clock.add("load", time.perf_counter() - t0)
     if sc.defenders is not None or sc.attackers is not None:  # several robots: reachavoid.teams
         from reachavoid.teams.cli import synth_team
 
+        clock.add("load", time.perf_counter() - t0)
         return synth_team(sc, args)
-    if args.check == "explicit":  # refuse before solving, not after
+    if args.check == "explicit":  # refuse before solving (and before creating --out), not after
         from reachavoid.partition import build_partition
         from reachavoid.verify import CHECK_LIMIT
 
@@ -204,6 +203,8 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         if pairs > CHECK_LIMIT:
             raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
                             "use --check auto or symbolic", source="<command line>", field="check")
+    out = _out_dir(args, sc)
+    clock.add("load", time.perf_counter() - t0)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
@@ -218,7 +219,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         clock.add(k, v)
     t0 = time.perf_counter()
     data, files = write_outputs(res, report, out, figures=args.figures)
-    extra, more = write_story(res, story, out)
+    extra, more = write_story(res, story, out, figures=args.figures)
     clock.add("outputs", time.perf_counter() - t0)
     stages, total = clock.stages()
     data = update_summary(out, extra, {**stages, "total": total})

@@ -41,7 +41,10 @@ class _Files:
             self.written.append(path)
 
 
-def _draw(files: _Files, key: str, out: Path, stem: str, dot: str) -> None:
+def _draw(files: _Files, key: str, out: Path, stem: str, dot: str, figures: bool) -> None:
+    if not figures:
+        files.note(f"{key}_png", None, "figures were not asked for (--no-figures)")
+        return
     from reachavoid import viz
 
     p = out / f"{stem}.dot"
@@ -52,11 +55,14 @@ def _draw(files: _Files, key: str, out: Path, stem: str, dot: str) -> None:
     files.note(f"{key}_png", png)
 
 
-def write_story(res: SynthesisResult, story: Story, out: Path) -> tuple[dict[str, Any], list[Path]]:
-    """Write the story's automata and the saved strategies; returns (summary additions, files)."""
+def write_story(res: SynthesisResult, story: Story, out: Path,
+                figures: bool = True) -> tuple[dict[str, Any], list[Path]]:
+    """Write the story's automata and the saved strategies; returns (summary additions, files).
+
+    With ``figures`` False the automata are not drawn (``--no-figures``), and
+    matplotlib is never imported.
+    """
     from reachavoid.export import save_strategy
-    from reachavoid.viz.automaton import automaton_dot
-    from reachavoid.viz.counter import counter_automaton_dot
 
     files = _Files()
     extra: dict[str, Any] = {}
@@ -69,9 +75,12 @@ def write_story(res: SynthesisResult, story: Story, out: Path) -> tuple[dict[str
         files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
     if res.realizable:
         return {"files": files.entries}, files.written
+    from reachavoid.viz.automaton import automaton_dot
+    from reachavoid.viz.counter import counter_automaton_dot
+
     if story.counter is not None:
         dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
-        _draw(files, "counter", out, "strategy_counter", dot)
+        _draw(files, "counter", out, "strategy_counter", dot, figures)
     else:
         files.note("counter_png", None, story.counter_skip or "no counterstrategy")
     near = story.nearest
@@ -86,7 +95,7 @@ def write_story(res: SynthesisResult, story: Story, out: Path) -> tuple[dict[str
         if story.nearest_automaton is not None:
             dot = automaton_dot(story.nearest_automaton,
                                 title=f"{name} under {reading}: defender automaton (Fig. 3)")
-            _draw(files, "nearest", out, "strategy_nearest", dot)
+            _draw(files, "nearest", out, "strategy_nearest", dot, figures)
         else:
             files.note("nearest_png", None, story.nearest_automaton_skip or "not enumerated")
         for p in save_strategy(near.result, out, "strategy_nearest"):

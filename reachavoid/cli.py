@@ -30,13 +30,14 @@ class _LazyChoices(Sequence[str]):
     """argparse choices read from a module only when they are used (``simulate`` loads the
     solver's chain: importing it for every command cost 0.25 s of ``reachavoid --help``)."""
 
-    def __init__(self, module: str, name: str) -> None:
-        self._where = (module, name)
+    def __init__(self, *where: tuple[str, str]) -> None:
+        self._where = where
 
     def _values(self) -> tuple[str, ...]:
         import importlib
 
-        return tuple(getattr(importlib.import_module(self._where[0]), self._where[1]))
+        names = (n for module, name in self._where for n in getattr(importlib.import_module(module), name))
+        return tuple(dict.fromkeys(names))
 
     def __getitem__(self, i):
         return self._values()[i]
@@ -300,13 +301,25 @@ def _runs(args: argparse.Namespace, sc: Scenario) -> list[dict[str, Any]]:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    loaded = load_spec(args.spec)
+    if isinstance(loaded, ContinuousScenario):
+        return int(_continuous(args, loaded).simulate(args, loaded))
+    return _simulate_grid(args, loaded)
+
+
+def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
     from reachavoid import viz
     from reachavoid.report import atomic_write
-    from reachavoid.simulate import simulate
+    from reachavoid.simulate import ATTACKER_POLICIES, simulate
     from reachavoid.synthesis import synthesize
     from reachavoid.verify import check
 
-    base = _scenario(args)
+    if args.attacker_policy and args.attacker_policy not in ATTACKER_POLICIES:
+        raise SpecError(f"--attacker-policy {args.attacker_policy} is for continuous specs; a grid spec takes "
+                        f"one of {', '.join(ATTACKER_POLICIES)}", source="<command line>", field="--attacker-policy")
+    base = _scenario(args, loaded)
     out = _out_dir(args, base)
     results = []
     for k, run in enumerate(_runs(args, base)):
@@ -450,7 +463,8 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     s.add_argument("--attacker-path", metavar="P11,P12,...", help="a scripted attacker path")
-    s.add_argument("--attacker-policy", choices=_LazyChoices("reachavoid.simulate", "ATTACKER_POLICIES"),
+    s.add_argument("--attacker-policy", choices=_LazyChoices(("reachavoid.simulate", "ATTACKER_POLICIES"),
+                                                                 ("reachavoid.continuous.policies", "ATTACKERS")),
                    metavar="POLICY", help="an attacker policy: %(choices)s")
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
@@ -459,6 +473,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="simulate from a state the defender loses: its moves then come from a "
                         "chasing fallback, not from the strategy (labelled as such)")
     _semantic_options(s)
+    add_options(s)
     s.set_defaults(func=_cmd_simulate)
 
     x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")

@@ -1,4 +1,4 @@
-"""``reachavoid synth`` and ``reachavoid query`` on a continuous spec (ContinuousScenario).
+"""``reachavoid synth``, ``query`` and ``simulate`` on a continuous spec (ContinuousScenario).
 
 The command line's parser and error handling live in :mod:`reachavoid.cli`; this
 module loads, overrides, solves, and hands the result to the writers.
@@ -21,7 +21,7 @@ from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_cont
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
 
-__all__ = ["add_options", "synth", "query", "verdict", "summary"]
+__all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
 
@@ -204,4 +204,39 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     else:
         print(f"defender_wins: {data['defender_wins']}"
               + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
+    return 0
+
+
+def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
+    """Closed-loop plays in continuous time from the spec's start points, one per attacker policy.
+
+    The defender is the certified one (strategy plus per-step controller). From a
+    start pair that is not certified there is no strategy to run: the command
+    refuses, unless ``--allow-fallback`` asks for a chasing defender, which the
+    output then labels as such.
+    """
+    from reachavoid.continuous.sim_command import simulate_spec, start_points, summary_lines
+
+    if args.attacker_path:
+        raise SpecError("--attacker-path names grid cells; a continuous spec takes --attacker-policy",
+                        source="<command line>", field="--attacker-path")
+    res = solve_continuous(_scenario(args, spec))
+    xa, xd = start_points(res.scenario)
+    if not bool(res.defender_wins(xa[0], xa[1], xd[0], xd[1])) and not args.allow_fallback:
+        raise SpecError(f"the start pair ({xa[0]:g}, {xa[1]:g}) / ({xd[0]:g}, {xd[1]:g}) is not a certified "
+                        "defender win, so there is no strategy to simulate; --allow-fallback plays a "
+                        "chasing defender instead (labelled)", source=args.spec, field="defender")
+    out = Path(args.out) if args.out else Path("build") / res.scenario.name
+    out.mkdir(parents=True, exist_ok=True)
+    policies = [args.attacker_policy] if args.attacker_policy else None
+    try:
+        results = simulate_spec(res, out, policies, seed=args.seed)
+    except SpecError as exc:
+        raise exc.located("<command line>") from None
+    if args.json:
+        json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print("\n".join(summary_lines(results)))
+    print(f"  files: {out}/ (" + ", ".join(sorted({Path(f).name for r in results for f in r["files"]})) + ")")
     return 0

@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``.
+"""Command line: ``reachavoid games|synth|matrix|simulate SPEC [options]``, ``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2; results are written to a
@@ -278,6 +278,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")
     _semantic_options(s)
     s.set_defaults(func=_cmd_simulate)
+
+    from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
+
+    add_sweep(sub)
     return p
 
 

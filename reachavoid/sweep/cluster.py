@@ -1,0 +1,57 @@
+"""The Dask cluster of a sweep: a LocalCluster on this machine, or a running scheduler.
+
+The local cluster has ``workers`` worker processes, each with one thread and
+a nanny that restarts it if it dies; logs below ERROR are silenced (the sweep
+reports every failure itself). Its scheduler's ``allowed-failures`` is 0, so
+a task on a worker that dies is reported at once (``KilledWorker``) and the
+sweep's own retry counts it. Its workers ignore Ctrl-C
+(:mod:`reachavoid.sweep.preload`); the client shuts them down. Workers of a remote cluster need reachavoid
+installed (the same version as the client).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from reachavoid.errors import SpecError
+
+__all__ = ["open_client", "running_tasks"]
+
+
+@contextmanager
+def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> Iterator[Any]:
+    """A connected :class:`distributed.Client`; closes it (and the local cluster) on exit."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SpecError(f"cannot connect to the scheduler {scheduler!r} ({exc})",
+                            source="<command line>", field="--scheduler") from None
+    else:
+        n = workers or os.cpu_count() or 1
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=dashboard, silence_logs=logging.ERROR,
+                                   preload=["reachavoid.sweep.preload"])
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def running_tasks(client: Any) -> int:
+    """Tasks the workers are processing now, at most one per worker thread."""
+    threads = client.nthreads()
+    busy = client.processing()
+    return sum(min(len(busy.get(w, ())), n) for w, n in threads.items())

@@ -1,0 +1,73 @@
+"""Which scenario types a sweep can run, and how: one small dispatch table.
+
+A *kind* names three things by ``"module:attribute"`` path, so that nothing
+heavy is imported until it is used:
+
+- ``scenario``: the class of the sweep file's ``base``;
+- ``apply``: ``apply(base, case) -> scenario``, run in the client when the
+  sweep file is loaded; it validates the case and raises
+  :class:`~reachavoid.errors.SpecError` naming the bad field;
+- ``run``: ``run(scenario) -> dict``, run in a fresh worker subprocess; it
+  runs the whole pipeline of one case and returns a flat record of JSON
+  scalars (verdict, counts, sizes, times, the check's outcome).
+
+To sweep another scenario type, write a module with ``apply`` and ``run``
+(see :mod:`reachavoid.sweep.grid`) and add one :class:`Kind` to
+:data:`KINDS`. A kind whose scenario module is not installed is skipped.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["Kind", "KINDS", "kind_of", "kind_named", "resolve"]
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A scenario type a sweep can run (see the module docstring)."""
+
+    name: str
+    scenario: str
+    apply: str
+    run: str
+
+
+#: The kinds, tried in order; the first whose scenario class matches the base wins.
+KINDS: tuple[Kind, ...] = (
+    Kind("grid", "reachavoid.scenario:Scenario",
+         "reachavoid.sweep.grid:apply_case", "reachavoid.sweep.grid:run_case"),
+)
+
+
+def resolve(path: str) -> Any:
+    """The attribute named by ``"module:attribute"`` (imports the module)."""
+    module, _, attr = path.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def kind_of(base: Any) -> Kind | None:
+    """The kind of a sweep's base scenario, or ``None`` if no kind takes it."""
+    for kind in KINDS:
+        try:
+            cls = resolve(kind.scenario)
+        except (ImportError, AttributeError):
+            continue
+        if isinstance(base, cls):
+            return kind
+    return None
+
+
+def kind_named(name: str) -> Kind:
+    """The kind called ``name`` (``KeyError`` if there is none)."""
+    for kind in KINDS:
+        if kind.name == name:
+            return kind
+    raise KeyError(name)
+
+
+def type_names() -> str:
+    """The scenario classes of every kind, for error messages."""
+    return ", ".join(k.scenario.rpartition(":")[2] for k in KINDS)

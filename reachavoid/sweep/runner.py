@@ -1,0 +1,158 @@
+"""The client side of a sweep: submit one Dask task per case, retry, write each case as it ends.
+
+Guarantee (every case is accounted for). Let ``T`` be the cases still to run.
+Each case of ``T`` has exactly one attempt in flight until it is *settled*,
+and settling writes its case file (status ``ok`` or ``failed``) exactly once:
+
+- an attempt that returns ``ok`` settles the case as ``ok``;
+- an attempt that fails (the case process crashed, was killed or timed out,
+  the worker died under it: Dask's ``KilledWorker``, or the task was lost)
+  is retried while the case has had at most ``retries`` retries and the
+  failure is not a deterministic error of the input (a
+  :class:`~reachavoid.errors.ReachAvoidError`); otherwise it settles the
+  case as ``failed`` with every attempt's reason.
+
+The loop ends when no attempt is in flight, so every case of ``T`` is then
+settled: none vanishes, none is written twice (a retry is submitted only
+after its failed attempt has been taken off the queue). On the local
+cluster the scheduler's ``allowed-failures`` is 0, so Dask does not retry on
+its own and ``attempts`` counts every execution; a remote scheduler may
+re-run a task after a worker death before reporting it, which only makes
+``attempts`` an undercount there. A case file is written by this process
+only, through a rename, so an interrupt (Ctrl-C) leaves whole files of the
+settled cases and nothing of the others; a rerun runs exactly those.
+"""
+
+from __future__ import annotations
+
+import datetime
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from reachavoid.sweep.load import Case, Sweep
+from reachavoid.sweep.store import CaseStore
+
+__all__ = ["RunSettings", "Counts", "pending", "run_cases"]
+
+Progress = Callable[["Counts"], None]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """``retries`` per case after its first attempt; ``task_timeout`` in seconds (None: no limit)."""
+
+    retries: int = 2
+    task_timeout: float | None = None
+    retry_failed: bool = False
+
+
+@dataclass(frozen=True)
+class Counts:
+    """Where a run stands: cases settled in this run (ok, failed), running, still to settle."""
+
+    ok: int
+    failed: int
+    running: int
+    remaining: int
+    elapsed: float
+
+
+def pending(sweep: Sweep, store: CaseStore, settings: RunSettings) -> list[Case]:
+    """The cases without a case file (and, with ``retry_failed``, those recorded as failed)."""
+    found, _ = store.finished()
+
+    def todo(c: Case) -> bool:
+        entry = found.get(c.key)
+        return entry is None or (settings.retry_failed and entry.get("status") != "ok")
+
+    return [c for c in sweep.cases if todo(c)]
+
+
+def _answer(fut: Any) -> dict[str, Any]:
+    """The task's answer, or a retryable failure naming what Dask reported."""
+    if fut.status == "finished":
+        return fut.result()
+    if fut.status == "cancelled":
+        return {"ok": False, "retry": True, "reason": "the task was cancelled or lost by the scheduler"}
+    exc = fut.exception()
+    name = type(exc).__name__
+    if name == "KilledWorker":
+        return {"ok": False, "retry": True, "reason": f"the worker running it died ({exc})"}
+    return {"ok": False, "retry": True, "reason": f"{name}: {exc}"}
+
+
+def _entry(case: Case, answer: dict[str, Any], failures: list[str], run: str) -> dict[str, Any]:
+    ok = bool(answer.get("ok"))
+    return {
+        "key": case.key,
+        "case": case.as_dict(),
+        "index": case.index,
+        "status": "ok" if ok else "failed",
+        "attempts": len(failures) + (1 if ok else 0),
+        "reason": None if ok else failures[-1],
+        "failures": " | ".join(failures) or None,
+        "run": run,
+        "finished": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "host": answer.get("host"),
+        "worker_pid": answer.get("worker_pid"),
+        "time_task": answer.get("time_task"),
+        "record": answer.get("record") if ok else None,
+    }
+
+
+def run_cases(client: Any, sweep: Sweep, todo: list[Case], store: CaseStore, settings: RunSettings,
+              run: str, progress: Progress | None = None, running: Callable[[], int] | None = None) -> Counts:
+    """Run ``todo`` on the client's cluster; returns the counts when every case is settled."""
+    from distributed import as_completed
+
+    from reachavoid.sweep.task import run_attempt
+
+    failures: dict[str, list[str]] = {c.key: [] for c in todo}
+    in_flight: dict[str, tuple[Case, Any]] = {}
+    queue = as_completed()
+
+    def submit(case: Case) -> None:
+        key = f"reachavoid-sweep-{case.key}-{run}-{len(failures[case.key]) + 1}"
+        fut = client.submit(run_attempt, sweep.kind.name, sweep.scenario(case),
+                            settings.task_timeout, key=key)
+        in_flight[fut.key] = (case, fut)
+        queue.add(fut)
+
+    t0 = time.perf_counter()
+    ok = failed = 0
+    last = 0.0
+
+    def counts() -> Counts:
+        busy = running() if running is not None else len(in_flight)
+        return Counts(ok, failed, min(busy, len(in_flight)), len(todo) - ok - failed, time.perf_counter() - t0)
+
+    try:
+        for case in todo:
+            submit(case)
+        while in_flight:
+            batch = queue.next_batch(block=False)
+            if not batch:
+                if progress is not None and time.perf_counter() - last >= 0.5:
+                    last = time.perf_counter()
+                    progress(counts())
+                time.sleep(0.05)
+                continue
+            for fut in batch:
+                case, _ = in_flight.pop(fut.key)
+                answer = _answer(fut)
+                fut.release()
+                if not answer.get("ok"):
+                    failures[case.key].append(str(answer.get("reason")))
+                    if answer.get("retry") and len(failures[case.key]) <= settings.retries:
+                        submit(case)
+                        continue
+                store.write(_entry(case, answer, failures[case.key], run))
+                ok, failed = (ok + 1, failed) if answer.get("ok") else (ok, failed + 1)
+            if progress is not None:
+                progress(counts())
+    except BaseException:
+        client.cancel([f for _, f in in_flight.values()], force=True)
+        raise
+    return counts()

@@ -74,9 +74,9 @@ def _plot_pairs(args: argparse.Namespace, sweep: Sweep) -> list[tuple[str, str |
             pairs.append((names[0], names[1]))
         return pairs
     varied = [f for f in sweep.fields if len({repr(c.as_dict().get(f)) for c in sweep.cases}) > 1]
-    if len(varied) == 1:
-        return [(varied[0], None)]
-    return [(x, y) for x, y in itertools.combinations(varied, 2)][:PLOT_LIMIT]
+    out: list[tuple[str, str | None]] = [(varied[0], None)] if len(varied) == 1 else []
+    out += itertools.combinations(varied, 2)
+    return out[:PLOT_LIMIT]
 
 
 def _finish(sweep: Sweep, store: CaseStore, run: dict[str, Any], pairs: list) -> tuple[list, list[Path]]:

@@ -1,8 +1,8 @@
 """The Dask cluster of a sweep: a LocalCluster on this machine, or a running scheduler.
 
 The local cluster has ``workers`` worker processes, each with one thread and
-a nanny that restarts it if it dies; logs below ERROR are silenced (the sweep
-reports every failure itself). Its scheduler's ``allowed-failures`` is 0, so
+a nanny that restarts it if it dies; Dask's logs are silenced (the sweep
+reports every failed attempt itself). Its scheduler's ``allowed-failures`` is 0, so
 a task on a worker that dies is reported at once (``KilledWorker``) and the
 sweep's own retry counts it. Its workers ignore Ctrl-C
 (:mod:`reachavoid.sweep.preload`); the client shuts them down. Workers of a remote cluster need reachavoid
@@ -39,7 +39,7 @@ def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> I
         n = workers or os.cpu_count() or 1
         with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=dashboard, silence_logs=logging.ERROR,
+                                   dashboard_address=dashboard, silence_logs=logging.CRITICAL,
                                    preload=["reachavoid.sweep.preload"])
         client = Client(cluster)
     try:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import itertools
+import json
 import sys
 import time
 import uuid
@@ -73,10 +74,26 @@ def _plot_pairs(args: argparse.Namespace, sweep: Sweep) -> list[tuple[str, str |
                                 f"{', '.join(sweep.fields)}", source="<command line>", field="--plot")
             pairs.append((names[0], names[1]))
         return pairs
-    varied = [f for f in sweep.fields if len({repr(c.as_dict().get(f)) for c in sweep.cases}) > 1]
-    out: list[tuple[str, str | None]] = [(varied[0], None)] if len(varied) == 1 else []
-    out += itertools.combinations(varied, 2)
+    out: list[tuple[str, str | None]] = []
+    axes = _axes(sweep)
+    if len(axes) == 1:
+        out.append((axes[0], None))
+    out += itertools.combinations(axes, 2)
     return out[:PLOT_LIMIT]
+
+
+def _axes(sweep: Sweep) -> list[str]:
+    """The swept fields that vary, one per group of fields that vary together (e.g. rows and cols)."""
+    seen: set[tuple[int, ...]] = set()
+    out = []
+    for f in sweep.fields:
+        values = [json.dumps(c.as_dict().get(f), sort_keys=True) for c in sweep.cases]
+        index = {v: i for i, v in enumerate(dict.fromkeys(values))}
+        pattern = tuple(index[v] for v in values)
+        if len(index) > 1 and pattern not in seen:
+            seen.add(pattern)
+            out.append(f)
+    return out
 
 
 def _finish(sweep: Sweep, store: CaseStore, run: dict[str, Any], pairs: list) -> tuple[list, list[Path]]:
@@ -107,7 +124,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     store.prepare()
     todo = pending(sweep, store, settings)
     _, unreadable = store.finished()
-    run_id = uuid.uuid4().hex[:8]
+    run_id = f"run-{uuid.uuid4().hex[:8]}"
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     print(f"{sweep.name}: {len(sweep.cases)} cases of {', '.join(sweep.fields) or 'the base'}; "
           f"{len(sweep.cases) - len(todo)} done before, {len(todo)} to run"
@@ -122,7 +139,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                       f"dashboard {client.dashboard_link}", flush=True)
                 counts = run_cases(client, sweep, todo, store, settings, run_id,
                                    progress=None if args.quiet else line,
-                                   running=lambda: running_tasks(client))
+                                   running=lambda: running_tasks(client),
+                                   notify=None if args.quiet else line.failed_attempt)
             run.update(ok=counts.ok, failed=counts.failed)
     except KeyboardInterrupt:
         line.close()

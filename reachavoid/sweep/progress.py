@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TextIO
 
+from reachavoid.sweep.load import Case
 from reachavoid.sweep.runner import Counts
 
 __all__ = ["ProgressLine", "eta"]
@@ -40,6 +41,13 @@ class ProgressLine:
         if self.active:
             self.stream.write("\r" + self.text(c).ljust(78))
             self.stream.flush()
+
+    def failed_attempt(self, case: Case, reason: str, retrying: bool) -> None:
+        """One line per failed attempt (above the progress line on a terminal)."""
+        then = "retrying" if retrying else "recorded as failed"
+        self.close()
+        self.stream.write(f"  case {case.index} ({case.key}): {reason}; {then}\n")
+        self.stream.flush()
 
     def close(self) -> None:
         if self.active:

@@ -26,6 +26,7 @@ settled cases and nothing of the others; a rerun runs exactly those.
 from __future__ import annotations
 
 import datetime
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -79,7 +80,9 @@ def _answer(fut: Any) -> dict[str, Any]:
     exc = fut.exception()
     name = type(exc).__name__
     if name == "KilledWorker":
-        return {"ok": False, "retry": True, "reason": f"the worker running it died ({exc})"}
+        last = re.search(r"last worker that attempt\w* to run the task was (\S+?)\.?\s", str(exc))
+        where = f" ({last.group(1)})" if last else ""
+        return {"ok": False, "retry": True, "reason": f"the worker running it died{where}"}
     return {"ok": False, "retry": True, "reason": f"{name}: {exc}"}
 
 
@@ -103,8 +106,14 @@ def _entry(case: Case, answer: dict[str, Any], failures: list[str], run: str) ->
 
 
 def run_cases(client: Any, sweep: Sweep, todo: list[Case], store: CaseStore, settings: RunSettings,
-              run: str, progress: Progress | None = None, running: Callable[[], int] | None = None) -> Counts:
-    """Run ``todo`` on the client's cluster; returns the counts when every case is settled."""
+              run: str, progress: Progress | None = None, running: Callable[[], int] | None = None,
+              notify: Callable[[Case, str, bool], None] | None = None) -> Counts:
+    """Run ``todo`` on the client's cluster; returns the counts when every case is settled.
+
+    ``progress(counts)`` is called about twice a second and after every settled
+    case; ``notify(case, reason, retrying)`` after every failed attempt;
+    ``running()`` tells how many tasks the workers are running.
+    """
     from distributed import as_completed
 
     from reachavoid.sweep.task import run_attempt
@@ -145,7 +154,10 @@ def run_cases(client: Any, sweep: Sweep, todo: list[Case], store: CaseStore, set
                 fut.release()
                 if not answer.get("ok"):
                     failures[case.key].append(str(answer.get("reason")))
-                    if answer.get("retry") and len(failures[case.key]) <= settings.retries:
+                    again = bool(answer.get("retry")) and len(failures[case.key]) <= settings.retries
+                    if notify is not None:
+                        notify(case, failures[case.key][-1], again)
+                    if again:
                         submit(case)
                         continue
                 store.write(_entry(case, answer, failures[case.key], run))

@@ -17,6 +17,7 @@ another sweep (another base) in the same folder are never mixed in.
 
 from __future__ import annotations
 
+import datetime
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +31,8 @@ __all__ = ["CaseStore", "ROW_HEAD"]
 #: The first columns of the table, before the swept fields and the record.
 ROW_HEAD = ("case", "key")
 #: Columns after the swept fields and before the record's own.
-ROW_STATUS = ("status", "attempts", "reason", "run", "finished", "host", "worker_pid", "time_task")
+ROW_STATUS = ("status", "attempts", "reason", "failures", "run", "finished", "host", "worker_pid",
+              "time_task")
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,10 @@ class CaseStore:
 
         columns = list(dict.fromkeys(k for r in rows for k in r)) or list(ROW_HEAD)
         table = pa.table({c: _column(pa, [_cell(r.get(c)) for r in rows]) for c in columns})
+        if "finished" in columns:  # a UTC timestamp, so Parquet and CSV readers agree
+            stamps = pa.array([datetime.datetime.fromisoformat(r["finished"]) for r in rows],
+                              type=pa.timestamp("s", tz="UTC"))
+            table = table.set_column(columns.index("finished"), "finished", stamps)
         paths = []
         for name, write in (("results.parquet", pq.write_table), ("results.csv", pacsv.write_csv)):
             sink = pa.BufferOutputStream()

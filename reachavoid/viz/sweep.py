@@ -70,8 +70,8 @@ def plot_sweep(rows: Sequence[dict[str, Any]], x: str, y: str | None = None,
     from matplotlib.colors import LinearSegmentedColormap
 
     xs, ys = _levels(rows, x), _levels(rows, y)
-    cmap = LinearSegmentedColormap.from_list("who", [ATTACKER, "#f7f7f7", DEFENDER])
-    cmap.set_bad("#cccccc")
+    cmap = LinearSegmentedColormap.from_list("who", [ATTACKER, "#f7f7f7", DEFENDER]).with_extremes(
+        bad="#cccccc")
     width = max(4.0, 0.9 * len(xs) + 2.0)
     fig = Figure(figsize=(2 * width + 1.0, max(2.5, 0.6 * len(ys) + 1.8)), layout="constrained")
     FigureCanvasAgg(fig)

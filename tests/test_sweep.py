@@ -1,0 +1,292 @@
+"""`reachavoid sweep` on a real LocalCluster of 2 worker processes.
+
+- the table equals running each case alone (synthesize and check called here);
+- a worker process killed in mid-sweep, and a case process killed, cost one
+  attempt each: the sweep completes with every case exactly once;
+- a sweep interrupted with Ctrl-C (SIGINT to its process group) leaves only
+  whole files, and the rerun runs exactly the missing cases;
+- an attempt past --task-timeout is killed, retried, then recorded as failed;
+- bad sweep files: one line, exit 2, before any cluster starts.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+import pytest
+
+from reachavoid.cli import main
+from reachavoid.sweep import load_sweep
+from reachavoid.synthesis import synthesize
+from reachavoid.verify import check
+
+HEAD = """
+from reachavoid import GridArena, Scenario
+base = Scenario(arena=GridArena(rows=3, cols=3), target="P23", attacker="P11", defender="P31",
+                defender_moves="free")
+"""
+# 6 tiny cases: 3x3 and 4x3 grids under every objective
+SIX = HEAD + 'grid = {"objective": ["reach-avoid", "paper", "capture"], "arena.rows": [3, 4]}\n'
+FOUR = HEAD + 'grid = {"objective": ["reach-avoid", "paper"], "arena.rows": [3, 4]}\n'
+LOCAL = ["--workers", "2", "--dashboard", ":0"]
+CLI = [sys.executable, "-m", "reachavoid.cli", "sweep"]
+
+
+def _file(tmp_path: Path, text: str, name: str = "study.py") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _table(out: Path) -> list[dict]:
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    text = {"key": pa.string(), "run": pa.string()}  # hex digits that may all be decimal
+    options = pacsv.ConvertOptions(strings_can_be_null=True, column_types=text)
+    csv = pacsv.read_csv(out / "results.csv", convert_options=options)
+    assert rows == csv.to_pylist()
+    return rows
+
+
+def _entries(out: Path) -> dict[str, dict]:
+    files = sorted((out / "cases").glob("*.json"))
+    return {json.loads(p.read_text())["key"]: json.loads(p.read_text()) for p in files}
+
+
+def _no_temporaries(out: Path) -> None:
+    assert not [p for p in out.rglob(".*") if p.is_file()]
+
+
+def _alone(sweep, case) -> dict:
+    """The oracle: the same case run here, in this process, without Dask."""
+    res = synthesize(sweep.scenario(case))
+    rep = check(res)
+    n = res.spec.abstraction.partition.size
+    return {
+        "realizable": res.realizable,
+        "winning_count": res.winning_count(),
+        "pairs": n * n,
+        "iterations": res.iterations,
+        "bdd_winning": res.bdd_nodes()["winning"],
+        "bdd_env_trans": res.bdd_nodes()["env_trans"],
+        "check_method": rep.method,
+        "check_states": rep.states,
+        "check_transitions": rep.transitions,
+        "check_strategy": rep.strategy_checked,
+        "check_counter": rep.counter_checked,
+    }
+
+
+def _assert_equals_alone(sweep, rows: list[dict]) -> None:
+    assert [r["key"] for r in rows] == [c.key for c in sweep.cases]  # each case once, in order
+    for case, row in zip(sweep.cases, rows):
+        assert row["status"] == "ok", row["reason"]
+        want = _alone(sweep, case)
+        assert {k: row[k] for k in want} == want, case.label()
+        assert row["winning_share"] == want["winning_count"] / want["pairs"]
+        assert row["peak_rss_mb"] > 10 and row["time_pipeline"] > 0
+        for field, value in case.values:
+            assert row[field] == value
+
+
+# ---------------------------------------------------------------- the sweep file
+
+
+def test_expansion_keys_and_cases_times_grid(tmp_path: Path) -> None:
+    sweep = load_sweep(_file(tmp_path, SIX))
+    assert len(sweep.cases) == 6 and sweep.fields == ("objective", "arena.rows")
+    assert [c.as_dict() for c in sweep.cases[:3]] == [
+        {"objective": "reach-avoid", "arena.rows": 3},
+        {"objective": "reach-avoid", "arena.rows": 4},
+        {"objective": "paper", "arena.rows": 3},
+    ]
+    assert sweep.scenario(sweep.cases[1]).arena.rows == 4
+    assert len({c.key for c in sweep.cases}) == 6
+    assert [c.key for c in load_sweep(_file(tmp_path, SIX, "renamed.py")).cases] == [c.key for c in sweep.cases]
+    other = load_sweep(_file(tmp_path, SIX.replace('"P31"', '"P32"'), "other.py"))
+    assert not {c.key for c in other.cases} & {c.key for c in sweep.cases}  # another base, other keys
+    both = load_sweep(_file(tmp_path, HEAD + 'cases = [{"stay": True}, {"stay": False, "game_stay": False}]\n'
+                            'grid = {"capture": ["same-cell", "swap"]}\n', "both.py"))
+    assert [c.as_dict() for c in both.cases] == [
+        {"stay": True, "capture": "same-cell"}, {"stay": True, "capture": "swap"},
+        {"stay": False, "game_stay": False, "capture": "same-cell"},
+        {"stay": False, "game_stay": False, "capture": "swap"},
+    ]
+
+
+BAD = {
+    "no-base": ('grid = {"stay": [True]}\n', "field 'base'"),
+    "no-grid": (HEAD, "field 'grid'"),
+    "grid-not-dict": (HEAD + "grid = [1, 2]\n", "field 'grid'"),
+    "empty-values": (HEAD + 'grid = {"stay": []}\n', "field 'grid.stay': needs at least one value"),
+    "unknown-field": (HEAD + 'grid = {"speed": [1, 2]}\n', "field 'grid.speed'"),
+    "bad-value": (HEAD + 'grid = {"capture": ["same-cell", "touch"]}\n', "field 'grid.capture'"),
+    "cell-outside": (HEAD + 'grid = {"arena.rows": [3, 1]}\n', "field 'grid': case arena.rows=1: field 'target'"),
+    "object-value": (HEAD + 'grid = {"arena": [GridArena(4, 4)]}\n', "field 'grid.arena'"),
+    "repeated": (HEAD + 'cases = [{"stay": True}, {"stay": True}]\n', "field 'cases[1]': case 1 repeats case 0"),
+    "shared": (HEAD + 'cases = [{"stay": True}]\ngrid = {"stay": [False]}\n', "in both grid and cases"),
+    "case-not-dict": (HEAD + 'cases = [{"stay": True}, 3]\n', "field 'cases[1]'"),
+    "user-code": (HEAD + "grid = {'stay': [1 / 0]}\n", "ZeroDivisionError at line 5"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_sweep_file_one_line_exit_2(tmp_path: Path, name: str, capsys) -> None:
+    text, message = BAD[name]
+    path = _file(tmp_path, text)
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out)] + LOCAL) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"reachavoid: error: {path}: "), err
+    assert message in err[0]
+    assert not out.exists()  # validated before anything is written
+
+
+def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
+    path = _file(tmp_path, SIX)
+    for extra, field in ((["--retries", "-1"], "--retries"), (["--task-timeout", "0"], "--task-timeout"),
+                         (["--plot", "stay,objective"], "--plot"),
+                         (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--workers")):
+        assert main(["sweep", str(path), "--out", str(tmp_path / "o"), *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"field '{field}'" in err[0], err
+    probe = ("import sys; from reachavoid.cli import _parser; _parser(); "
+             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed', 'pyarrow')))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+# ---------------------------------------------------------------- on the cluster
+
+
+def test_sweep_equals_each_case_alone(tmp_path: Path, capsys) -> None:
+    path = _file(tmp_path, SIX)
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
+    text = capsys.readouterr().out
+    assert "6 cases" in text and "dashboard http" in text and "6 ok" in text
+    sweep = load_sweep(path)
+    rows = _table(out)
+    _assert_equals_alone(sweep, rows)
+    assert {r["attempts"] for r in rows} == {1} and len({r["worker_pid"] for r in rows}) == 2
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["complete"] and manifest["ok"] == 6 and manifest["cases"] == 6
+    assert (out / "plots" / "objective__arena.rows.png").read_bytes()[:4] == b"\x89PNG"
+    _no_temporaries(out)
+    # nothing left to run: no cluster is started, the table is the same
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
+    assert "0 to run" in capsys.readouterr().out and _table(out) == rows
+
+
+def _case_processes(pid: int) -> list[psutil.Process]:
+    procs = []
+    for p in psutil.Process(pid).children(recursive=True):
+        try:
+            if "reachavoid.sweep.child" in p.cmdline():
+                procs.append(p)
+        except psutil.NoSuchProcess:
+            pass
+    return procs
+
+
+def _kill_one(pid: int, whose: str, deadline: float, spare: int = 0) -> int:
+    """SIGKILL a running case process, or the Dask worker process that runs it; returns its pid.
+
+    A case process whose worker is ``spare`` (a worker killed before) is passed over.
+    """
+    while time.monotonic() < deadline:
+        for p in _case_processes(pid):
+            try:
+                worker = p.parent()
+                if worker is None or worker.pid == spare:
+                    continue
+                victim = worker if whose == "worker" else p
+                victim.kill()
+                return victim.pid
+            except psutil.NoSuchProcess:
+                continue
+        time.sleep(0.02)
+    raise AssertionError(f"no case process to kill ({whose})")
+
+
+def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
+    path = _file(tmp_path, FOUR)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        worker = _kill_one(proc.pid, "worker", time.monotonic() + 60)
+        _kill_one(proc.pid, "case", time.monotonic() + 60, spare=worker)
+        stdout, stderr = proc.communicate(timeout=180)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, stderr
+    assert "Traceback" not in stderr
+    entries = _entries(out)
+    sweep = load_sweep(path)
+    assert set(entries) == {c.key for c in sweep.cases}  # every case, one file each
+    rows = _table(out)
+    _assert_equals_alone(sweep, rows)
+    failures = " | ".join(r["failures"] or "" for r in rows)
+    assert "the worker running it died" in failures
+    assert "case process killed by signal SIGKILL" in failures
+    assert sum(r["attempts"] for r in rows) >= len(rows) + 2
+    assert "retrying" in stderr
+
+
+def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path) -> None:
+    path = _file(tmp_path, SIX)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list(out.glob("cases/*.json"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C on a terminal does
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and stderr.strip().endswith("reachavoid: interrupted")
+    _no_temporaries(out)
+    first = _entries(out)
+    assert 2 <= len(first) < 6
+    assert [r["key"] for r in _table(out)] == [c.key for c in load_sweep(path).cases if c.key in first]
+    assert json.loads((out / "sweep.json").read_text())["complete"] is False
+    stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json")}
+
+    done = subprocess.run(CLI + [str(path), "--out", str(out), "--quiet"] + LOCAL, capture_output=True,
+                          text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    assert f"{len(first)} done before, {6 - len(first)} to run" in done.stdout
+    assert {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json") if p.name in stamps} == stamps
+    entries = _entries(out)
+    runs = json.loads((out / "sweep.json").read_text())["runs"]
+    assert [r["interrupted"] for r in runs] == [True, False] and runs[1]["to_run"] == 6 - len(first)
+    second = {k for k, e in entries.items() if e["run"] == runs[1]["run"]}
+    assert second == set(entries) - set(first) and len(entries) == 6
+    _assert_equals_alone(load_sweep(path), _table(out))
+
+
+def test_timeout_kills_retries_then_records_failed(tmp_path: Path, capsys) -> None:
+    path = _file(tmp_path, HEAD + 'grid = {"capture": ["same-cell", "swap"]}\n')
+    out = tmp_path / "out"
+    argv = ["sweep", str(path), "--out", str(out), "--task-timeout", "0.2", "--retries", "1"] + LOCAL
+    assert main(argv) == 1  # a process start alone takes longer than 0.2 s
+    captured = capsys.readouterr()
+    assert "0 ok" in captured.out and "2 failed" in captured.out
+    rows = _table(out)
+    assert [(r["status"], r["attempts"], r["reason"]) for r in rows] == [("failed", 2, "timed out after 0.2 s")] * 2
+    assert captured.err.count("timed out after 0.2 s; retrying") == 2
+    assert captured.err.count("timed out after 0.2 s; recorded as failed") == 2
+    assert not _case_processes(os.getpid())  # the killed attempts left no process behind

@@ -23,6 +23,11 @@ games: $(STAMP)
 simulate: $(STAMP)
 	$(RA) simulate specs/$(SPEC).py --out build/$(SPEC)
 
+# a parameter study on a local Dask cluster (resumable: run it again to finish an interrupted one)
+.PHONY: sweep-example
+sweep-example: $(STAMP)
+	$(RA) sweep specs/sweeps/speed_ratio.py --out build/sweeps/speed_ratio
+
 notebooks: $(STAMP)
 	$(PY) -m reachavoid.notebooks notebooks build/notebooks
 

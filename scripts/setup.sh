@@ -17,6 +17,8 @@ $VPIP install -q --upgrade pip 'setuptools<81' wheel
 $VPIP install -q 'dd==0.6.0' 'omega==0.4.0' 'polytope>=0.2.5' 'cvxpy>=1.5' numpy scipy \
     networkx matplotlib graphviz pillow
 $VPIP install -q --no-build-isolation --no-deps 'tulip==1.4.0'
+# reachavoid sweep (the extra `sweep`): Dask, its dashboard, Parquet
+$VPIP install -q 'dask>=2024.1' 'distributed>=2024.1' 'pyarrow>=14' 'bokeh>=3.1' psutil
 $VPIP install -q pytest hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel
 $VPIP install -q --no-build-isolation --no-deps -e .
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \

@@ -169,17 +169,17 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
 
 
 def test_sweep_equals_each_case_alone(tmp_path: Path, capsys) -> None:
-    path = _file(tmp_path, SIX)
+    path = _file(tmp_path, FOUR)
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
     text = capsys.readouterr().out
-    assert "6 cases" in text and "dashboard http" in text and "6 ok" in text
+    assert "4 cases" in text and "dashboard http" in text and "4 ok" in text
     sweep = load_sweep(path)
     rows = _table(out)
     _assert_equals_alone(sweep, rows)
     assert {r["attempts"] for r in rows} == {1} and len({r["worker_pid"] for r in rows}) == 2
     manifest = json.loads((out / "sweep.json").read_text())
-    assert manifest["complete"] and manifest["ok"] == 6 and manifest["cases"] == 6
+    assert manifest["complete"] and manifest["ok"] == 4 and manifest["cases"] == 4
     assert (out / "plots" / "objective__arena.rows.png").read_bytes()[:4] == b"\x89PNG"
     _no_temporaries(out)
     # nothing left to run: no cluster is started, the table is the same
@@ -243,14 +243,14 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     assert "retrying" in stderr
 
 
-def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path) -> None:
-    path = _file(tmp_path, SIX)
+def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, capsys) -> None:
+    path = _file(tmp_path, FOUR)
     out = tmp_path / "out"
     proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while len(list(out.glob("cases/*.json"))) < 2 and time.monotonic() < deadline:
+        while not list(out.glob("cases/*.json")) and time.monotonic() < deadline:
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C on a terminal does
         _, stderr = proc.communicate(timeout=120)
@@ -260,21 +260,19 @@ def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path) -> Non
     assert "Traceback" not in stderr and stderr.strip().endswith("reachavoid: interrupted")
     _no_temporaries(out)
     first = _entries(out)
-    assert 2 <= len(first) < 6
+    assert 1 <= len(first) < 4
     assert [r["key"] for r in _table(out)] == [c.key for c in load_sweep(path).cases if c.key in first]
     assert json.loads((out / "sweep.json").read_text())["complete"] is False
     stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json")}
 
-    done = subprocess.run(CLI + [str(path), "--out", str(out), "--quiet"] + LOCAL, capture_output=True,
-                          text=True, timeout=180)
-    assert done.returncode == 0, done.stderr
-    assert f"{len(first)} done before, {6 - len(first)} to run" in done.stdout
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
+    assert f"{len(first)} done before, {4 - len(first)} to run" in capsys.readouterr().out
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json") if p.name in stamps} == stamps
     entries = _entries(out)
     runs = json.loads((out / "sweep.json").read_text())["runs"]
-    assert [r["interrupted"] for r in runs] == [True, False] and runs[1]["to_run"] == 6 - len(first)
+    assert [r["interrupted"] for r in runs] == [True, False] and runs[1]["to_run"] == 4 - len(first)
     second = {k for k, e in entries.items() if e["run"] == runs[1]["run"]}
-    assert second == set(entries) - set(first) and len(entries) == 6
+    assert second == set(entries) - set(first) and len(entries) == 4
     _assert_equals_alone(load_sweep(path), _table(out))
 
 

@@ -9,7 +9,7 @@ Layout of ``DIR``::
     sweep.json          the sweep file, counts, and one entry per run
 
 Every file is written through a temporary name and a rename
-(:func:`reachavoid.report.atomic_write`), so an interrupted sweep leaves only
+(:func:`atomic_write`), so an interrupted sweep leaves only
 whole files: a case file exists exactly when that case finished. The table is
 assembled from the case files of the current sweep's keys only, so files of
 another sweep (another base) in the same folder are never mixed in.
@@ -19,20 +19,38 @@ from __future__ import annotations
 
 import datetime
 import json
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from reachavoid.report import atomic_write
 from reachavoid.sweep.load import Sweep
 
-__all__ = ["CaseStore", "ROW_HEAD"]
+__all__ = ["CaseStore", "ROW_HEAD", "atomic_write"]
 
 #: The first columns of the table, before the swept fields and the record.
 ROW_HEAD = ("case", "key")
 #: Columns after the swept fields and before the record's own.
 ROW_STATUS = ("status", "attempts", "reason", "failures", "run", "finished", "host", "worker_pid",
               "time_task")
+
+
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in its folder and a rename.
+
+    The temporary file is removed if the write fails or is interrupted, and
+    :meth:`CaseStore.prepare` removes any a killed process left.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 @dataclass(frozen=True)

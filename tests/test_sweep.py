@@ -1,6 +1,7 @@
 """`reachavoid sweep` on a real LocalCluster of 2 worker processes.
 
-- the table equals running each case alone (synthesize and check called here);
+- on a running cluster (--scheduler) and on the default local one, the table
+  equals running each case alone (synthesize and check called here);
 - a worker process killed in mid-sweep, and a case process killed, cost one
   attempt each: the sweep completes with every case exactly once;
 - a sweep interrupted with Ctrl-C (SIGINT to its process group) leaves only
@@ -168,16 +169,23 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
 # ---------------------------------------------------------------- on the cluster
 
 
-def test_sweep_equals_each_case_alone(tmp_path: Path, capsys) -> None:
+def test_sweep_on_a_running_cluster_equals_each_case_alone(tmp_path: Path, capsys) -> None:
+    from distributed import Client, LocalCluster
+
     path = _file(tmp_path, FOUR)
     out = tmp_path / "out"
-    assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        argv = ["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", cluster.scheduler_address]
+        assert main(argv) == 0
+        with Client(cluster) as client:  # the sweep left the cluster running
+            assert len(client.nthreads()) == 2
     text = capsys.readouterr().out
-    assert "4 cases" in text and "dashboard http" in text and "4 ok" in text
+    assert "4 cases" in text and f"cluster: {cluster.scheduler_address}, 2 workers" in text
+    assert "dashboard http" in text and "4 ok" in text
     sweep = load_sweep(path)
     rows = _table(out)
     _assert_equals_alone(sweep, rows)
-    assert {r["attempts"] for r in rows} == {1} and len({r["worker_pid"] for r in rows}) == 2
+    assert {r["attempts"] for r in rows} == {1} and os.getpid() not in {r["worker_pid"] for r in rows}
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["complete"] and manifest["ok"] == 4 and manifest["cases"] == 4
     assert (out / "plots" / "objective__arena.rows.png").read_bytes()[:4] == b"\x89PNG"
@@ -241,6 +249,10 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     assert "case process killed by signal SIGKILL" in failures
     assert sum(r["attempts"] for r in rows) >= len(rows) + 2
     assert "retrying" in stderr
+    orphans = [p for p in psutil.process_iter(["cmdline"])
+               if p.info["cmdline"] and "reachavoid.sweep.child" in p.info["cmdline"]
+               and str(worker) in p.info["cmdline"]]
+    assert not orphans  # the killed worker's case process died with it
 
 
 def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, capsys) -> None:

@@ -75,8 +75,8 @@ def _answer(fut: Any) -> dict[str, Any]:
     """The task's answer, or a retryable failure naming what Dask reported."""
     if fut.status == "finished":
         return fut.result()
-    if fut.status == "cancelled":
-        return {"ok": False, "retry": True, "reason": "the task was cancelled or lost by the scheduler"}
+    if fut.status != "error":  # cancelled or lost, e.g. the scheduler restarted
+        return {"ok": False, "retry": True, "reason": f"the task was {fut.status} by the scheduler"}
     exc = fut.exception()
     name = type(exc).__name__
     if name == "KilledWorker":

@@ -18,6 +18,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import psutil
@@ -169,18 +170,25 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
 # ---------------------------------------------------------------- on the cluster
 
 
-def test_sweep_on_a_running_cluster_equals_each_case_alone(tmp_path: Path, capsys) -> None:
-    from distributed import Client, LocalCluster
+@pytest.fixture(scope="module")
+def running() -> Iterator[str]:
+    """A running cluster of 2 worker processes, shared by the tests that pass --scheduler."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        yield cluster.scheduler_address
+
+
+def test_sweep_on_a_running_cluster_equals_each_case_alone(tmp_path: Path, running: str, capsys) -> None:
+    from distributed import Client
 
     path = _file(tmp_path, FOUR)
     out = tmp_path / "out"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
-        argv = ["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", cluster.scheduler_address]
-        assert main(argv) == 0
-        with Client(cluster) as client:  # the sweep left the cluster running
-            assert len(client.nthreads()) == 2
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", running]) == 0
+    with Client(running) as client:  # the sweep left the cluster running
+        assert len(client.nthreads()) == 2
     text = capsys.readouterr().out
-    assert "4 cases" in text and f"cluster: {cluster.scheduler_address}, 2 workers" in text
+    assert "4 cases" in text and f"cluster: {running}, 2 workers" in text
     assert "dashboard http" in text and "4 ok" in text
     sweep = load_sweep(path)
     rows = _table(out)
@@ -255,7 +263,7 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     assert not orphans  # the killed worker's case process died with it
 
 
-def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, capsys) -> None:
+def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, running: str, capsys) -> None:
     path = _file(tmp_path, FOUR)
     out = tmp_path / "out"
     proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
@@ -277,7 +285,7 @@ def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, capsys
     assert json.loads((out / "sweep.json").read_text())["complete"] is False
     stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json")}
 
-    assert main(["sweep", str(path), "--out", str(out), "--quiet"] + LOCAL) == 0
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", running]) == 0
     assert f"{len(first)} done before, {4 - len(first)} to run" in capsys.readouterr().out
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("cases/*.json") if p.name in stamps} == stamps
     entries = _entries(out)
@@ -288,10 +296,10 @@ def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, capsys
     _assert_equals_alone(load_sweep(path), _table(out))
 
 
-def test_timeout_kills_retries_then_records_failed(tmp_path: Path, capsys) -> None:
+def test_timeout_kills_retries_then_records_failed(tmp_path: Path, running: str, capsys) -> None:
     path = _file(tmp_path, HEAD + 'grid = {"capture": ["same-cell", "swap"]}\n')
     out = tmp_path / "out"
-    argv = ["sweep", str(path), "--out", str(out), "--task-timeout", "0.2", "--retries", "1"] + LOCAL
+    argv = ["sweep", str(path), "--out", str(out), "--task-timeout", "0.2", "--retries", "1", "--scheduler", running]
     assert main(argv) == 1  # a process start alone takes longer than 0.2 s
     captured = capsys.readouterr()
     assert "0 ok" in captured.out and "2 failed" in captured.out

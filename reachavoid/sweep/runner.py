@@ -105,6 +105,56 @@ def _entry(case: Case, answer: dict[str, Any], failures: list[str], run: str) ->
     }
 
 
+class _Loop:
+    """The state of one run: attempts in flight, failure reasons per case, counts."""
+
+    def __init__(self, client: Any, sweep: Sweep, todo: list[Case], store: CaseStore,
+                 settings: RunSettings, run: str):
+        from distributed import as_completed
+
+        self.client, self.sweep, self.store, self.settings, self.run = client, sweep, store, settings, run
+        self.total = len(todo)
+        self.failures: dict[str, list[str]] = {c.key: [] for c in todo}
+        self.in_flight: dict[str, tuple[Case, Any]] = {}
+        self.queue = as_completed()
+        self.ok = self.failed = 0
+        self.t0 = time.perf_counter()
+
+    def submit(self, case: Case) -> None:
+        from reachavoid.sweep.task import run_attempt
+
+        key = f"reachavoid-sweep-{case.key}-{self.run}-{len(self.failures[case.key]) + 1}"
+        fut = self.client.submit(run_attempt, self.sweep.kind.name, self.sweep.scenario(case),
+                                 self.settings.task_timeout, key=key)
+        self.in_flight[fut.key] = (case, fut)
+        self.queue.add(fut)
+
+    def settle(self, fut: Any, notify: Callable[[Case, str, bool], None] | None) -> None:
+        """Take one ended attempt off the queue: write its case, or submit the next attempt."""
+        case, _ = self.in_flight.pop(fut.key)
+        answer = _answer(fut)
+        fut.release()
+        reasons = self.failures[case.key]
+        if not answer.get("ok"):
+            reasons.append(str(answer.get("reason")))
+            again = bool(answer.get("retry")) and len(reasons) <= self.settings.retries
+            if notify is not None:
+                notify(case, reasons[-1], again)
+            if again:
+                self.submit(case)
+                return
+        self.store.write(_entry(case, answer, reasons, self.run))
+        if answer.get("ok"):
+            self.ok += 1
+        else:
+            self.failed += 1
+
+    def counts(self, running: Callable[[], int] | None) -> Counts:
+        busy = running() if running is not None else len(self.in_flight)
+        return Counts(self.ok, self.failed, min(busy, len(self.in_flight)),
+                      self.total - self.ok - self.failed, time.perf_counter() - self.t0)
+
+
 def run_cases(client: Any, sweep: Sweep, todo: list[Case], store: CaseStore, settings: RunSettings,
               run: str, progress: Progress | None = None, running: Callable[[], int] | None = None,
               notify: Callable[[Case, str, bool], None] | None = None) -> Counts:
@@ -112,59 +162,24 @@ def run_cases(client: Any, sweep: Sweep, todo: list[Case], store: CaseStore, set
 
     ``progress(counts)`` is called about twice a second and after every settled
     case; ``notify(case, reason, retrying)`` after every failed attempt;
-    ``running()`` tells how many tasks the workers are running.
+    ``running()`` tells how many tasks the workers are running. On any
+    exception (Ctrl-C included) the attempts in flight are cancelled.
     """
-    from distributed import as_completed
-
-    from reachavoid.sweep.task import run_attempt
-
-    failures: dict[str, list[str]] = {c.key: [] for c in todo}
-    in_flight: dict[str, tuple[Case, Any]] = {}
-    queue = as_completed()
-
-    def submit(case: Case) -> None:
-        key = f"reachavoid-sweep-{case.key}-{run}-{len(failures[case.key]) + 1}"
-        fut = client.submit(run_attempt, sweep.kind.name, sweep.scenario(case),
-                            settings.task_timeout, key=key)
-        in_flight[fut.key] = (case, fut)
-        queue.add(fut)
-
-    t0 = time.perf_counter()
-    ok = failed = 0
+    loop = _Loop(client, sweep, todo, store, settings, run)
     last = 0.0
-
-    def counts() -> Counts:
-        busy = running() if running is not None else len(in_flight)
-        return Counts(ok, failed, min(busy, len(in_flight)), len(todo) - ok - failed, time.perf_counter() - t0)
-
     try:
         for case in todo:
-            submit(case)
-        while in_flight:
-            batch = queue.next_batch(block=False)
-            if not batch:
-                if progress is not None and time.perf_counter() - last >= 0.5:
-                    last = time.perf_counter()
-                    progress(counts())
-                time.sleep(0.05)
-                continue
+            loop.submit(case)
+        while loop.in_flight:
+            batch = loop.queue.next_batch(block=False)
             for fut in batch:
-                case, _ = in_flight.pop(fut.key)
-                answer = _answer(fut)
-                fut.release()
-                if not answer.get("ok"):
-                    failures[case.key].append(str(answer.get("reason")))
-                    again = bool(answer.get("retry")) and len(failures[case.key]) <= settings.retries
-                    if notify is not None:
-                        notify(case, failures[case.key][-1], again)
-                    if again:
-                        submit(case)
-                        continue
-                store.write(_entry(case, answer, failures[case.key], run))
-                ok, failed = (ok + 1, failed) if answer.get("ok") else (ok, failed + 1)
-            if progress is not None:
-                progress(counts())
+                loop.settle(fut, notify)
+            if progress is not None and (batch or time.perf_counter() - last >= 0.5):
+                last = time.perf_counter()
+                progress(loop.counts(running))
+            if not batch:
+                time.sleep(0.05)
     except BaseException:
-        client.cancel([f for _, f in in_flight.values()], force=True)
+        client.cancel([f for _, f in loop.in_flight.values()], force=True)
         raise
-    return counts()
+    return loop.counts(running)

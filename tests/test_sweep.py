@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -28,7 +29,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from reachavoid.cli import main
-from reachavoid.sweep import load_sweep
+from reachavoid.sweep import Counts, load_sweep
+from reachavoid.sweep.progress import ProgressLine, eta
 from reachavoid.synthesis import synthesize
 from reachavoid.verify import check
 
@@ -157,7 +159,8 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
     path = _file(tmp_path, SIX)
     for extra, field in ((["--retries", "-1"], "--retries"), (["--task-timeout", "0"], "--task-timeout"),
                          (["--plot", "stay,objective"], "--plot"),
-                         (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--workers")):
+                         (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "--workers"),
+                         (["--out", str(path)], "--out")):
         assert main(["sweep", str(path), "--out", str(tmp_path / "o"), *extra]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"field '{field}'" in err[0], err
@@ -165,6 +168,26 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
              "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed', 'pyarrow')))")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_line() -> None:
+    term = _Terminal()
+    line = ProgressLine(term, total=10, skipped=2)
+    assert line.text(Counts(ok=3, failed=1, running=2, remaining=4, elapsed=60.0)) == (
+        "sweep: 6/10 done, 1 failed, 2 running, 4.0 cases/min, ETA 1 min 00 s")
+    assert line.text(Counts(0, 0, 2, 8, 5.0)).endswith("0.0 cases/min, ETA -")
+    line(Counts(1, 0, 1, 7, 2.0))
+    line.close()
+    assert term.getvalue().startswith("\rsweep: 3/10 done") and term.getvalue().endswith("\r")
+    assert [eta(s) for s in (42, 185, 3720)] == ["42 s", "3 min 05 s", "1 h 02 min"]
+    quiet = io.StringIO()  # not a terminal: no progress line
+    ProgressLine(quiet, 10, 0)(Counts(1, 0, 1, 9, 1.0))
+    assert quiet.getvalue() == ""
 
 
 # ---------------------------------------------------------------- on the cluster

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -37,7 +38,9 @@ def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> I
                             source="<command line>", field="--scheduler") from None
     else:
         n = workers or os.cpu_count() or 1
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}), warnings.catch_warnings():
+            # a busy dashboard port: Dask takes another one, and the command prints the one it took
+            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=dashboard, silence_logs=logging.CRITICAL,
                                    preload=["reachavoid.sweep.preload"])

@@ -120,15 +120,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     settings = _settings(args)
     sweep = load_sweep(args.sweep)
     pairs = _plot_pairs(args, sweep)
-    store = CaseStore(Path(args.out) if args.out else Path("build") / "sweeps" / sweep.name)
+    root = Path(args.out) if args.out else Path("build") / "sweeps" / sweep.name
+    if root.exists() and not root.is_dir():
+        raise SpecError(f"{root} is a file; give a folder", source="<command line>", field="--out")
+    store = CaseStore(root)
     store.prepare()
     todo = pending(sweep, store, settings)
-    _, unreadable = store.finished()
+    found, unreadable = store.finished()
+    other = len(set(found) - {c.key for c in sweep.cases})
     run_id = f"run-{uuid.uuid4().hex[:8]}"
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    notes = [f"{len(unreadable)} unreadable case files ignored"] if unreadable else []
+    notes += [f"{other} case files of another sweep ignored"] if other else []
     print(f"{sweep.name}: {len(sweep.cases)} cases of {', '.join(sweep.fields) or 'the base'}; "
           f"{len(sweep.cases) - len(todo)} done before, {len(todo)} to run"
-          + (f" ({len(unreadable)} unreadable case files ignored)" if unreadable else ""), flush=True)
+          + (f" ({'; '.join(notes)})" if notes else ""), flush=True)
     run: dict[str, Any] = {"run": run_id, "started": started, "to_run": len(todo)}
     t0 = time.perf_counter()
     line = ProgressLine(sys.stderr, len(sweep.cases), len(sweep.cases) - len(todo))

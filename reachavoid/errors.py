@@ -14,6 +14,7 @@ __all__ = [
     "RenderError",
     "VerificationError",
     "SizeLimitError",
+    "ClusterError",
 ]
 
 
@@ -70,3 +71,11 @@ class VerificationError(ReachAvoidError, AssertionError):
 
 class SizeLimitError(ReachAvoidError, ValueError):
     """An explicit (enumerating) operation was refused because the arena is too large."""
+
+
+class ClusterError(ReachAvoidError, RuntimeError):
+    """The Dask cluster of a sweep failed (lost scheduler, lost connection); finished cases are kept."""
+
+    def __init__(self, message: str):
+        self.detail = message
+        super().__init__(message)

@@ -26,31 +26,38 @@ __all__ = ["open_client", "running_tasks"]
 @contextmanager
 def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> Iterator[Any]:
     """A connected :class:`distributed.Client`; closes it (and the local cluster) on exit."""
-    import dask
-    from distributed import Client, LocalCluster
+    # a lost scheduler is reported by the sweep itself; the client's own report of it comes
+    # from its event loop, even after close(), so the level is left as it is set here
+    import distributed  # noqa: F401  (its import configures its loggers: set the level after)
 
-    cluster = None
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SpecError(f"cannot connect to the scheduler {scheduler!r} ({exc})",
-                            source="<command line>", field="--scheduler") from None
-    else:
-        n = workers or os.cpu_count() or 1
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0}), warnings.catch_warnings():
-            # a busy dashboard port: Dask takes another one, and the command prints the one it took
-            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=dashboard, silence_logs=logging.CRITICAL,
-                                   preload=["reachavoid.sweep.preload"])
-        client = Client(cluster)
+    logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
+    client, cluster = _connect(scheduler, workers, dashboard)
     try:
         yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _connect(scheduler: str | None, workers: int | None, dashboard: str) -> tuple[Any, Any]:
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SpecError(f"cannot connect to the scheduler {scheduler!r} ({exc})",
+                            source="<command line>", field="--scheduler") from None
+    n = workers or os.cpu_count() or 1
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), warnings.catch_warnings():
+        # a busy dashboard port: Dask takes another one, and the command prints the one it took
+        warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=dashboard, silence_logs=logging.CRITICAL,
+                               preload=["reachavoid.sweep.preload"])
+    return Client(cluster), cluster
 
 
 def running_tasks(client: Any) -> int:

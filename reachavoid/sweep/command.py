@@ -5,7 +5,9 @@ before any cluster starts, skips the cases whose files are in ``DIR``, runs
 the rest on Dask (:mod:`reachavoid.sweep.runner`), then writes the table,
 the plots and ``sweep.json`` from the case files. On Ctrl-C it cancels the
 tasks, writes the table and ``sweep.json`` of the cases settled so far and
-exits 130; running it again runs only the missing cases. Exit status 1 when
+exits 130; running it again runs only the missing cases. A failing cluster
+(lost scheduler or connection) is a :class:`~reachavoid.errors.ClusterError`
+(exit 3) after the same bookkeeping. Exit status 1 when
 some case failed (its reason is in the table), 0 when all succeeded.
 """
 
@@ -21,7 +23,7 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from reachavoid.errors import SpecError
+from reachavoid.errors import ClusterError, SpecError
 from reachavoid.sweep.load import Sweep, load_sweep
 from reachavoid.sweep.runner import RunSettings, pending, run_cases
 from reachavoid.sweep.store import CaseStore
@@ -148,13 +150,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                    running=lambda: running_tasks(client),
                                    notify=None if args.quiet else line.failed_attempt)
             run.update(ok=counts.ok, failed=counts.failed)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Exception) as exc:
         line.close()
+        if isinstance(exc, SpecError):
+            raise
         run.update(interrupted=True, seconds=round(time.perf_counter() - t0, 3))
         rows, _ = _finish(sweep, store, run, pairs)
-        print(f"{sweep.name}: interrupted; {len(rows)} of {len(sweep.cases)} cases are in {store.root}; "
-              "run the same command again to finish", file=sys.stderr)
-        raise
+        kept = f"{len(rows)} of {len(sweep.cases)} cases are in {store.root}; run the same command again to finish"
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"{sweep.name}: interrupted; {kept}", file=sys.stderr)
+            raise
+        why = exc.detail if isinstance(exc, ClusterError) else f"{type(exc).__name__}: {exc}"
+        raise ClusterError(f"the Dask cluster failed ({why}); {kept}") from None
     line.close()
     run.update(interrupted=False, seconds=round(time.perf_counter() - t0, 3))
     rows, files = _finish(sweep, store, run, pairs)

@@ -12,7 +12,9 @@ and settling writes its case file (status ``ok`` or ``failed``) exactly once:
   :class:`~reachavoid.errors.ReachAvoidError`); otherwise it settles the
   case as ``failed`` with every attempt's reason.
 
-The loop ends when no attempt is in flight, so every case of ``T`` is then
+A task cancelled because the client lost its scheduler is not an attempt
+of the case: the run stops (:class:`~reachavoid.errors.ClusterError`) and
+the case stays unsettled, for the next run. The loop ends when no attempt is in flight, so every case of ``T`` is then
 settled: none vanishes, none is written twice (a retry is submitted only
 after its failed attempt has been taken off the queue). On the local
 cluster the scheduler's ``allowed-failures`` is 0, so Dask does not retry on
@@ -32,6 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from reachavoid.errors import ClusterError
 from reachavoid.sweep.load import Case, Sweep
 from reachavoid.sweep.store import CaseStore
 
@@ -132,6 +135,8 @@ class _Loop:
     def settle(self, fut: Any, notify: Callable[[Case, str, bool], None] | None) -> None:
         """Take one ended attempt off the queue: write its case, or submit the next attempt."""
         case, _ = self.in_flight.pop(fut.key)
+        if fut.status in ("cancelled", "lost") and self.client.status != "running":
+            raise ClusterError(f"lost the scheduler (client {self.client.status})")
         answer = _answer(fut)
         fut.release()
         reasons = self.failures[case.key]

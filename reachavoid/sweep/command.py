@@ -150,10 +150,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                    running=lambda: running_tasks(client),
                                    notify=None if args.quiet else line.failed_attempt)
             run.update(ok=counts.ok, failed=counts.failed)
-    except (KeyboardInterrupt, Exception) as exc:
+    except (KeyboardInterrupt, ClusterError, OSError, TimeoutError) as exc:  # Ctrl-C, a lost cluster
         line.close()
-        if isinstance(exc, SpecError):
-            raise
         run.update(interrupted=True, seconds=round(time.perf_counter() - t0, 3))
         rows, _ = _finish(sweep, store, run, pairs)
         kept = f"{len(rows)} of {len(sweep.cases)} cases are in {store.root}; run the same command again to finish"
@@ -164,11 +162,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ClusterError(f"the Dask cluster failed ({why}); {kept}") from None
     line.close()
     run.update(interrupted=False, seconds=round(time.perf_counter() - t0, 3))
-    rows, files = _finish(sweep, store, run, pairs)
+    return _summary(store, *_finish(sweep, store, run, pairs), run["seconds"])
+
+
+def _summary(store: CaseStore, rows: list[dict[str, Any]], files: list[Path], seconds: float) -> int:
+    """Print the outcome; exit status 1 if some case failed."""
     failed = [r for r in rows if r["status"] != "ok"]
     won = sum(bool(r.get("realizable")) for r in rows if r["status"] == "ok")
-    print(f"  {len(rows) - len(failed)} ok ({won} won by the defender), {len(failed)} failed, "
-          f"{run['seconds']:.1f} s")
+    print(f"  {len(rows) - len(failed)} ok ({won} won by the defender), {len(failed)} failed, {seconds:.1f} s")
     for r in failed[:5]:
         print(f"  failed: case {r['case']} ({r['key']}): {r['reason']}")
     print(f"  files: {store.root}/ (cases/, " + ", ".join(str(p.relative_to(store.root)) for p in files) + ")")

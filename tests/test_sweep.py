@@ -127,6 +127,13 @@ def test_expansion_keys_and_cases_times_grid(tmp_path: Path) -> None:
     ]
 
 
+def test_shipped_example_expands() -> None:
+    sweep = load_sweep("specs/sweeps/speed_ratio.py")
+    assert len(sweep.cases) == 48 and {"arena.rows", "stay", "capture", "objective"} <= set(sweep.fields)
+    sizes = {sweep.scenario(c).arena.rows for c in sweep.cases}
+    assert sizes == {4, 6, 8, 10}
+
+
 BAD = {
     "no-base": ('grid = {"stay": [True]}\n', "field 'base'"),
     "no-grid": (HEAD, "field 'grid'"),

@@ -36,7 +36,12 @@ PLOT_LIMIT = 12
 
 def add_parser(sub: Any) -> None:
     """Add the ``sweep`` subcommand to the CLI's subparsers."""
-    w = sub.add_parser("sweep", help="a parameter study: one Dask task per case, resumable")
+    w = sub.add_parser(
+        "sweep", help="a parameter study: one Dask task per case, resumable",
+        description="Run every case of a sweep file (base + grid and/or cases) on Dask; "
+                    "a rerun into the same --out runs only the missing cases.",
+        epilog="exit status: 0 every case ok, 1 some case failed (reason in results.csv), "
+               "2 bad input, 3 the cluster failed, 130 interrupted")
     w.add_argument("sweep", help="a sweep file, e.g. specs/sweeps/speed_ratio.py")
     w.add_argument("--out", metavar="DIR", help="output folder (default build/sweeps/<sweep name>)")
     w.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (default: a local cluster)")

@@ -13,7 +13,11 @@ heavy is imported until it is used:
 
 To sweep another scenario type, write a module with ``apply`` and ``run``
 (see :mod:`reachavoid.sweep.grid`) and add one :class:`Kind` to
-:data:`KINDS`. A kind whose scenario module is not installed is skipped.
+:data:`KINDS`, e.g. ``Kind("continuous", "reachavoid.continuous:ContinuousScenario",
+"reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case")``.
+The plots read two keys of the record: ``realizable`` (the verdict, bool) and
+``winning_share`` (in [0, 1]); every other key becomes a column of the table.
+A kind whose scenario module is not installed is skipped.
 """
 
 from __future__ import annotations

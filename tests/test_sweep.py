@@ -177,6 +177,20 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
     assert done.stdout.strip() == "[]"
 
 
+def test_a_second_sweep_into_a_busy_folder_is_refused(tmp_path: Path, capsys) -> None:
+    import fcntl
+
+    path = _file(tmp_path, FOUR)
+    out = tmp_path / "out"
+    out.mkdir()
+    with open(out / "sweep.lock", "w") as held:  # as a running sweep holds it
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert main(["sweep", str(path), "--out", str(out)] + LOCAL) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"reachavoid: error: <command line>: field '--out': {out} is in use by another running sweep"]
+    assert sorted(p.name for p in out.iterdir()) == ["sweep.lock"]
+
+
 class _Terminal(io.StringIO):
     def isatty(self) -> bool:
         return True

@@ -121,9 +121,6 @@ def _finish(sweep: Sweep, store: CaseStore, run: dict[str, Any], pairs: list) ->
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run the sweep of ``args.sweep`` into ``args.out``; see the module docstring."""
-    from reachavoid.sweep.cluster import open_client, running_tasks
-    from reachavoid.sweep.progress import ProgressLine
-
     settings = _settings(args)
     sweep = load_sweep(args.sweep)
     pairs = _plot_pairs(args, sweep)
@@ -131,6 +128,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if root.exists() and not root.is_dir():
         raise SpecError(f"{root} is a file; give a folder", source="<command line>", field="--out")
     store = CaseStore(root)
+    with store.lock():
+        return _run(args, sweep, store, settings, pairs)
+
+
+def _run(args: argparse.Namespace, sweep: Sweep, store: CaseStore, settings: RunSettings,
+         pairs: list[tuple[str, str | None]]) -> int:
+    """Run the missing cases of ``sweep`` into ``store`` (which this process has locked)."""
+    from reachavoid.sweep.cluster import open_client, running_tasks
+    from reachavoid.sweep.progress import ProgressLine
+
     store.prepare()
     todo = pending(sweep, store, settings)
     found, unreadable = store.finished()

@@ -7,6 +7,7 @@ Layout of ``DIR``::
     results.csv         the same table as CSV
     plots/<x>__<y>.png  two swept fields against the verdict and winning share
     sweep.json          the sweep file, counts, and one entry per run
+    sweep.lock          held while a sweep runs into DIR (a second one is refused)
 
 Every file is written through a temporary name and a rename
 (:func:`atomic_write`), so an interrupted sweep leaves only
@@ -21,10 +22,13 @@ import datetime
 import json
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from reachavoid.errors import SpecError
 from reachavoid.sweep.load import Sweep
 
 __all__ = ["CaseStore", "ROW_HEAD", "atomic_write"]
@@ -70,6 +74,24 @@ class CaseStore:
         for p in stale:
             p.unlink(missing_ok=True)
         return len(stale)
+
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold ``sweep.lock`` (an advisory lock, released when the process ends, even by a kill).
+
+        A second sweep into the same folder while one runs is refused:
+        :class:`SpecError` naming ``--out``.
+        """
+        import fcntl
+
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / "sweep.lock", "w") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise SpecError(f"{self.root} is in use by another running sweep",
+                                source="<command line>", field="--out") from None
+            yield
 
     def path(self, key: str) -> Path:
         return self.cases_dir / f"{key}.json"

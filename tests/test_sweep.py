@@ -247,11 +247,17 @@ def test_sweep_on_a_running_cluster_equals_each_case_alone(tmp_path: Path, runni
     assert "0 to run" in capsys.readouterr().out and _table(out) == rows
 
 
+def _is_server(p: psutil.Process) -> bool:
+    return "reachavoid.sweep.zygote" in p.cmdline()
+
+
 def _case_processes(pid: int) -> list[psutil.Process]:
+    """The attempt processes under ``pid``: children of a fork server, forked with its command line."""
     procs = []
     for p in psutil.Process(pid).children(recursive=True):
         try:
-            if "reachavoid.sweep.child" in p.cmdline():
+            parent = p.parent()
+            if parent is not None and _is_server(p) and _is_server(parent):
                 procs.append(p)
         except psutil.NoSuchProcess:
             pass
@@ -259,14 +265,15 @@ def _case_processes(pid: int) -> list[psutil.Process]:
 
 
 def _kill_one(pid: int, whose: str, deadline: float, spare: int = 0) -> int:
-    """SIGKILL a running case process, or the Dask worker process that runs it; returns its pid.
+    """SIGKILL a running attempt's process, or the Dask worker process that runs it; returns its pid.
 
-    A case process whose worker is ``spare`` (a worker killed before) is passed over.
+    An attempt under the worker ``spare`` (a worker killed before) is passed over.
     """
     while time.monotonic() < deadline:
         for p in _case_processes(pid):
             try:
-                worker = p.parent()
+                server = p.parent()
+                worker = server.parent() if server is not None else None
                 if worker is None or worker.pid == spare:
                     continue
                 victim = worker if whose == "worker" else p
@@ -275,7 +282,7 @@ def _kill_one(pid: int, whose: str, deadline: float, spare: int = 0) -> int:
             except psutil.NoSuchProcess:
                 continue
         time.sleep(0.02)
-    raise AssertionError(f"no case process to kill ({whose})")
+    raise AssertionError(f"no attempt process to kill ({whose})")
 
 
 def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
@@ -302,9 +309,9 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     assert sum(r["attempts"] for r in rows) >= len(rows) + 2
     assert "retrying" in stderr
     orphans = [p for p in psutil.process_iter(["cmdline"])
-               if p.info["cmdline"] and "reachavoid.sweep.child" in p.info["cmdline"]
+               if p.info["cmdline"] and "reachavoid.sweep.zygote" in p.info["cmdline"]
                and str(worker) in p.info["cmdline"]]
-    assert not orphans  # the killed worker's case process died with it
+    assert not orphans  # the killed worker's fork server and attempt died with it
 
 
 def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, running: str, capsys) -> None:
@@ -341,10 +348,12 @@ def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, runnin
 
 
 def test_timeout_kills_retries_then_records_failed(tmp_path: Path, running: str, capsys) -> None:
-    path = _file(tmp_path, HEAD + 'grid = {"capture": ["same-cell", "swap"]}\n')
+    # a 40x40 game: its synthesis alone takes longer than 0.2 s
+    big = HEAD.replace("rows=3, cols=3", "rows=40, cols=40").replace('"P31"', '"P40_40"')
+    path = _file(tmp_path, big + 'grid = {"capture": ["same-cell", "swap"]}\n')
     out = tmp_path / "out"
     argv = ["sweep", str(path), "--out", str(out), "--task-timeout", "0.2", "--retries", "1", "--scheduler", running]
-    assert main(argv) == 1  # a process start alone takes longer than 0.2 s
+    assert main(argv) == 1
     captured = capsys.readouterr()
     assert "0 ok" in captured.out and "2 failed" in captured.out
     rows = _table(out)

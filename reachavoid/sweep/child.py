@@ -1,28 +1,24 @@
-"""One attempt of one case, in a fresh process: ``python -m reachavoid.sweep.child PARENT_PID``.
+"""One attempt of one case, in a process of its own (forked by :mod:`reachavoid.sweep.zygote`).
 
-Reads ``pickle((kind name, scenario))`` from standard input, runs the kind's
-``run`` and writes one JSON line to standard output: ``{"ok": true, "record":
-{...}}`` or ``{"ok": false, "retry": bool, "reason": "..."}``. Whatever the
-libraries print goes to standard error instead, so the JSON line is the only
-output. The record gets ``peak_rss_mb`` (this process's peak resident memory,
-from :func:`resource.getrusage`, imports included).
-
-On Linux the process asks the kernel to kill it when its parent (the Dask
-worker) dies, so a killed or restarted worker never leaves a case running.
+:func:`attempt` runs the kind's ``run`` on ``pickle((kind name, scenario))``
+and returns ``{"ok": true, "record": {...}}`` or ``{"ok": false, "retry":
+bool, "reason": "..."}``. The record gets ``peak_rss_mb``, the peak resident
+memory of the attempt's process (:func:`resource.getrusage`; a forked
+process starts from its fork server's, the imports).
 """
 
 from __future__ import annotations
 
-import json
 import os
 import pickle
 import sys
-from typing import Any
+from typing import IO, Any
 
-__all__ = ["main"]
+__all__ = ["attempt", "die_with_parent", "read_request", "write_request"]
 
 
-def _die_with_parent(parent: int) -> None:
+def die_with_parent(parent: int) -> None:
+    """Ask the kernel (Linux) to kill this process when its parent dies; exit if it already has."""
     if sys.platform.startswith("linux"):
         import ctypes
         import signal
@@ -41,30 +37,37 @@ def _peak_rss_mb() -> float:
     return peak / 1024 if sys.platform != "darwin" else peak / 2**20  # KiB on Linux, bytes on macOS
 
 
-def _attempt(payload: bytes) -> dict[str, Any]:
+def attempt(payload: bytes) -> dict[str, Any]:
+    """Run one request; never raises (a failure is an answer)."""
+    import traceback
+
     from reachavoid.errors import ReachAvoidError
     from reachavoid.sweep.kinds import kind_named, resolve
 
-    kind_name, scenario = pickle.loads(payload)
     try:
+        kind_name, scenario = pickle.loads(payload)
         record = resolve(kind_named(kind_name).run)(scenario)
     except ReachAvoidError as exc:  # a result of the input: running it again gives the same
         return {"ok": False, "retry": False, "reason": f"{type(exc).__name__}: {exc}"}
     except MemoryError:
         return {"ok": False, "retry": True, "reason": "MemoryError: out of memory"}
+    except Exception as exc:  # a bug, or a library failing: report it, with the traceback on stderr
+        traceback.print_exc()
+        return {"ok": False, "retry": True, "reason": f"{type(exc).__name__}: {exc}"}
     record["peak_rss_mb"] = _peak_rss_mb()
     return {"ok": True, "record": record}
 
 
-def main(argv: list[str]) -> int:
-    _die_with_parent(int(argv[0]))
-    out = os.fdopen(os.dup(1), "w")
-    os.dup2(2, 1)  # library output goes to stderr; stdout carries only the answer
-    answer = _attempt(sys.stdin.buffer.read())
-    out.write(json.dumps(answer) + "\n")
-    out.flush()
-    return 0
+def write_request(stream: IO[bytes], kind: str, scenario: Any) -> None:
+    """Send one request: an 8-byte big-endian length and the pickle."""
+    payload = pickle.dumps((kind, scenario))
+    stream.write(len(payload).to_bytes(8, "big") + payload)
+    stream.flush()
 
 
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+def read_request(stream: IO[bytes]) -> bytes | None:
+    """One request's payload, or None at the end of the input."""
+    head = stream.read(8)
+    if len(head) < 8:
+        return None
+    return stream.read(int.from_bytes(head, "big"))

@@ -1,37 +1,50 @@
-"""The Dask task: one attempt of one case, in a subprocess of the worker.
+"""The Dask task: one attempt of one case, in a process of its own forked on the worker.
 
-Every attempt runs in a fresh process (:mod:`reachavoid.sweep.child`): a
-Dask worker cannot stop a task thread that hangs, but it can kill a process,
-so ``timeout`` is enforced here with :func:`subprocess.run`; the process's
-peak memory is the case's own, not the worker's; and a crash of the
-pipeline (a segmentation fault in a native library, the kernel's
-out-of-memory killer) fails this attempt instead of the worker. The task
-never raises for a failed attempt: it returns ``{"ok": False, "retry": ...,
-"reason": ...}``, and the client decides whether to retry. A worker that dies
-itself is reported by Dask to the client (``KilledWorker``).
+A Dask worker cannot stop a task thread that hangs, but it can kill a
+process. So each worker thread keeps a fork server
+(:mod:`reachavoid.sweep.zygote`, started on first use) and every attempt runs
+in a fresh process forked from it: it starts without paying the imports
+again, ``timeout`` is enforced by killing it, its peak memory is its own, and
+a crash of the pipeline (a segmentation fault in a native library, the
+kernel's out-of-memory killer) fails this attempt, not the worker. A fork
+server that dies is replaced by a new one at the next attempt.
+
+The task never raises for a failed attempt: it returns ``{"ok": False,
+"retry": ..., "reason": ...}``, and the client decides whether to retry. A
+worker that dies itself is reported by Dask to the client (``KilledWorker``).
+The timeout counts from the task's start, so it includes starting the fork
+server on a worker's first attempt.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import pickle
+import selectors
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["run_attempt", "STDERR_TAIL"]
+from reachavoid.sweep.child import write_request
 
-#: Characters of a failed attempt's standard error kept in its reason.
+__all__ = ["run_attempt", "STDERR_TAIL", "GRACE"]
+
+#: Characters of a fork server's standard error kept in a failure's reason.
 STDERR_TAIL = 400
+#: Seconds the fork server has to report an attempt it was told to kill.
+GRACE = 30.0
+
+_LOCAL = threading.local()
 
 
 def _env() -> dict[str, str]:
-    """The worker's environment, with this reachavoid first on the child's path."""
+    """The worker's environment, with this reachavoid first on the path."""
     import reachavoid
 
     root = str(Path(reachavoid.__file__).resolve().parents[1])
@@ -40,38 +53,115 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _failure(proc: subprocess.CompletedProcess[bytes]) -> str:
-    tail = proc.stderr.decode(errors="replace").strip()[-STDERR_TAIL:]
-    last = tail.splitlines()[-1] if tail else ""
-    if proc.returncode < 0:
+class _Server:
+    """One fork server and the lines it has written but nobody has read yet."""
+
+    def __init__(self) -> None:
+        self.err = tempfile.TemporaryFile()
+        cmd = [sys.executable, "-m", "reachavoid.sweep.zygote", str(os.getpid())]
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=self.err, env=_env())
+        self.buf = b""
+        self.ready = False
+
+    def line(self, deadline: float | None) -> bytes | None:
+        """The next line (b"" at the end of its output), or None at the deadline."""
+        assert self.proc.stdout is not None
+        fd = self.proc.stdout.fileno()
+        with selectors.DefaultSelector() as sel:
+            sel.register(fd, selectors.EVENT_READ)
+            while b"\n" not in self.buf:
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and (left <= 0 or not sel.select(left)):
+                    return None
+                chunk = os.read(fd, 65536)
+                if not chunk:
+                    return b""
+                self.buf += chunk
+        line, _, self.buf = self.buf.partition(b"\n")
+        return line
+
+    def tail(self) -> str:
+        self.err.seek(0, os.SEEK_END)
+        self.err.seek(max(0, self.err.tell() - STDERR_TAIL))
+        text = self.err.read().decode(errors="replace").strip()
+        return text.splitlines()[-1] if text else ""
+
+    def close(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+        for stream in (self.proc.stdin, self.proc.stdout, self.err):
+            if stream is not None:
+                stream.close()
+
+
+def _server() -> _Server:
+    server = getattr(_LOCAL, "server", None)
+    if server is None or server.proc.poll() is not None:
+        if server is not None:
+            server.close()
+        server = _LOCAL.server = _Server()
+    return server
+
+
+def _discard(server: _Server, reason: str) -> dict[str, Any]:
+    why = server.tail()
+    server.close()
+    _LOCAL.server = None
+    return {"ok": False, "retry": True, "reason": reason + (f" ({why})" if why and "timed out" not in reason else "")}
+
+
+def _status_reason(status: int) -> str:
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
         try:
-            name = signal.Signals(-proc.returncode).name
+            name = signal.Signals(sig).name
         except ValueError:
-            name = str(-proc.returncode)
-        return f"case process killed by signal {name}" + (f" ({last})" if last else "")
-    return f"case process exited with status {proc.returncode}" + (f": {last}" if last else "")
+            name = str(sig)
+        return f"case process killed by signal {name}"
+    return f"case process exited with status {os.waitstatus_to_exitcode(status)} without an answer"
+
+
+def _attempt(server: _Server, kind: str, scenario: Any, timeout: float | None) -> dict[str, Any]:
+    deadline = None if timeout is None else time.monotonic() + timeout
+    late = f"timed out after {timeout:g} s" if timeout is not None else ""
+    if not server.ready:
+        line = server.line(deadline)
+        if line != b"ready":
+            return _discard(server, late if line is None else "the fork server failed to start")
+        server.ready = True
+    try:
+        assert server.proc.stdin is not None
+        write_request(server.proc.stdin, kind, scenario)
+    except OSError:
+        return _discard(server, "the fork server died")
+    line = server.line(deadline)
+    if line is None or not line.startswith(b"pid "):
+        return _discard(server, late if line is None else "the fork server died")
+    pid = int(line.split()[1])
+    line = server.line(deadline)
+    timed_out = line is None
+    if timed_out:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        line = server.line(time.monotonic() + GRACE)
+    answer = server.line(time.monotonic() + GRACE) if line and line.startswith(b"exit ") else None
+    if answer is None:
+        return _discard(server, late if timed_out else "the fork server died")
+    if timed_out:
+        return {"ok": False, "retry": True, "reason": late}
+    if not answer:
+        assert line is not None
+        return {"ok": False, "retry": True, "reason": _status_reason(int(line.split()[1]))}
+    return json.loads(answer)
 
 
 def run_attempt(kind: str, scenario: Any, timeout: float | None) -> dict[str, Any]:
-    """Run one case in a subprocess; the child's answer plus where and how long it ran."""
-    cmd = [sys.executable, "-m", "reachavoid.sweep.child", str(os.getpid())]
+    """Run one case in a process forked for it; the answer plus where and how long it ran."""
     t0 = time.perf_counter()
-    where = {"host": socket.gethostname(), "worker_pid": os.getpid()}
-    try:
-        proc = subprocess.run(cmd, input=pickle.dumps((kind, scenario)), capture_output=True,
-                              timeout=timeout, env=_env(), check=False)
-    except subprocess.TimeoutExpired:
-        return {"ok": False, "retry": True, "reason": f"timed out after {timeout:g} s", **where}
-    wall = time.perf_counter() - t0
-    answer: dict[str, Any] | None = None
-    lines = proc.stdout.decode(errors="replace").strip().splitlines()
-    if proc.returncode == 0 and lines:
-        try:
-            answer = json.loads(lines[-1])
-        except json.JSONDecodeError:
-            answer = None
-    if answer is None:
-        answer = {"ok": False, "retry": True, "reason": _failure(proc)}
-    answer.update(where)
-    answer["time_task"] = wall
+    answer = _attempt(_server(), kind, scenario, timeout)
+    answer.update(host=socket.gethostname(), worker_pid=os.getpid())
+    answer["time_task"] = time.perf_counter() - t0 if answer.get("ok") else None
     return answer

@@ -1,0 +1,80 @@
+"""A worker's fork server: ``python -m reachavoid.sweep.zygote WORKER_PID``.
+
+It imports the pipeline once, then forks one fresh process per attempt, so an
+attempt starts in milliseconds instead of paying the imports again, and still
+runs in a process of its own (a timeout kills it, a crash or the
+out-of-memory killer takes out that attempt only, its peak memory is its own).
+
+Protocol on its standard streams (the worker's side is :mod:`reachavoid.sweep.task`):
+
+- request: an 8-byte big-endian length and ``pickle((kind name, scenario))``;
+- answer: ``pid N`` when the attempt's process is forked, then, when it has
+  ended, ``exit S`` (its wait status) and the attempt's JSON line
+  (:func:`reachavoid.sweep.child.attempt`), or ``exit S`` and an empty line
+  if it died without answering.
+
+Whatever the libraries print goes to standard error. The fork server and the
+attempt processes ask the kernel (Linux) to kill them when their parent dies,
+so nothing outlives the worker. BLAS libraries run single-threaded here: a
+process that forks must not have other threads.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+# before numpy is imported: no BLAS thread pools in a process that forks
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+from reachavoid.sweep.child import attempt, die_with_parent, read_request  # noqa: E402
+
+__all__ = ["main", "PRELOAD"]
+
+#: Modules imported once by the fork server (the grid game's pipeline).
+PRELOAD = ("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")
+
+
+def _fork(payload: bytes, out: int) -> None:
+    """Run one attempt in a forked process; report its pid, exit status and answer on ``out``."""
+    r, w = os.pipe()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the attempt's process
+        try:
+            os.close(r)
+            die_with_parent(parent)
+            os.write(w, (json.dumps(attempt(payload)) + "\n").encode())
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(0)
+    os.close(w)
+    os.write(out, f"pid {pid}\n".encode())
+    chunks = []
+    while chunk := os.read(r, 65536):
+        chunks.append(chunk)
+    os.close(r)
+    _, status = os.waitpid(pid, 0)
+    text = b"".join(chunks).decode(errors="replace").strip()
+    os.write(out, f"exit {status}\n{text}\n".encode())
+
+
+def main(argv: list[str]) -> int:
+    die_with_parent(int(argv[0]))
+    import importlib
+
+    out = os.dup(1)
+    os.dup2(2, 1)  # library output goes to stderr; stdout carries only the protocol
+    for name in PRELOAD:
+        importlib.import_module(name)
+    os.write(out, b"ready\n")
+    while (payload := read_request(sys.stdin.buffer)) is not None:
+        _fork(payload, out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

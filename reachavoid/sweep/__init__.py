@@ -8,7 +8,8 @@ Data flow, one module per step:
   (``apply`` a case, ``run`` one), with :mod:`~reachavoid.sweep.grid` for the grid game;
 - :mod:`~reachavoid.sweep.runner`: one Dask task per case, retries, each
   settled case written as it ends; :mod:`~reachavoid.sweep.task` and
-  :mod:`~reachavoid.sweep.child`: one attempt, in a fresh process of a worker;
+  :mod:`~reachavoid.sweep.child` and :mod:`~reachavoid.sweep.zygote`: one attempt,
+  in a process forked for it on a worker;
 - :mod:`~reachavoid.sweep.store`: the output folder (case files, table, manifest);
 - :mod:`~reachavoid.sweep.cluster`, :mod:`~reachavoid.sweep.progress`,
   :mod:`~reachavoid.sweep.command`: the cluster, the progress line, the command.

@@ -7,14 +7,15 @@ heavy is imported until it is used:
 - ``apply``: ``apply(base, case) -> scenario``, run in the client when the
   sweep file is loaded; it validates the case and raises
   :class:`~reachavoid.errors.SpecError` naming the bad field;
-- ``run``: ``run(scenario) -> dict``, run in a fresh worker subprocess; it
+- ``run``: ``run(scenario) -> dict``, run in a process forked for the attempt; it
   runs the whole pipeline of one case and returns a flat record of JSON
   scalars (verdict, counts, sizes, times, the check's outcome).
 
 To sweep another scenario type, write a module with ``apply`` and ``run``
 (see :mod:`reachavoid.sweep.grid`) and add one :class:`Kind` to
 :data:`KINDS`, e.g. ``Kind("continuous", "reachavoid.continuous:ContinuousScenario",
-"reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case")``.
+"reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case",
+preload=(...))``, where ``preload`` lists the modules its ``run`` imports.
 The plots read two keys of the record: ``realizable`` (the verdict, bool) and
 ``winning_share`` (in [0, 1]); every other key becomes a column of the table.
 A kind whose scenario module is not installed is skipped.
@@ -37,12 +38,15 @@ class Kind:
     scenario: str
     apply: str
     run: str
+    #: Modules a worker's fork server imports once, so that attempts do not (the pipeline).
+    preload: tuple[str, ...] = ()
 
 
 #: The kinds, tried in order; the first whose scenario class matches the base wins.
 KINDS: tuple[Kind, ...] = (
     Kind("grid", "reachavoid.scenario:Scenario",
-         "reachavoid.sweep.grid:apply_case", "reachavoid.sweep.grid:run_case"),
+         "reachavoid.sweep.grid:apply_case", "reachavoid.sweep.grid:run_case",
+         preload=("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")),
 )
 
 

@@ -31,10 +31,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from reachavoid.sweep.child import attempt, die_with_parent, read_request  # noqa: E402
 
-__all__ = ["main", "PRELOAD"]
-
-#: Modules imported once by the fork server (the grid game's pipeline).
-PRELOAD = ("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")
+__all__ = ["main"]
 
 
 def _fork(payload: bytes, out: int) -> None:
@@ -68,8 +65,13 @@ def main(argv: list[str]) -> int:
 
     out = os.dup(1)
     os.dup2(2, 1)  # library output goes to stderr; stdout carries only the protocol
-    for name in PRELOAD:
-        importlib.import_module(name)
+    from reachavoid.sweep.kinds import KINDS
+
+    for name in dict.fromkeys(m for kind in KINDS for m in kind.preload):
+        try:
+            importlib.import_module(name)
+        except ImportError:  # a kind whose package is not installed: it cannot be swept anyway
+            pass
     os.write(out, b"ready\n")
     while (payload := read_request(sys.stdin.buffer)) is not None:
         _fork(payload, out)

@@ -42,6 +42,9 @@ base = Scenario(arena=GridArena(rows=3, cols=3), target="P23", attacker="P11", d
 # 6 tiny cases: 3x3 and 4x3 grids under every objective
 SIX = HEAD + 'grid = {"objective": ["reach-avoid", "paper", "capture"], "arena.rows": [3, 4]}\n'
 FOUR = HEAD + 'grid = {"objective": ["reach-avoid", "paper"], "arena.rows": [3, 4]}\n'
+# 4 cases of about a second each: long enough to be caught running, by a kill or a Ctrl-C
+SLOW = HEAD.replace("rows=3, cols=3", "rows=12, cols=12") + \
+    'grid = {"objective": ["reach-avoid", "capture"], "arena.rows": [11, 12]}\n'
 LOCAL = ["--workers", "2", "--dashboard", ":0"]
 CLI = [sys.executable, "-m", "reachavoid.cli", "sweep"]
 
@@ -286,7 +289,7 @@ def _kill_one(pid: int, whose: str, deadline: float, spare: int = 0) -> int:
 
 
 def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
-    path = _file(tmp_path, FOUR)
+    path = _file(tmp_path, SLOW)
     out = tmp_path / "out"
     proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
@@ -315,7 +318,7 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
 
 
 def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, running: str, capsys) -> None:
-    path = _file(tmp_path, FOUR)
+    path = _file(tmp_path, SLOW)
     out = tmp_path / "out"
     proc = subprocess.Popen(CLI + [str(path), "--out", str(out)] + LOCAL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)

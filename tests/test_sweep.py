@@ -18,6 +18,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -348,6 +349,48 @@ def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, runnin
     second = {k for k, e in entries.items() if e["run"] == runs[1]["run"]}
     assert second == set(entries) - set(first) and len(entries) == 4
     _assert_equals_alone(load_sweep(path), _table(out))
+
+
+CLUSTER = """
+import sys
+from distributed import LocalCluster
+if __name__ == "__main__":
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as c:
+        print(c.scheduler_address, flush=True)
+        sys.stdin.read()
+"""
+
+
+def test_lost_scheduler_stops_the_run_and_keeps_the_finished_cases(tmp_path: Path, capsys) -> None:
+    path = _file(tmp_path, SLOW)
+    out = tmp_path / "out"
+    cluster = subprocess.Popen([sys.executable, str(_file(tmp_path, CLUSTER, "cluster.py"))],
+                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, start_new_session=True)
+
+    def kill_after_first_case() -> None:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("cases/*.json")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.killpg(cluster.pid, signal.SIGKILL)  # the scheduler, its worker and everything under it
+
+    try:
+        assert cluster.stdout is not None
+        address = cluster.stdout.readline().strip()
+        killer = threading.Thread(target=kill_after_first_case)
+        killer.start()
+        assert main(["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", address]) == 3
+        killer.join()
+    finally:
+        if cluster.poll() is None:
+            os.killpg(cluster.pid, signal.SIGKILL)
+        cluster.communicate()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("reachavoid: internal error (ClusterError): the Dask cluster failed")
+    entries = _entries(out)
+    assert 1 <= len(entries) < 4 and f"{len(entries)} of 4 cases are in {out}" in err[0]
+    assert {e["status"] for e in entries.values()} == {"ok"}  # the lost tasks were not attempts
+    assert [r["key"] for r in _table(out)] == [c.key for c in load_sweep(path).cases if c.key in entries]
+    _no_temporaries(out)
 
 
 def test_timeout_kills_retries_then_records_failed(tmp_path: Path, running: str, capsys) -> None:

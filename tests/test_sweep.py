@@ -6,6 +6,8 @@
   attempt each: the sweep completes with every case exactly once;
 - a sweep interrupted with Ctrl-C (SIGINT to its process group) leaves only
   whole files, and the rerun runs exactly the missing cases;
+- a scheduler killed in mid-sweep stops the run (exit 3) and keeps the
+  finished cases, without counting the lost tasks as attempts;
 - an attempt past --task-timeout is killed, retried, then recorded as failed;
 - bad sweep files: one line, exit 2, before any cluster starts.
 """

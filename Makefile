@@ -4,7 +4,7 @@ PY := .venv/bin/python
 RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 
-.PHONY: setup synth matrix games simulate notebooks test lint pytest bench bench-quick clean
+.PHONY: setup synth matrix games simulate notebooks docs test lint pytest bench bench-quick bench-teams clean
 
 $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
@@ -31,22 +31,30 @@ sweep-example: $(STAMP)
 notebooks: $(STAMP)
 	$(PY) -m reachavoid.notebooks notebooks build/notebooks
 
+docs: $(STAMP)
+	$(PY) scripts/build_docs.py build/docs
+
 lint: $(STAMP)
 	$(PY) -m ruff check reachavoid tests specs bench
 	$(PY) -m mypy
 
 pytest: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2
 
 test: lint pytest
 
 bench: $(STAMP)
 	$(PY) bench/run.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
+	$(PY) bench/continuous.py
+
+bench-teams: $(STAMP)
+	$(PY) bench/teams.py --long
 
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
 	$(PY) bench/controller.py specs/example1.py
+	$(PY) bench/continuous.py --quick
 
 clean:
 	rm -rf build

@@ -8,6 +8,7 @@ for the Reach-avoid Problem". The data flow, one module per stage::
 """
 
 from reachavoid import _quiet  # noqa: F401
+from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import (
     ControlError,
     PartitionError,
@@ -21,6 +22,7 @@ from reachavoid.scenario import OPTIONS, Arena, GridArena, PolygonArena, Scenari
 
 __all__ = [
     "Arena",
+    "ContinuousScenario",
     "ControlError",
     "GridArena",
     "OPTIONS",
@@ -34,5 +36,14 @@ __all__ = [
     "VerificationError",
     "load_spec",
 ]
+
+
+def __getattr__(name: str):
+    """``reachavoid.load_strategy`` is :func:`reachavoid.export.load_strategy`, imported on first use."""
+    if name == "load_strategy":
+        from reachavoid.export import load_strategy
+
+        return load_strategy
+    raise AttributeError(f"module 'reachavoid' has no attribute {name!r}")
 
 __version__ = "0.1.0"

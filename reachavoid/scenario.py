@@ -25,7 +25,7 @@ __all__ = [
     "load_module",
 ]
 
-#: The semantic options of a scenario and their valid values (DESIGN.md, Semantics).
+#: The semantic options of a scenario and their valid values (docs/SEMANTICS.md).
 OPTIONS: dict[str, tuple[Any, ...]] = {
     "neighbours": (4, 8),
     "stay": (True, False),
@@ -111,6 +111,22 @@ def _names(value: Any, fname: str) -> tuple[str, ...]:
     return tuple(sorted(set(out)))
 
 
+def _team(value: Any, fname: str) -> tuple[tuple[str, ...], ...]:
+    """One initial set per robot: a tuple or list whose entries are cell names or collections."""
+    if not isinstance(value, (tuple, list)):
+        raise SpecError(
+            f"must be a tuple with one entry per robot (a cell name or a set of cells), got {value!r}",
+            field=fname,
+        )
+    if not value:
+        raise SpecError("needs at least one robot", field=fname)
+    out = tuple(_names(v, f"{fname}[{i}]") for i, v in enumerate(value))
+    for i, names in enumerate(out):
+        if not names:
+            raise SpecError("needs at least one initial cell", field=f"{fname}[{i}]")
+    return out
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A reach-avoid scenario: arena, target, initial cells and the semantic options.
@@ -119,12 +135,16 @@ class Scenario:
     and ``defender`` may be one cell name or a collection of names. ``dt``,
     ``horizon``, ``umax``, ``input_set`` and ``margin`` configure the continuous
     controller (single integrators, x' = u, u in U).
+
+    ``defenders`` (``attackers``) replaces ``defender`` (``attacker``) for a team:
+    one entry per robot, each a cell name or a collection of names; giving both
+    is an error. Teams are solved by :mod:`reachavoid.teams`.
     """
 
     arena: GridArena | PolygonArena
     target: str
-    attacker: Any
-    defender: Any
+    attacker: Any = None
+    defender: Any = None
     neighbours: int = 4
     stay: bool = True
     game_stay: bool = False
@@ -137,6 +157,8 @@ class Scenario:
     umax: float = 1.0
     input_set: str = "box"
     margin: float = 0.05
+    defenders: Any = None
+    attackers: Any = None
     name: str = field(default="scenario", compare=False)
 
     def __post_init__(self) -> None:
@@ -148,6 +170,16 @@ class Scenario:
         if not isinstance(self.target, str):
             raise SpecError(f"must be one cell name, got {self.target!r}", field="target")
         for who in ("attacker", "defender"):
+            if getattr(self, who + "s") is not None:  # a team (reachavoid.teams)
+                if getattr(self, who) is not None:
+                    raise SpecError(
+                        f"give either {who}=... (one robot) or {who}s=(...) (one entry per robot), not both",
+                        field=who + "s",
+                    )
+                object.__setattr__(self, who + "s", _team(getattr(self, who + "s"), who + "s"))
+                continue
+            if getattr(self, who) is None:
+                raise SpecError(f"give {who}=... (initial cells) or {who}s=(...) (one entry per robot)", field=who)
             names = _names(getattr(self, who), who)
             if not names:
                 raise SpecError("needs at least one initial cell", field=who)
@@ -192,6 +224,12 @@ def load_module(path: str | Path) -> dict[str, Any]:
         code = compile(p.read_text(), src, "exec")
     except SyntaxError as exc:
         raise SpecError(f"syntax error at line {exc.lineno}: {exc.msg}", source=src) from None
+    except UnicodeDecodeError:
+        raise SpecError("not a text file (a spec is Python source in UTF-8)", source=src) from None
+    except ValueError as exc:  # e.g. null bytes in a binary file
+        raise SpecError(f"not Python source: {exc}", source=src) from None
+    except OSError as exc:
+        raise SpecError(f"cannot read the spec file: {exc.strerror or exc}", source=src) from None
     namespace: dict[str, Any] = {"__file__": src, "__name__": f"reachavoid_spec_{p.stem}"}
     try:
         exec(code, namespace)
@@ -205,17 +243,34 @@ def load_module(path: str | Path) -> dict[str, Any]:
     return namespace
 
 
-def load_spec(path: str | Path) -> Scenario:
-    """Load the ``scenario`` of a spec file, named after the file, and validate its cells."""
+def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
+    """Load the ``scenario`` of a spec file, named after the file, and validate its cells.
+
+    The result is a :class:`Scenario` (grid or polygon cells) or a
+    :class:`reachavoid.continuous.ContinuousScenario` (the robots' game, whose size
+    is bounded by its ``resolution``). For a :class:`Scenario`, before the cells are
+    built, the memory it needs is estimated
+    (:func:`reachavoid.resources.require_memory`); a scenario that does not fit
+    in ``max_memory`` (default: the available memory) is refused with a
+    :class:`~reachavoid.resources.ResourceLimitError`.
+    """
     ns = load_module(path)
     src = str(path)
     sc = ns.get("scenario")
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    if isinstance(sc, ContinuousScenario):
+        return replace(sc, name=Path(path).stem)
     if not isinstance(sc, Scenario):
         raise SpecError(
-            "the file must bind a module-level `scenario = Scenario(...)`", source=src, field="scenario"
+            "the file must bind a module-level `scenario = Scenario(...)` or `ContinuousScenario(...)`",
+            source=src, field="scenario",
         )
     sc = replace(sc, name=Path(path).stem)
     from reachavoid.partition import build_partition  # validates cells, target, initial sets
+    from reachavoid.resources import require_memory
+
+    require_memory(sc, max_memory, source=src)
 
     try:
         build_partition(sc)

@@ -32,6 +32,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from reachavoid.cli import main
+from reachavoid.errors import SpecError
 from reachavoid.sweep import Counts, load_sweep
 from reachavoid.sweep.progress import ProgressLine, eta
 from reachavoid.synthesis import synthesize
@@ -255,6 +256,41 @@ def test_sweep_on_a_running_cluster_equals_each_case_alone(tmp_path: Path, runni
 
 def _is_server(p: psutil.Process) -> bool:
     return "reachavoid.sweep.zygote" in p.cmdline()
+
+
+CONTINUOUS = """
+from reachavoid import ContinuousScenario
+base = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), obstacles=[], target=(7.0, 6.0), target_radius=0.3,
+                          attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=12)
+grid = {"defender_speed": [0.6, 1.25], "capture_radius": [0.3, 1.0]}
+"""
+
+
+def test_continuous_sweep_equals_each_case_alone(tmp_path: Path, running: str) -> None:
+    from reachavoid.continuous import solve_continuous
+    from reachavoid.continuous.cli import verdict
+
+    path = _file(tmp_path, CONTINUOUS)
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--scheduler", running]) == 0
+    sweep = load_sweep(path)
+    assert sweep.kind.name == "continuous"
+    rows = _table(out)
+    assert [r["key"] for r in rows] == [c.key for c in sweep.cases]
+    for case, row in zip(sweep.cases, rows):
+        res = solve_continuous(sweep.scenario(case))  # the oracle: the same case alone, here
+        v = verdict(res)
+        states = res.parameters()["states"]
+        want = {"realizable": v["defender_wins"], "certified_by": v["certified_by"],
+                "winning_count": res.winning_count(), "pairs": states,
+                "winning_share": res.winning_count() / states, "iterations": res.solution.iterations}
+        assert {k: row[k] for k in want} == want, case.label()
+        assert (row["defender_speed"], row["capture_radius"]) == (case.as_dict()["defender_speed"],
+                                                                  case.as_dict()["capture_radius"])
+    assert {r["realizable"] for r in rows} == {True, False}  # the speed ratio decides here
+    bad = _file(tmp_path, CONTINUOUS.replace("[0.3, 1.0]", "[0.3, -1.0]"), "bad.py")
+    with pytest.raises(SpecError, match="field 'grid.capture_radius'"):
+        load_sweep(bad)
 
 
 def _case_processes(pid: int) -> list[psutil.Process]:

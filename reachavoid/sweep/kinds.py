@@ -47,6 +47,9 @@ KINDS: tuple[Kind, ...] = (
     Kind("grid", "reachavoid.scenario:Scenario",
          "reachavoid.sweep.grid:apply_case", "reachavoid.sweep.grid:run_case",
          preload=("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")),
+    Kind("continuous", "reachavoid.continuous.scenario:ContinuousScenario",
+         "reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case",
+         preload=("reachavoid.sweep.continuous", "reachavoid.continuous", "reachavoid.continuous.cli")),
 )
 
 

@@ -27,6 +27,7 @@ simulate: $(STAMP)
 .PHONY: sweep-example
 sweep-example: $(STAMP)
 	$(RA) sweep specs/sweeps/speed_ratio.py --out build/sweeps/speed_ratio
+	$(RA) sweep specs/sweeps/continuous_speed_ratio.py --out build/sweeps/continuous_speed_ratio
 
 notebooks: $(STAMP)
 	$(PY) -m reachavoid.notebooks notebooks build/notebooks

@@ -139,6 +139,8 @@ def test_shipped_example_expands() -> None:
     assert len(sweep.cases) == 48 and {"arena.rows", "stay", "capture", "objective"} <= set(sweep.fields)
     sizes = {sweep.scenario(c).arena.rows for c in sweep.cases}
     assert sizes == {4, 6, 8, 10}
+    robots = load_sweep("specs/sweeps/continuous_speed_ratio.py")
+    assert robots.kind.name == "continuous" and len(robots.cases) == 20
 
 
 BAD = {

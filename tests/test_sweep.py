@@ -25,6 +25,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pyarrow as pa
 import pyarrow.csv as pacsv
@@ -265,6 +266,7 @@ from reachavoid import ContinuousScenario
 base = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), obstacles=[], target=(7.0, 6.0), target_radius=0.3,
                           attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=12)
 grid = {"defender_speed": [0.6, 1.25], "capture_radius": [0.3, 1.0]}
+query = [[1.0, 1.0, 9.0, 1.0], [2.0, 8.0, 8.0, 2.0], [5.0, 5.0, 7.0, 6.5], [9.0, 9.0, 1.0, 1.0]]
 """
 
 
@@ -286,6 +288,9 @@ def test_continuous_sweep_equals_each_case_alone(tmp_path: Path, running: str) -
         want = {"realizable": v["defender_wins"], "certified_by": v["certified_by"],
                 "winning_count": res.winning_count(), "pairs": states,
                 "winning_share": res.winning_count() / states, "iterations": res.solution.iterations}
+        q = np.array(sweep.query)
+        wins = int(res.defender_wins(q[:, 0], q[:, 1], q[:, 2], q[:, 3]).sum())
+        want.update(query_pairs=4, query_wins=wins, query_share=wins / 4)
         assert {k: row[k] for k in want} == want, case.label()
         assert (row["defender_speed"], row["capture_radius"]) == (case.as_dict()["defender_speed"],
                                                                   case.as_dict()["capture_radius"])
@@ -293,6 +298,10 @@ def test_continuous_sweep_equals_each_case_alone(tmp_path: Path, running: str) -
     bad = _file(tmp_path, CONTINUOUS.replace("[0.3, 1.0]", "[0.3, -1.0]"), "bad.py")
     with pytest.raises(SpecError, match="field 'grid.capture_radius'"):
         load_sweep(bad)
+    for text, field in ((CONTINUOUS.replace("[9.0, 9.0, 1.0, 1.0]", "[9.0, 9.0, 1.0]"), "query"),
+                        (FOUR + "query = [[1, 1, 2, 2]]\n", "query")):
+        with pytest.raises(SpecError, match=f"field '{field}'"):
+            load_sweep(_file(tmp_path, text, "badq.py"))
 
 
 def _case_processes(pid: int) -> list[psutil.Process]:

@@ -1,6 +1,7 @@
 """One attempt of one case, in a process of its own (forked by :mod:`reachavoid.sweep.zygote`).
 
-:func:`attempt` runs the kind's ``run`` on ``pickle((kind name, scenario))``
+:func:`attempt` runs the kind's ``run(scenario, **options)`` on
+``pickle((kind name, scenario, options))``
 and returns ``{"ok": true, "record": {...}}`` or ``{"ok": false, "retry":
 bool, "reason": "..."}``. The record gets ``peak_rss_mb``, the peak resident
 memory of the attempt's process (:func:`resource.getrusage`; a forked
@@ -45,8 +46,8 @@ def attempt(payload: bytes) -> dict[str, Any]:
     from reachavoid.sweep.kinds import kind_named, resolve
 
     try:
-        kind_name, scenario = pickle.loads(payload)
-        record = resolve(kind_named(kind_name).run)(scenario)
+        kind_name, scenario, options = pickle.loads(payload)
+        record = resolve(kind_named(kind_name).run)(scenario, **options)
     except ReachAvoidError as exc:  # a result of the input: running it again gives the same
         return {"ok": False, "retry": False, "reason": f"{type(exc).__name__}: {exc}"}
     except MemoryError:
@@ -58,9 +59,9 @@ def attempt(payload: bytes) -> dict[str, Any]:
     return {"ok": True, "record": record}
 
 
-def write_request(stream: IO[bytes], kind: str, scenario: Any) -> None:
+def write_request(stream: IO[bytes], kind: str, scenario: Any, options: dict[str, Any]) -> None:
     """Send one request: an 8-byte big-endian length and the pickle."""
-    payload = pickle.dumps((kind, scenario))
+    payload = pickle.dumps((kind, scenario, options))
     stream.write(len(payload).to_bytes(8, "big") + payload)
     stream.flush()
 

@@ -34,8 +34,13 @@ def apply_case(base: Any, case: Mapping[str, Any]) -> Any:
     return replace(base, **case)
 
 
-def run_case(sc: Any) -> dict[str, Any]:
-    """Solve one continuous scenario; the record of a case (see :mod:`reachavoid.sweep.kinds`)."""
+def run_case(sc: Any, query: tuple[tuple[float, float, float, float], ...] = ()) -> dict[str, Any]:
+    """Solve one continuous scenario; the record of a case (see :mod:`reachavoid.sweep.kinds`).
+
+    With ``query`` (start pairs ``(xa, ya, xd, yd)``, as ``reachavoid query
+    --pairs`` reads them), the record also has how many of them are certified
+    defender wins: ``query_wins`` of ``query_pairs``, and ``query_share``.
+    """
     from reachavoid.continuous import solve_continuous
     from reachavoid.continuous.cli import verdict
 
@@ -57,5 +62,16 @@ def run_case(sc: Any) -> dict[str, Any]:
         out[key] = p[key]
     for key, value in res.seconds.items():
         out[f"time_{key}"] = value
+    if query:
+        import numpy as np
+
+        pts = np.array(query, dtype=float)
+        free = res.in_free_space(pts[:, 0], pts[:, 1]) & res.in_free_space(pts[:, 2], pts[:, 3])
+        if not free.all():
+            k = int(np.argmin(free))
+            raise SpecError(f"pair {k} {tuple(pts[k])} is not in the free space (inside the domain, "
+                            "outside every obstacle)", field="query")
+        wins = int(res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3]).sum())
+        out.update(query_pairs=len(pts), query_wins=wins, query_share=wins / len(pts))
     out["time_pipeline"] = time.perf_counter() - t0
     return out

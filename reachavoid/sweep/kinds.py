@@ -7,7 +7,7 @@ heavy is imported until it is used:
 - ``apply``: ``apply(base, case) -> scenario``, run in the client when the
   sweep file is loaded; it validates the case and raises
   :class:`~reachavoid.errors.SpecError` naming the bad field;
-- ``run``: ``run(scenario) -> dict``, run in a process forked for the attempt; it
+- ``run``: ``run(scenario, **options) -> dict`` (options: ``query``, for kinds that take it), run in a process forked for the attempt; it
   runs the whole pipeline of one case and returns a flat record of JSON
   scalars (verdict, counts, sizes, times, the check's outcome).
 
@@ -40,6 +40,8 @@ class Kind:
     run: str
     #: Modules a worker's fork server imports once, so that attempts do not (the pipeline).
     preload: tuple[str, ...] = ()
+    #: Whether ``run`` takes ``query``: start pairs (xa, ya, xd, yd) to certify in every case.
+    query: bool = False
 
 
 #: The kinds, tried in order; the first whose scenario class matches the base wins.
@@ -49,7 +51,8 @@ KINDS: tuple[Kind, ...] = (
          preload=("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")),
     Kind("continuous", "reachavoid.continuous.scenario:ContinuousScenario",
          "reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case",
-         preload=("reachavoid.sweep.continuous", "reachavoid.continuous", "reachavoid.continuous.cli")),
+         preload=("reachavoid.sweep.continuous", "reachavoid.continuous", "reachavoid.continuous.cli"),
+         query=True),
 )
 
 

@@ -5,7 +5,9 @@ A sweep file is plain Python that binds
 - ``base``: a scenario of a kind in :data:`reachavoid.sweep.kinds.KINDS`;
 - ``grid`` (optional): a dict from field name to a list of values; the
   cases are every combination (the Cartesian product, in the dict's order);
-- ``cases`` (optional): an iterable of dicts from field name to value.
+- ``cases`` (optional): an iterable of dicts from field name to value;
+- ``query`` (optional, for kinds that take it, e.g. the robots' game): start
+  pairs ``[xa, ya, xd, yd]``; every case reports how many are certified wins.
 
 At least one of ``grid`` and ``cases`` is given. With both, every case of
 ``cases`` is combined with every point of ``grid`` (they may not share a field).
@@ -62,6 +64,11 @@ class Sweep:
     kind: Kind
     fields: tuple[str, ...]
     cases: tuple[Case, ...]
+    query: tuple[tuple[float, float, float, float], ...] = ()
+
+    def options(self) -> dict[str, Any]:
+        """The keyword arguments of the kind's ``run`` besides the scenario."""
+        return {"query": self.query} if self.query else {}
 
     def scenario(self, case: Case) -> Any:
         """The scenario of one case (validated when the sweep was loaded)."""
@@ -180,7 +187,8 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         expanded = expand(ns.get("grid"), ns.get("cases"))
         in_grid = set(ns["grid"]) if isinstance(ns.get("grid"), Mapping) else set()
-        fingerprint = repr(_unnamed(base))
+        query = _query(ns.get("query"), kind)
+        fingerprint = repr(_unnamed(base)) + (json.dumps(query) if query else "")
         cases: list[Case] = []
         seen: dict[str, int] = {}
         for index, (where, values) in enumerate(expanded):
@@ -194,7 +202,25 @@ def load_sweep(path: str | Path) -> Sweep:
     except SpecError as exc:
         raise exc.located(src) from None
     fields = tuple(dict.fromkeys(k for c in cases for k, _ in c.values))
-    return Sweep(src, Path(path).stem, base, kind, fields, tuple(cases))
+    return Sweep(src, Path(path).stem, base, kind, fields, tuple(cases), query)
+
+
+def _query(value: Any, kind: Kind) -> tuple[tuple[float, float, float, float], ...]:
+    """The optional ``query``: start pairs (xa, ya, xd, yd) certified in every case."""
+    if value is None:
+        return ()
+    if not kind.query:
+        raise SpecError(f"the {kind.name} game has no start-pair query; remove it", field="query")
+    try:
+        rows = [tuple(float(x) for x in row) for row in value]
+    except (TypeError, ValueError):
+        raise SpecError("must be a list of start pairs [xa, ya, xd, yd] of numbers", field="query") from None
+    if not rows or any(len(r) != 4 or not all(math.isfinite(x) for x in r) for r in rows):
+        raise SpecError("must be a non-empty list of start pairs [xa, ya, xd, yd] of finite numbers",
+                        field="query")
+    if len(rows) > MAX_CASES:
+        raise SpecError(f"at most {MAX_CASES} start pairs", field="query")
+    return tuple(rows)  # type: ignore[arg-type]
 
 
 def _unnamed(base: Any) -> Any:

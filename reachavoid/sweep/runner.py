@@ -128,7 +128,7 @@ class _Loop:
 
         key = f"reachavoid-sweep-{case.key}-{self.run}-{len(self.failures[case.key]) + 1}"
         fut = self.client.submit(run_attempt, self.sweep.kind.name, self.sweep.scenario(case),
-                                 self.settings.task_timeout, key=key)
+                                 self.sweep.options(), self.settings.task_timeout, key=key)
         self.in_flight[fut.key] = (case, fut)
         self.queue.add(fut)
 

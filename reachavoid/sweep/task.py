@@ -122,7 +122,8 @@ def _status_reason(status: int) -> str:
     return f"case process exited with status {os.waitstatus_to_exitcode(status)} without an answer"
 
 
-def _attempt(server: _Server, kind: str, scenario: Any, timeout: float | None) -> dict[str, Any]:
+def _attempt(server: _Server, kind: str, scenario: Any, options: dict[str, Any],
+             timeout: float | None) -> dict[str, Any]:
     deadline = None if timeout is None else time.monotonic() + timeout
     late = f"timed out after {timeout:g} s" if timeout is not None else ""
     if not server.ready:
@@ -132,7 +133,7 @@ def _attempt(server: _Server, kind: str, scenario: Any, timeout: float | None) -
         server.ready = True
     try:
         assert server.proc.stdin is not None
-        write_request(server.proc.stdin, kind, scenario)
+        write_request(server.proc.stdin, kind, scenario, options)
     except OSError:
         return _discard(server, "the fork server died")
     line = server.line(deadline)
@@ -158,10 +159,10 @@ def _attempt(server: _Server, kind: str, scenario: Any, timeout: float | None) -
     return json.loads(answer)
 
 
-def run_attempt(kind: str, scenario: Any, timeout: float | None) -> dict[str, Any]:
+def run_attempt(kind: str, scenario: Any, options: dict[str, Any], timeout: float | None) -> dict[str, Any]:
     """Run one case in a process forked for it; the answer plus where and how long it ran."""
     t0 = time.perf_counter()
-    answer = _attempt(_server(), kind, scenario, timeout)
+    answer = _attempt(_server(), kind, scenario, options, timeout)
     answer.update(host=socket.gethostname(), worker_pid=os.getpid())
     answer["time_task"] = time.perf_counter() - t0 if answer.get("ok") else None
     return answer

@@ -7,7 +7,7 @@ out-of-memory killer takes out that attempt only, its peak memory is its own).
 
 Protocol on its standard streams (the worker's side is :mod:`reachavoid.sweep.task`):
 
-- request: an 8-byte big-endian length and ``pickle((kind name, scenario))``;
+- request: an 8-byte big-endian length and ``pickle((kind name, scenario, options))``;
 - answer: ``pid N`` when the attempt's process is forked, then, when it has
   ended, ``exit S`` (its wait status) and the attempt's JSON line
   (:func:`reachavoid.sweep.child.attempt`), or ``exit S`` and an empty line

@@ -201,6 +201,18 @@ def test_a_second_sweep_into_a_busy_folder_is_refused(tmp_path: Path, capsys) ->
     assert sorted(p.name for p in out.iterdir()) == ["sweep.lock"]
 
 
+def test_attempts_fork_from_a_single_threaded_server(tmp_path: Path) -> None:
+    """A process that forks must have one thread: the fork server runs BLAS single-threaded."""
+    from reachavoid.sweep.task import run_attempt
+
+    sweep = load_sweep(_file(tmp_path, FOUR))
+    for case in sweep.cases[:2]:
+        answer = run_attempt("grid", sweep.scenario(case), {}, None)
+        assert answer["ok"] and answer["record"]["winning_count"] == _alone(sweep, case)["winning_count"]
+    servers = [p for p in psutil.Process().children() if "reachavoid.sweep.zygote" in p.cmdline()]
+    assert len(servers) == 1 and servers[0].num_threads() == 1  # one server, reused by both attempts
+
+
 class _Terminal(io.StringIO):
     def isatty(self) -> bool:
         return True

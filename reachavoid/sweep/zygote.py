@@ -15,7 +15,8 @@ Protocol on its standard streams (the worker's side is :mod:`reachavoid.sweep.ta
 
 Whatever the libraries print goes to standard error. The fork server and the
 attempt processes ask the kernel (Linux) to kill them when their parent dies,
-so nothing outlives the worker. BLAS libraries run single-threaded here: a
+so nothing outlives the worker. BLAS libraries run single-threaded here (the
+worker sets ``OPENBLAS_NUM_THREADS`` and friends to 1 in its environment): a
 process that forks must not have other threads.
 """
 
@@ -25,11 +26,7 @@ import json
 import os
 import sys
 
-# before numpy is imported: no BLAS thread pools in a process that forks
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"
-
-from reachavoid.sweep.child import attempt, die_with_parent, read_request  # noqa: E402
+from reachavoid.sweep.child import attempt, die_with_parent, read_request
 
 __all__ = ["main"]
 

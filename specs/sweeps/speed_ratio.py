@@ -7,9 +7,8 @@ defender wins and the mean share of (attacker, defender) pairs it wins from.
 In the grid game both players move one cell a round, so their speed ratio is 1;
 the study varies the rules instead, for a free defender (any legal move). For each size n the
 attacker starts in the bottom-left corner, the target is next to the top-right
-corner and the defender starts in the middle of the grid. (When the continuous
-game is available, this study becomes the certified share of start pairs
-against the speed ratio v_d/v_a and the capture radius.)
+corner and the defender starts in the middle of the grid. The speed ratio
+itself is swept in the robots' game: specs/sweeps/continuous_speed_ratio.py.
 """
 
 from reachavoid import GridArena, Scenario

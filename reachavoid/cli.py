@@ -27,6 +27,31 @@ class _Parser(argparse.ArgumentParser):
         raise SpecError(f"{message} (see '{self.prog} --help')", source="<command line>")
 
 
+class _LazyChoices(Sequence[str]):
+    """argparse choices read from a module only when they are used (``simulate`` loads the
+    solver's chain: importing it for every command cost 0.25 s of ``reachavoid --help``)."""
+
+    def __init__(self, module: str, name: str) -> None:
+        self._where = (module, name)
+
+    def _values(self) -> tuple[str, ...]:
+        import importlib
+
+        return tuple(getattr(importlib.import_module(self._where[0]), self._where[1]))
+
+    def __getitem__(self, i):
+        return self._values()[i]
+
+    def __len__(self) -> int:
+        return len(self._values())
+
+    def __contains__(self, x: object) -> bool:
+        return x in self._values()
+
+    def __iter__(self):
+        return iter(self._values())
+
+
 def _semantic_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("semantics (override the spec file; see docs/SEMANTICS.md)")
     for opt in ("objective", "capture", "encoding"):
@@ -69,11 +94,12 @@ def _print_json(obj: Any) -> None:
 
 def _cmd_games(args: argparse.Namespace) -> int:
     from reachavoid.abstraction import build_abstraction
-    from reachavoid.games import build_games
+    from reachavoid.games import build_games, count_note, game_at
 
     sc = _scenario(args)
-    table = build_games(build_abstraction(sc))
+    ab = build_abstraction(sc)  # the whole table only for --table; one game needs one matrix
     if args.table:
+        table = build_games(ab, keep_values=True)
         out = Path(args.table)
         out.parent.mkdir(parents=True, exist_ok=True)
         rows = table.write_csv(out)
@@ -82,7 +108,7 @@ def _cmd_games(args: argparse.Namespace) -> int:
         if not (args.defender and args.attacker):
             raise SpecError("give both --defender and --attacker", source="<command line>")
         try:
-            game = table.game(args.defender, args.attacker, mixed=args.mixed)
+            game = game_at(ab, args.defender, args.attacker, mixed=args.mixed)
         except SpecError as exc:
             raise exc.located("<command line>") from None
         except ValueError as exc:
@@ -92,7 +118,7 @@ def _cmd_games(args: argparse.Namespace) -> int:
         else:
             print(_format_game(game))
     elif not args.table:
-        print(table.count_note())
+        print(count_note(ab))
     return 0
 
 
@@ -171,20 +197,28 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         from reachavoid.teams.cli import synth_team
 
         return synth_team(sc, args)
+    if args.check == "explicit":  # refuse before solving, not after
+        from reachavoid.partition import build_partition
+        from reachavoid.verify import CHECK_LIMIT
+
+        pairs = build_partition(sc).size ** 2
+        if pairs > CHECK_LIMIT:
+            raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
+                            "use --check auto or symbolic", source="<command line>", field="check")
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
     for k, v in res.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
-    report = check(res)
+    report = check(res, args.check)
     clock.add("check", time.perf_counter() - t0)
     limit = parse_size(args.max_memory) if args.max_memory else None
     story = tell(res, args.nearest, limit)
     for k, v in story.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
-    data, files = write_outputs(res, report, out)
+    data, files = write_outputs(res, report, out, figures=args.figures)
     extra, more = write_story(res, story, out)
     clock.add("outputs", time.perf_counter() - t0)
     stages, total = clock.stages()
@@ -381,6 +415,12 @@ def _parser() -> argparse.ArgumentParser:
     y.add_argument("--json", action="store_true", help="print summary.json")
     y.add_argument("--engine", choices=("fixpoint", "omega"), default="fixpoint",
                    help="dedicated fixpoints (default) or omega's generic GR(1) solver")
+    y.add_argument("--check", choices=("auto", "symbolic", "explicit"), default="auto",
+                   help="independent check: symbolic closure at every size, plus the explicit one "
+                        "on small arenas (auto) or up to 10^6 pairs (explicit)")
+    y.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
+                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 100 cells); "
+                        "about 1-3 s")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     y.add_argument("--nearest", action=argparse.BooleanOptionalAction, default=None,
                    help="when unrealizable, search the nearest reading in which the defender wins "
@@ -407,12 +447,11 @@ def _parser() -> argparse.ArgumentParser:
     _semantic_options(m)
     m.set_defaults(func=_cmd_matrix)
 
-    from reachavoid.simulate import ATTACKER_POLICIES
-
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     s.add_argument("--attacker-path", metavar="P11,P12,...", help="a scripted attacker path")
-    s.add_argument("--attacker-policy", choices=ATTACKER_POLICIES, help="an attacker policy")
+    s.add_argument("--attacker-policy", choices=_LazyChoices("reachavoid.simulate", "ATTACKER_POLICIES"),
+                   metavar="POLICY", help="an attacker policy: %(choices)s")
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")

@@ -22,18 +22,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import linprog
 
 from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
 
-__all__ = ["Game", "GameTable", "build_games", "TIE_RTOL", "CSV_LIMIT"]
+__all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT"]
 
 #: Relative tolerance under which two row minima are a tie (both security moves).
 TIE_RTOL = 1e-9
 #: Largest number of pairs written to a CSV decision table.
 CSV_LIMIT = 2_000_000
 _BLOCK_ENTRIES = 4_000_000
+#: ``build_games`` keeps the games' values by default up to this many pairs.
+VALUES_LIMIT = 100_000
 
 
 def payoff(centres: np.ndarray, target: int, dest_d: np.ndarray, dest_a: np.ndarray) -> np.ndarray:
@@ -64,7 +65,8 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
 
     Uses that a row minimum depends only on (defender destination, attacker
     cell): ``min_c L(d', G(a)_c)``; and a column maximum only on (defender
-    cell, attacker destination). Returns ``(maximin, minimax, security)``.
+    cell, attacker destination). Returns ``(maximin, minimax, security bits)``, the bits
+    as in :attr:`GameTable.security`.
     """
     n, k = moves.shape
     rows = moves[d_idx]  # (nd, K)
@@ -80,21 +82,28 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     for c in range(k):
         np.minimum(rmin_t, np.where(cv[:, c][:, None], lcols[cols[:, c]], np.inf), out=rmin_t)
     rmin = np.ascontiguousarray(rmin_t.T)  # (n_need, N)
-    vals = np.where(rv[:, :, None], rmin[pos[np.where(rv, rows, need[0] if need.size else 0)]], -np.inf)
-    maximin = vals.max(axis=1)  # (nd, N)
-    # rows tied with the maximin: vals <= maximin always, so one comparison with a threshold
-    # (relative tolerance for finite values; infinities tie only with themselves)
+    # maximin[d, a] = max_r rmin[G_r(d), a], one contiguous row gather per move slot r
+    # (no (nd, K, N) array); the security bit r is set where row r ties with the maximin:
+    # vals <= maximin always, so one comparison with a threshold (relative tolerance
+    # for finite values; infinities tie only with themselves)
+    at = pos[np.where(rv, rows, need[0] if need.size else 0)]  # (nd, K) rows of rmin
+    maximin = np.full((len(d_idx), n), -np.inf)
+    for r in range(k):
+        g = rmin[at[:, r]]
+        np.maximum(maximin, g if rv[:, r].all() else np.where(rv[:, r][:, None], g, -np.inf), out=maximin)
     fin = np.isfinite(maximin)
     thr = maximin.copy()
     thr[fin] -= TIE_RTOL * np.abs(maximin[fin])
-    sec = rv[:, :, None] & (vals >= thr[:, None, :])
+    bits = np.zeros((len(d_idx), n), dtype=np.uint16)
+    for r in range(k):
+        bits |= ((rmin[at[:, r]] >= thr) & rv[:, r][:, None]).astype(np.uint16) << np.uint16(r)
     if not with_minimax:
-        return maximin, None, sec.transpose(0, 2, 1)
+        return maximin, None, bits
     cmax = np.where(rv[:, :, None], lrows[pos[np.where(rv, rows, 0)]], -np.inf).max(axis=1)
     minimax = np.full((len(d_idx), n), np.inf)
     for c in range(k):
         np.minimum(minimax, np.where(cv[:, c], cmax[:, cols[:, c]], np.inf), out=minimax)
-    return maximin, minimax, sec.transpose(0, 2, 1)
+    return maximin, minimax, bits
 
 
 @dataclass(frozen=True)
@@ -141,6 +150,8 @@ def mixed_value(matrix: np.ndarray) -> float:
     puts any weight on that row, so the supremum is the LP value of the game
     restricted to the all-finite columns (+inf when there are none).
     """
+    from scipy.optimize import linprog  # only for --mixed: keeps `games` fast to start
+
     finite = matrix[:, np.isfinite(matrix).all(axis=0)]
     if finite.shape[1] == 0:
         return float("inf")
@@ -192,48 +203,12 @@ class GameTable:
         return [int(c) for r, c in enumerate(self.abstraction.game_moves[d]) if c >= 0 and bits >> r & 1]
 
     def game(self, defender: str, attacker: str, mixed: bool = False) -> Game:
-        """The full game at one pair, by cell names."""
-        ab = self.abstraction
-        part = ab.partition
-        d, a = part.cell(defender, "defender"), part.cell(attacker, "attacker")
-        if self.is_terminal(d, a):
-            why = "captured" if a == d else "the attacker is on the target"
-            raise ValueError(f"no game at defender {defender}, attacker {attacker}: {why}")
-        rows = [int(x) for x in ab.game_moves[d] if x >= 0]
-        cols = [int(x) for x in ab.game_moves[a] if x >= 0]
-        matrix = payoff(part.centres, ab.target, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
-        rmin = matrix.min(axis=1) if cols else np.full(len(rows), np.inf)
-        maximin = float(rmin.max()) if rows else -np.inf
-        minimax = float(matrix.max(axis=0).min()) if rows and cols else (np.inf if rows else -np.inf)
-        secure = _ties(rmin, np.array(maximin)) if rows else np.zeros(0, dtype=bool)
-        return Game(
-            defender=part.names[d],
-            attacker=part.names[a],
-            rows=tuple(part.names[x] for x in rows),
-            cols=tuple(part.names[x] for x in cols),
-            matrix=matrix,
-            maximin=maximin,
-            minimax=minimax,
-            security_moves=tuple(part.names[x] for r, x in enumerate(rows) if secure[r]),
-            saddle_point=bool(maximin == minimax),
-            mixed_value=mixed_value(matrix) if mixed and rows and cols else None,
-        )
+        """The full game at one pair, by cell names (:func:`game_at`)."""
+        return game_at(self.abstraction, defender, attacker, mixed)
 
     def count_note(self) -> str:
         """How many games were solved, against the paper's count nm(nm-2)."""
-        part = self.abstraction.partition
-        cells = part.size + len(part.obstacles)
-        paper = cells * (cells - 2)
-        text = f"{self.n_games} games solved"
-        if self.n_games != paper:
-            text += (
-                f"; the paper's nm(nm-2) = {paper} counts {cells} cells, removes the {cells} pairs "
-                f"with both players in one cell and the {cells} with the attacker on the target, "
-                "and so removes the pair (target, target) twice (+1)"
-            )
-            if part.obstacles:
-                text += f"; here {len(part.obstacles)} obstacle cells are not in the game"
-        return text
+        return count_note(self.abstraction)
 
     def write_csv(self, path: str | Path) -> int:
         """Write the decision table (the generated eq. (17)); returns the number of rows."""
@@ -262,28 +237,79 @@ class GameTable:
         return rows
 
 
+def game_at(ab: Abstraction, defender: str, attacker: str, mixed: bool = False) -> Game:
+    """The full game at one pair of cells, by name; needs no table (one small matrix)."""
+    part = ab.partition
+    d, a = part.cell(defender, "defender"), part.cell(attacker, "attacker")
+    if a == d or a == ab.target:
+        why = "captured" if a == d else "the attacker is on the target"
+        raise ValueError(f"no game at defender {defender}, attacker {attacker}: {why}")
+    rows = [int(x) for x in ab.game_moves[d] if x >= 0]
+    cols = [int(x) for x in ab.game_moves[a] if x >= 0]
+    matrix = payoff(part.centres, ab.target, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))
+    rmin = matrix.min(axis=1) if cols else np.full(len(rows), np.inf)
+    maximin = float(rmin.max()) if rows else -np.inf
+    minimax = float(matrix.max(axis=0).min()) if rows and cols else (np.inf if rows else -np.inf)
+    secure = _ties(rmin, np.array(maximin)) if rows else np.zeros(0, dtype=bool)
+    return Game(
+        defender=part.names[d],
+        attacker=part.names[a],
+        rows=tuple(part.names[x] for x in rows),
+        cols=tuple(part.names[x] for x in cols),
+        matrix=matrix,
+        maximin=maximin,
+        minimax=minimax,
+        security_moves=tuple(part.names[x] for r, x in enumerate(rows) if secure[r]),
+        saddle_point=bool(maximin == minimax),
+        mixed_value=mixed_value(matrix) if mixed and rows and cols else None,
+    )
+
+
+def n_games(ab: Abstraction) -> int:
+    """Number of non-terminal pairs: N^2 minus the N captured and the N on-target pairs, plus (t, t)."""
+    n = ab.partition.size
+    return n * n - 2 * n + 1
+
+
+def count_note(ab: Abstraction) -> str:
+    """How many games there are, against the paper's count nm(nm-2)."""
+    part = ab.partition
+    count = n_games(ab)
+    cells = part.size + len(part.obstacles)
+    paper = cells * (cells - 2)
+    text = f"{count} games solved"
+    if count != paper:
+        text += (
+            f"; the paper's nm(nm-2) = {paper} counts {cells} cells, removes the {cells} pairs "
+            f"with both players in one cell and the {cells} with the attacker on the target, "
+            "and so removes the pair (target, target) twice (+1)"
+        )
+        if part.obstacles:
+            text += f"; here {len(part.obstacles)} obstacle cells are not in the game"
+    return text
+
+
 def build_games(abstraction: Abstraction, keep_values: bool | None = None) -> GameTable:
     """Solve the matrix game of every non-terminal pair, vectorized by blocks.
 
-    ``keep_values`` (default: arenas up to 4096 cells) keeps the maximin and
-    minimax arrays; the security masks are always kept.
+    ``keep_values`` (default: up to ``VALUES_LIMIT`` pairs) keeps the maximin
+    and minimax arrays, which only the CSV table shows (they double the time);
+    the security masks are always kept.
     """
     part = abstraction.partition
     n, t = part.size, abstraction.target
     moves = abstraction.game_moves
     k = moves.shape[1]
     if keep_values is None:
-        keep_values = n <= 4096
+        keep_values = n * n <= VALUES_LIMIT
     security = np.zeros((n, n), dtype=np.uint16)
     maximin = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
     minimax = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
     step = max(1, _BLOCK_ENTRIES // max(1, n * k))
-    weights = (1 << np.arange(k)).astype(np.uint16)
     a_all = np.arange(n)
     for lo in range(0, n, step):
         d_idx = np.arange(lo, min(n, lo + step))
-        mx, mn, sec = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
-        bits = (sec.astype(np.uint16) * weights).sum(axis=-1, dtype=np.uint16)
+        mx, mn, bits = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
         security[lo : lo + len(d_idx)] = bits
         if maximin is not None and minimax is not None and mn is not None:
             maximin[lo : lo + len(d_idx)] = mx

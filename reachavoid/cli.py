@@ -1,4 +1,5 @@
-"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``, ``reachavoid next DIR``.
+"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``, ``reachavoid next DIR``,
+``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2; results are written to a
@@ -483,6 +484,10 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--attacker-to", dest="attacker_to", required=True, help="the attacker's new cell")
     x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
     x.set_defaults(func=_cmd_next)
+
+    from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
+
+    add_sweep(sub)
     return p
 
 

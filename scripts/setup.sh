@@ -18,6 +18,8 @@ $VPIP install -q 'dd==0.6.0' 'omega==0.4.0' 'polytope>=0.2.5' 'cvxpy>=1.5' numpy
     networkx matplotlib graphviz pillow shapely
 $VPIP install -q --no-build-isolation --no-deps 'tulip==1.4.0'
 $VPIP install -q pytest pytest-xdist hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel pdoc
+# The [sweep] extra: Dask, its dashboard (bokeh), Parquet (pyarrow), for reachavoid sweep.
+$VPIP install -q 'dask>=2024.1' 'distributed>=2024.1' 'pyarrow>=14' 'bokeh>=3.1' psutil
 $VPIP install -q --no-build-isolation --no-deps -e .
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \
     || { echo "setup: dependency import check failed" >&2; exit 1; }

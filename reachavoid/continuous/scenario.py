@@ -87,6 +87,13 @@ class ContinuousScenario:
         r: capture when |x_a - x_d| <= r.
     attacker, defender
         Start points ``(x, y)`` or start regions (polygons).
+    defenders
+        Several defenders (docs/SEMANTICS.md, "Several defenders in the continuous
+        game"): one start point or region per defender, in place of ``defender``
+        (giving both is an error). Any defender captures.
+    defender_speeds
+        With ``defenders``: one speed bound per defender (``None``: each has
+        ``defender_speed``).
     resolution
         Cells along the longer side of the domain's bounding box (2 to 160).
     tau
@@ -99,7 +106,7 @@ class ContinuousScenario:
     domain: Any
     target: Any
     attacker: Any
-    defender: Any
+    defender: Any = None
     obstacles: Any = ()
     target_radius: float = 0.0
     attacker_speed: float = 1.0
@@ -109,6 +116,8 @@ class ContinuousScenario:
     tau: float | None = None
     cells_per_period: float = 4.0
     name: str = field(default="scenario", compare=False)
+    defenders: Any = None
+    defender_speeds: Any = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -127,8 +136,8 @@ class ContinuousScenario:
         set_(self, "target_radius", _number(self.target_radius, "target_radius", nonneg=True))
         if self.target_is_polygon and self.target_radius != 0:
             raise SpecError("must be 0 when the target is a polygon", field="target_radius")
-        for who in ("attacker", "defender"):
-            set_(self, who, _region(getattr(self, who), who))
+        set_(self, "attacker", _region(self.attacker, "attacker"))
+        self._robots()
         res = self.resolution
         if isinstance(res, bool) or not isinstance(res, int) or not 2 <= res <= MAX_RESOLUTION:
             raise SpecError(f"must be an integer from 2 to {MAX_RESOLUTION}, got {res!r}", field="resolution")
@@ -136,6 +145,43 @@ class ContinuousScenario:
             set_(self, "tau", _number(self.tau, "tau", positive=True))
         set_(self, "cells_per_period", _number(self.cells_per_period, "cells_per_period", positive=True))
         self._check_placement()
+
+    def _robots(self) -> None:
+        """``defender`` or ``defenders`` (exactly one), and the per-defender speeds."""
+        set_ = object.__setattr__
+        if (self.defender is None) == (self.defenders is None):
+            raise SpecError("give exactly one of defender=(x, y) and defenders=((x1, y1), (x2, y2), ...)",
+                            field="defenders" if self.defenders is not None else "defender")
+        if self.defender is not None:
+            set_(self, "defender", _region(self.defender, "defender"))
+            if self.defender_speeds is not None:
+                raise SpecError("is only for defenders=(...); one defender uses defender_speed",
+                                field="defender_speeds")
+            return
+        ds = self.defenders
+        if isinstance(ds, (str, bytes)) or not isinstance(ds, Sequence) or not ds:
+            raise SpecError(f"must be a non-empty list of start points or regions, got {ds!r}", field="defenders")
+        set_(self, "defenders", tuple(_region(d, f"defenders[{k}]") for k, d in enumerate(ds)))
+        vs = self.defender_speeds
+        if vs is not None:
+            if isinstance(vs, (str, bytes)) or not isinstance(vs, Sequence) or len(vs) != len(ds):
+                raise SpecError(f"must be a list of {len(ds)} speeds, one per defender, got {vs!r}",
+                                field="defender_speeds")
+            set_(self, "defender_speeds",
+                 tuple(_number(v, f"defender_speeds[{k}]", positive=True) for k, v in enumerate(vs)))
+
+    @property
+    def team(self) -> bool:
+        """Whether the scenario has ``defenders`` (several-defender game) rather than ``defender``."""
+        return self.defenders is not None
+
+    @property
+    def speeds(self) -> tuple[float, ...]:
+        """The defenders' speed bounds (one entry for a single defender)."""
+        if self.defenders is None:
+            return (self.defender_speed,)
+        return self.defender_speeds if self.defender_speeds is not None \
+            else (self.defender_speed,) * len(self.defenders)
 
     @staticmethod
     def _domain(v: Any) -> Polygon:
@@ -157,9 +203,13 @@ class ContinuousScenario:
             raise SpecError("must lie inside the domain", field="target")
         if not free.covers(tgt):
             raise SpecError("must not overlap an obstacle", field="target")
-        for who in ("attacker", "defender"):
-            geom = _geometry(getattr(self, who))
-            if not free.covers(geom):
+        starts = [("attacker", self.attacker)]
+        if self.defenders is None:
+            starts.append(("defender", self.defender))
+        else:
+            starts += [(f"defenders[{k}]", d) for k, d in enumerate(self.defenders)]
+        for who, v in starts:
+            if not free.covers(_geometry(v)):
                 raise SpecError("must lie in the free space (inside the domain, outside every obstacle)",
                                 field=who)
 

@@ -100,6 +100,10 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     from reachavoid.report import atomic_write
     from reachavoid.viz.continuous_region import plot_region_slice
 
+    if spec.team:
+        from reachavoid.continuous import team_cli
+
+        return team_cli.synth(args, _scenario(args, spec))
     t0 = time.perf_counter()
     res = solve_continuous(_scenario(args, spec))
     sc = res.scenario
@@ -169,6 +173,10 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Certified defender wins for start pairs from a CSV file or the command line."""
     from reachavoid.report import atomic_write
 
+    if spec.team:
+        from reachavoid.continuous import team_cli
+
+        return team_cli.query(args, _scenario(args, spec))
     one = args.attacker_at is not None or args.defender_at is not None
     if one == (args.pairs is not None):
         raise SpecError("give either --pairs IN.csv --out OUT.csv or --attacker-at X,Y --defender-at X,Y",
@@ -217,6 +225,9 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """
     from reachavoid.continuous.sim_command import simulate_spec, start_points, summary_lines
 
+    if spec.team:
+        raise SpecError("simulate plays one defender; a spec with defenders=(...) takes synth and query",
+                        source=args.spec, field="defenders")
     if args.attacker_path:
         raise SpecError("--attacker-path names grid cells; a continuous spec takes --attacker-policy",
                         source="<command line>", field="--attacker-path")

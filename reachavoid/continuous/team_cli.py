@@ -1,0 +1,163 @@
+"""``reachavoid synth`` and ``query`` on a continuous spec with ``defenders=(...)``.
+
+``query --pairs IN.csv`` reads the header ``xa,ya,xd1,yd1,xd2,yd2,...`` (one
+column pair per defender, in the spec's order; ``xd,yd`` may name the first) and
+writes the same columns plus ``defender_wins``. ``--attacker-at X,Y
+--defender-at X1,Y1,X2,Y2,...`` does one start.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.team_result import TEAM_GUARANTEE, TeamResult, solve_team_continuous
+from reachavoid.errors import SpecError
+
+__all__ = ["synth", "query", "summary", "header"]
+
+
+def header(k: int) -> list[str]:
+    """The query file's columns for k defenders."""
+    return ["xa", "ya"] + [c for i in range(1, k + 1) for c in (f"xd{i}", f"yd{i}")]
+
+
+def _is_point(v: Any) -> bool:
+    return len(v) == 2 and isinstance(v[0], float)
+
+
+def verdict(res: TeamResult) -> dict[str, Any]:
+    """The verdict for the scenario's start points (regions: not certified by this command)."""
+    sc = res.scenario
+    starts = (sc.attacker, *sc.defenders)
+    if not all(_is_point(v) for v in starts):
+        raise SpecError("several defenders need start points (x, y), not regions", field="defenders")
+    xy = [c for p in starts for c in p]
+    game = bool(res.game_wins(*xy))
+    start = bool(res.start_certificate(*xy))
+    how = "certificate at the start (capture or guard)" if start else ("finite game" if game else None)
+    return {"defender_wins": game or start, "certified_by": how}
+
+
+def summary(res: TeamResult, seconds: float) -> dict[str, Any]:
+    """The content of summary.json for a several-defender continuous spec."""
+    return {"scenario": res.scenario.name, "game": "continuous", "defenders": res.k,
+            "spec": res.scenario.to_json(), **verdict(res), "parameters": res.parameters(),
+            "guarantee": TEAM_GUARANTEE, "seconds_total": round(seconds, 4)}
+
+
+def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
+    """Solve; write summary.json (no region figures for several defenders)."""
+    from reachavoid.report import atomic_write
+
+    t0 = time.perf_counter()
+    try:
+        res = solve_team_continuous(sc)
+    except SpecError as exc:
+        raise exc.located(args.spec) from None
+    out = Path(args.out) if args.out else Path("build") / sc.name
+    data = summary(res, time.perf_counter() - t0)
+    out.mkdir(parents=True, exist_ok=True)
+    data["files"] = [str(out / "summary.json")]
+    atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    p = data["parameters"]
+    word = "CERTIFIED: the defenders win" if data["defender_wins"] else "NOT CERTIFIED (no claim)"
+    print(f"{sc.name}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
+    print(f"  abstraction: {res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
+          f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
+          f"{p['iterations']} iterations")
+    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/summary.json")
+    return 0
+
+
+def _numbers(text: str, n: int, flag: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != n or not all(np.isfinite(vals)):
+        raise SpecError(f"{flag} needs {n} numbers separated by commas, got {text!r}", source="<command line>")
+    return vals
+
+
+def read_pairs(path: str, k: int) -> np.ndarray:
+    """The starts of a query file for k defenders, (rows, 2 + 2k)."""
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError("no such file", source=path, field="--pairs")
+    rows = list(csv.reader(io.StringIO(p.read_text())))
+    want = header(k)
+    head = [c.strip() for c in rows[0]] if rows else []
+    if head not in (want, ["xa", "ya", "xd", "yd"] + want[4:]):
+        raise SpecError(f"the first line must be the header {','.join(want)}", source=path, field="header")
+    out = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            vals = [float(v) for v in row]
+        except ValueError:
+            vals = []
+        if len(vals) != len(want) or not all(np.isfinite(vals)):
+            raise SpecError(f"line {n}: needs {len(want)} numbers {','.join(want)}, got {','.join(row)!r}",
+                            source=path, field=f"line {n}")
+        out.append(vals)
+    return np.array(out, float).reshape(-1, len(want))
+
+
+def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
+    """Certified team wins for starts from a CSV file or the command line."""
+    from reachavoid.continuous.geometry import in_free_space
+    from reachavoid.report import atomic_write
+
+    k = len(sc.defenders)
+    one = args.attacker_at is not None or args.defender_at is not None
+    if one == (args.pairs is not None) or (one and (args.attacker_at is None or args.defender_at is None)):
+        raise SpecError("give either --pairs IN.csv --out OUT.csv or --attacker-at X,Y --defender-at "
+                        + ",".join(f"X{i},Y{i}" for i in range(1, k + 1)), source="<command line>")
+    if args.pairs is not None and not args.out:
+        raise SpecError("--pairs needs --out OUT.csv", source="<command line>")
+    pts = np.array([_numbers(args.attacker_at, 2, "--attacker-at")
+                    + _numbers(args.defender_at, 2 * k, f"--defender-at (one X,Y per defender, {k})")]) \
+        if one else read_pairs(args.pairs, k)
+    source = "<command line>" if one else args.pairs
+    for j in range(k + 1):
+        free = in_free_space(sc, pts[:, 2 * j], pts[:, 2 * j + 1])
+        if not free.all():
+            r = int(np.argmin(free))
+            raise SpecError(f"row {r + 1}: the point ({pts[r, 2 * j]:g}, {pts[r, 2 * j + 1]:g}) of "
+                            f"{header(k)[2 * j][1:]} is not in the free space", source=source)
+    try:
+        res = solve_team_continuous(sc)
+    except SpecError as exc:
+        raise exc.located(args.spec) from None
+    win = res.defender_wins(*pts.T)
+    if not one:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header(k) + ["defender_wins"])
+        for row, v in zip(pts, win):
+            w.writerow([*(repr(float(c)) for c in row), int(v)])
+        atomic_write(Path(args.out), buf.getvalue())
+        print(f"{sc.name}: {int(win.sum())} of {len(win)} starts certified ({k} defenders); wrote {args.out}")
+        return 0
+    data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(win[0])}
+    if args.json:
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(f"defender_wins: {data['defender_wins']}")
+    return 0

@@ -15,3 +15,6 @@ scenario = ContinuousScenario(
     attacker=(1.0, 1.0), defenders=((8.0, 4.0), (4.0, 8.0)),
     resolution=16, cells_per_period=2.0,
 )
+
+#: What the tests confirm: the start is a certified defender win.
+expected_defender_wins = True

@@ -23,7 +23,13 @@ def test_shipped_continuous_spec(path: Path) -> None:
 
     sc = load_spec(path)
     assert isinstance(sc, ContinuousScenario)
-    got = verdict(solve_continuous(sc))
+    if sc.team:  # several defenders (tests/test_continuous_team.py)
+        from reachavoid.continuous import team_cli
+        from reachavoid.continuous.team_result import solve_team_continuous
+
+        got = team_cli.verdict(solve_team_continuous(sc))
+    else:
+        got = verdict(solve_continuous(sc))
     assert got["defender_wins"] is load_module(path)["expected_defender_wins"]
     if path.stem == "continuous_obstacles":  # the game, not a certificate at the start, decides
         assert got["certified_by"] == "finite game"

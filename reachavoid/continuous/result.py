@@ -213,6 +213,11 @@ def solve_continuous(sc: ContinuousScenario) -> ContinuousResult:
     """Abstract, solve and wrap: the certified answer for a continuous scenario."""
     import time
 
+    if sc.team:
+        from reachavoid.errors import SpecError
+
+        raise SpecError("has several defenders: solve_team_continuous (reachavoid.continuous.team_result) "
+                        "solves the joint game", field="defenders")
     t0 = time.perf_counter()
     ab = build_abstraction(sc)
     t1 = time.perf_counter()

@@ -24,12 +24,22 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
-from reachavoid.continuous.abstraction import Abstraction, build_abstraction, build_grid
+from reachavoid.continuous.abstraction import Abstraction, Grid, build_abstraction, build_grid
 from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.solve import ALL, Solution, dilate_planned, dilation_plan, erode, pack, terminal_set, unpack
+from reachavoid.continuous.solve import (
+    ALL,
+    Solution,
+    dilate_planned,
+    dilation_plan,
+    erode,
+    pack,
+    terminal_set,
+    unpack,
+)
 from reachavoid.errors import SpecError
 
 __all__ = ["MAX_TEAM_STATE_BITS", "TeamAbstraction", "build_team", "state_bits", "solve_team", "dilate_axis"]
@@ -52,7 +62,7 @@ class TeamAbstraction:
         return len(self.parts)
 
     @property
-    def grid(self):  # type: ignore[no-untyped-def]
+    def grid(self) -> Grid:
         """The cells (the same for every defender)."""
         return self.parts[0].grid
 
@@ -94,8 +104,8 @@ def dilate_axis(z: np.ndarray, ab: Abstraction, axis: int) -> np.ndarray:
         src = np.nonzero(m)[0]
         if src.size == 0:
             continue
-        dst: list[object] = [slice(None)] * z.ndim
-        frm: list[object] = [slice(None)] * z.ndim
+        dst: list[Any] = [slice(None)] * z.ndim
+        frm: list[Any] = [slice(None)] * z.ndim
         dst[axis], frm[axis] = src, src + int(s)
         out[tuple(dst)] |= z[tuple(frm)]
     return out

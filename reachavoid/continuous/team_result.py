@@ -59,9 +59,9 @@ class TeamResult:
     def _bit(self, words: np.ndarray, a: Any, *ds: Any) -> np.ndarray:
         if len(ds) != self.k:
             raise ValueError(f"need {self.k} defender cells, got {len(ds)}")
-        idx = np.broadcast_arrays(*(np.asarray(v, np.int64) for v in (a, *ds)))
-        ok = np.all([v >= 0 for v in idx], axis=0)
-        idx = [np.where(ok, v, 0) for v in idx]
+        raw = np.broadcast_arrays(*(np.asarray(v, np.int64) for v in (a, *ds)))
+        ok = np.all([v >= 0 for v in raw], axis=0)
+        idx = [np.where(ok, v, 0) for v in raw]
         last = idx[-1]
         w = words[tuple(idx[:-1]) + (last // 64,)]
         return ok & (((w >> (last % 64).astype(np.uint64)) & np.uint64(1)) == 1)

@@ -162,3 +162,19 @@ def test_cli_synth_and_query(tmp_path, capsys):
     assert main(["simulate", spec]) == 2
     err = capsys.readouterr().err
     assert all(line.startswith("reachavoid: error:") for line in err.strip().splitlines())
+
+
+def test_shipped_pincer_certified_together_not_alone():
+    from reachavoid import load_spec
+    from reachavoid.continuous.team import proxy
+
+    sc = load_spec("specs/continuous_two_defenders.py")
+    res = solve_team_continuous(sc)
+    (xa, ya), d1, d2 = sc.attacker, *sc.defenders
+    assert bool(res.defender_wins(xa, ya, *d1, *d2))
+    assert not bool(res.start_certificate(xa, ya, *d1, *d2))
+    for i, (xd, yd) in enumerate(sc.defenders):
+        alone = solve_continuous(proxy(sc, i, res.team.tau))
+        assert not bool(alone.defender_wins(xa, ya, xd, yd))
+    default = solve_continuous(proxy(sc, 0, res.team.tau).with_options(tau=None))  # the single default period
+    assert default.abstraction.tau == res.team.tau

@@ -61,6 +61,8 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
 
     t0 = time.perf_counter()
     try:
+        if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
+            raise SpecError("several defenders need start points (x, y), not regions", field="defenders")
         res = solve_team_continuous(sc)
     except SpecError as exc:
         raise exc.located(args.spec) from None

@@ -97,17 +97,22 @@ def build_team(sc: ContinuousScenario) -> TeamAbstraction:
 
 
 def dilate_axis(z: np.ndarray, ab: Abstraction, axis: int) -> np.ndarray:
-    """out[.., d, ..] = OR over legal moves d -> d + s of ``ab`` of z[.., d + s, ..] along ``axis``."""
+    """out[.., d, ..] = OR over legal moves d -> d + s of ``ab`` of z[.., d + s, ..] along ``axis``.
+
+    Each move is one contiguous slice of ``z`` and'ed with the move's mask of legal
+    sources (which also removes what wraps around a grid row).
+    """
     out = np.zeros_like(z)
     flat = ab.moves[:, 0] * ab.grid.nx + ab.moves[:, 1]
     for s, m in zip(flat, ab.move_mask):
         src = np.nonzero(m)[0]
         if src.size == 0:
             continue
+        lo, hi = int(src[0]), int(src[-1]) + 1
         dst: list[Any] = [slice(None)] * z.ndim
         frm: list[Any] = [slice(None)] * z.ndim
-        dst[axis], frm[axis] = src, src + int(s)
-        out[tuple(dst)] |= z[tuple(frm)]
+        dst[axis], frm[axis] = slice(lo, hi), slice(lo + int(s), hi + int(s))
+        out[tuple(dst)] |= z[tuple(frm)] & _on_axis(m[lo:hi], axis, z.ndim)
     return out
 
 

@@ -49,6 +49,9 @@ CASES = [
     dict(resolution=5, cells_per_period=1.0, obstacles=[[(3, 3), (6, 3), (6, 4), (3, 4)]], target=(5.0, 7.0),
          capture_radius=1.6, defender_speed=1.0),
     dict(resolution=3, cells_per_period=1.0, defenders=((9.0, 1.0), (1.0, 9.0), (9.0, 9.0)), capture_radius=1.5),
+    dict(resolution=5, cells_per_period=1.0, domain=[(0, 0), (10, 0), (10, 6), (5, 10), (0, 6)],
+         target=[(4.0, 4.0), (6.0, 4.0), (5.0, 5.5)], target_radius=0.0, capture_radius=1.7,
+         defenders=((9.0, 1.0), (1.0, 5.0)), tau=1.1),
 ]
 
 
@@ -91,13 +94,13 @@ def _straight_escape(p, va, vds, r, centre, rho, steps=400):
     return ok
 
 
-@pytest.mark.parametrize("vd", [0.8, 1.0, 1.25])
-def test_no_certified_win_against_a_straight_escape(vd):
-    sc = _sc(defender_speed=vd, capture_radius=1.0, resolution=12, cells_per_period=2.0)
+@pytest.mark.parametrize("vds", [(0.8, 0.8), (1.0, 1.0), (1.25, 1.25), (0.8, 1.25)])
+def test_no_certified_win_against_a_straight_escape(vds):
+    sc = _sc(defender_speeds=vds, capture_radius=1.0, resolution=12, cells_per_period=2.0)
     res = solve_team_continuous(sc)
-    rng = np.random.default_rng(int(vd * 100))
+    rng = np.random.default_rng(int(sum(vds) * 100))
     p = rng.uniform(0, 10, (6, 4000))
-    escape = _straight_escape(p, 1.0, (vd, vd), 1.0, (5.0, 5.0), 0.2)
+    escape = _straight_escape(p, 1.0, vds, 1.0, (5.0, 5.0), 0.2)
     win = res.defender_wins(*p)
     assert escape.sum() > 200 and win.sum() > 200
     assert not (win & escape).any()
@@ -157,6 +160,9 @@ def test_cli_synth_and_query(tmp_path, capsys):
     assert rows[0] == "xa,ya,xd1,yd1,xd2,yd2,defender_wins" and rows[1].endswith(",1")
     pairs.write_text("xa,ya,xd,yd\n1,1,8,4\n")
     assert main(["query", spec, "--pairs", str(pairs), "--out", str(tmp_path / "o2.csv")]) == 2
+    capsys.readouterr()
+    assert main(["query", spec, "--attacker-at", "0.85,0.45", "--defender-at", "2.85,4.5,7.4,3.1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["defender_wins"] == 1
     assert main(["query", spec, "--attacker-at", "1,1", "--defender-at", "8,4"]) == 2
     assert main(["synth", spec, "--resolution", "64"]) == 2
     assert main(["simulate", spec]) == 2

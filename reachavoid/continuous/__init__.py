@@ -9,9 +9,13 @@ Data flow, one module per stage::
       -> result (ContinuousResult: defender_wins, defender_move) -> cli / viz
 
 The theorem and its proof are in docs/SEMANTICS.md, "The continuous game".
+Several defenders (``defenders=(...)``): team (k abstractions, joint solver) ->
+team_result (TeamResult) -> team_cli.
 """
 
 from reachavoid.continuous.result import Action, ContinuousResult, solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.team_result import TeamResult, solve_team_continuous
 
-__all__ = ["Action", "ContinuousResult", "ContinuousScenario", "solve_continuous"]
+__all__ = ["Action", "ContinuousResult", "ContinuousScenario", "TeamResult", "solve_continuous",
+           "solve_team_continuous"]

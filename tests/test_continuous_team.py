@@ -10,7 +10,7 @@ from continuous_team_oracle import solve_explicit
 
 from reachavoid import ContinuousScenario, SpecError
 from reachavoid.cli import main
-from reachavoid.continuous.result import solve_continuous
+from reachavoid.continuous.result import Action, solve_continuous
 from reachavoid.continuous.solve import solve, unpack
 from reachavoid.continuous.team import build_team, solve_team
 from reachavoid.continuous.team_result import solve_team_continuous
@@ -184,3 +184,69 @@ def test_shipped_pincer_certified_together_not_alone():
         assert not bool(alone.defender_wins(xa, ya, xd, yd))
     default = solve_continuous(proxy(sc, 0, res.team.tau).with_options(tau=None))  # the single default period
     assert default.abstraction.tau == res.team.tau
+
+
+def _nearest_in_box(p, box):
+    return np.minimum(np.maximum(p, box[:2]), box[2:])
+
+
+def _play(res, rng, greedy):
+    """One closed-loop play from the shipped start: the periods it lasted (asserts the invariant)."""
+    from reachavoid.continuous.geometry import in_free_space
+
+    sc, tab = res.scenario, res.team
+    tau, sub = tab.tau, 20
+    one = res._single()
+    xa = np.array(sc.attacker, float)
+    xd = [np.array(d, float) for d in sc.defenders]
+    cells = None
+    guard = [False] * res.k
+    tgt = np.array(sc.target)
+    for period in range(40):
+        a_cells = [int(c) for c in one.cells_of(xa[0], xa[1], "attacker").ravel() if c >= 0]
+        if cells is None:
+            starts = [[int(c) for c in one.cells_of(x[0], x[1], "defender").ravel() if c >= 0] for x in xd]
+            combos = [(a, d1, d2) for a in a_cells for d1 in starts[0] for d2 in starts[1]
+                      if res.in_win(a, d1, d2)]
+            assert combos
+            cells = combos[0][1:]
+        if any(guard):  # Lemma 3 decides from here on: the guard runs to the aim, the others stay
+            acts = tuple(Action("move", -1, (*x, *x), None) for x in xd)
+        else:
+            assert all(res.in_win(a, *cells) for a in a_cells)  # every containing attacker cell is winning
+            acts = res.defender_moves(a_cells[0], tuple(cells))
+        if acts[0].mode == "captured":
+            return period + 1
+        goals = []
+        for i, act in enumerate(acts):
+            guard[i] = guard[i] or act.mode == "guard"
+            goals.append(None if guard[i] else _nearest_in_box(xd[i], np.array(act.box)))
+            if goals[i] is not None:  # Lemma 2: the chosen box is within reach of the robot's exact position
+                assert np.linalg.norm(goals[i] - xd[i]) <= sc.speeds[i] * tau + 1e-9
+        start = [x.copy() for x in xd]
+        for s in range(1, sub + 1):
+            heading = tgt - xa if greedy else rng.normal(size=2)
+            step = sc.attacker_speed * tau / sub * heading / max(np.linalg.norm(heading), 1e-12)
+            if bool(in_free_space(sc, *(xa + step))):
+                xa = xa + step
+            for i in range(res.k):
+                if guard[i]:
+                    d = tgt - xd[i]
+                    n = np.linalg.norm(d)
+                    xd[i] = xd[i] + d * min(1.0, sc.speeds[i] * tau / sub / max(n, 1e-12))
+                else:
+                    xd[i] = start[i] + (goals[i] - start[i]) * s / sub
+            if any(np.linalg.norm(xa - x) <= sc.capture_radius for x in xd):
+                return period + 1
+            assert np.linalg.norm(xa - tgt) > sc.target_radius  # never enters uncaptured
+        cells = tuple(a.cell for a in acts)
+    return 40
+
+
+def test_closed_loop_team_strategy_keeps_the_attacker_out():
+    from reachavoid import load_spec
+
+    res = solve_team_continuous(load_spec("specs/continuous_two_defenders.py"))
+    rng = np.random.default_rng(5)
+    periods = [_play(res, rng, greedy=k % 3 == 0) for k in range(12)]
+    assert max(periods) >= 3

@@ -153,6 +153,8 @@ def test_cli_synth_and_query(tmp_path, capsys):
     assert main(["synth", spec, "--out", str(tmp_path / "o"), "--json"]) == 0
     data = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert data["defenders"] == 2 and data["defender_wins"] is True
+    assert all((tmp_path / "o" / f).is_file() for f in ("region_defender1.png", "region_defender2.png",
+                                                         "region_attacker.png"))
     pairs = tmp_path / "in.csv"
     pairs.write_text("xa,ya,xd1,yd1,xd2,yd2\n1,1,8,4,4,8\n9.5,9.5,0.5,0.5,0.5,0.6\n")
     assert main(["query", spec, "--pairs", str(pairs), "--out", str(tmp_path / "out.csv")]) == 0

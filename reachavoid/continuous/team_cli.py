@@ -14,6 +14,7 @@ import io
 import json
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.continuous.team_result import TEAM_GUARANTEE, TeamResult, solve_team_continuous
 from reachavoid.errors import SpecError
 
-__all__ = ["synth", "query", "summary", "header"]
+__all__ = ["synth", "query", "summary", "header", "TeamSlice"]
 
 
 def header(k: int) -> list[str]:
@@ -55,9 +56,39 @@ def summary(res: TeamResult, seconds: float) -> dict[str, Any]:
             "guarantee": TEAM_GUARANTEE, "seconds_total": round(seconds, 4)}
 
 
+@dataclass(frozen=True)
+class TeamSlice:
+    """A two-player view of a team result for the region pictures.
+
+    ``defender_wins(xa, ya, xd, yd)`` puts defender ``moving`` at (xd, yd) and every
+    other defender at its start point.
+    """
+
+    res: TeamResult
+    moving: int
+
+    @property
+    def scenario(self) -> ContinuousScenario:
+        """The team scenario."""
+        return self.res.scenario
+
+    def in_free_space(self, x: Any, y: Any) -> np.ndarray:
+        """Whether points lie in the free space."""
+        from reachavoid.continuous.geometry import in_free_space
+
+        return in_free_space(self.res.scenario, x, y)
+
+    def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+        """Certified team wins with defender ``moving`` at (xd, yd), the others at their starts."""
+        xy: list[Any] = [c for p in self.res.scenario.defenders for c in p]
+        xy[2 * self.moving], xy[2 * self.moving + 1] = xd, yd
+        return self.res.defender_wins(xa, ya, *xy)
+
+
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
-    """Solve; write summary.json (no region figures for several defenders)."""
+    """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
     from reachavoid.report import atomic_write
+    from reachavoid.viz.continuous_region import plot_region_slice
 
     t0 = time.perf_counter()
     try:
@@ -67,9 +98,15 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     except SpecError as exc:
         raise exc.located(args.spec) from None
     out = Path(args.out) if args.out else Path("build") / sc.name
-    data = summary(res, time.perf_counter() - t0)
     out.mkdir(parents=True, exist_ok=True)
-    data["files"] = [str(out / "summary.json")]
+    files = []
+    for i in range(res.k):
+        files.append(out / f"region_defender{i + 1}.png")
+        plot_region_slice(TeamSlice(res, i), sc.attacker, "defender", files[-1])
+    files.append(out / "region_attacker.png")
+    plot_region_slice(TeamSlice(res, 0), sc.defenders[0], "attacker", files[-1])
+    data = summary(res, time.perf_counter() - t0)
+    data["files"] = [str(f) for f in files] + [str(out / "summary.json")]
     atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
     if args.json:
         json.dump(data, sys.stdout, indent=2)
@@ -81,7 +118,8 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     print(f"  abstraction: {res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
           f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
           f"{p['iterations']} iterations")
-    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/summary.json")
+    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/ ("
+          + ", ".join(f.name for f in files) + ", summary.json)")
     return 0
 
 

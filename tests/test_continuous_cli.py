@@ -168,3 +168,39 @@ def test_start_regions_verdict_holds_pointwise(tmp_path: Path) -> None:
     far = sc.with_options(defender=[(9.0, 9.0), (9.9, 9.0), (9.9, 9.9), (9.0, 9.9)],
                           attacker=[(4.0, 4.0), (4.5, 4.0), (4.5, 4.5)])
     assert verdict(solve_continuous(far))["defender_wins"] is False
+
+
+def test_simulate_plays_the_certified_defender(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "sim"
+    args = ["simulate", "specs/continuous_obstacles.py", "--attacker-policy", "adversarial", "--out", str(out)]
+    assert main([*args, "--json"]) == 0
+    play = json.loads(capsys.readouterr().out)
+    assert play["defender_policy"] == "certified" and play["certified_start"]
+    assert play["winner"] == "defender" and all(play["checks"].values()) and not play["violations"]
+    assert (out / "adversarial.json").exists() and (out / "adversarial.png").exists()
+    assert (out / "adversarial.gif").exists()
+
+
+def test_simulate_refuses_an_uncertified_start_without_allow_fallback(tmp_path: Path, capsys) -> None:
+    spec = _spec(tmp_path, SMALL.replace("attacker=(1.0, 1.0), defender=(9.0, 1.0)",
+                                         "attacker=(4.4, 5.0), defender=(9.5, 9.5)"))
+    out = tmp_path / "sim"
+    assert main(["simulate", str(spec), "--attacker-policy", "straight", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a certified defender win" in err[0] and "--allow-fallback" in err[0]
+    assert not out.exists()
+    assert main(["simulate", str(spec), "--attacker-policy", "straight", "--out", str(out),
+                 "--allow-fallback", "--json"]) == 0
+    play = json.loads(capsys.readouterr().out)
+    assert play["defender_policy"].startswith("chaser") and not play["certified_start"]
+    assert play["winner"] == "attacker"  # the straight run is a sure attacker win from this start
+
+
+def test_simulate_policy_names_are_checked_per_spec_kind(tmp_path: Path, capsys) -> None:
+    spec = _spec(tmp_path, SMALL)
+    assert main(["simulate", str(spec), "--attacker-policy", "greedy", "--out", str(tmp_path / "a")]) == 2
+    assert "attacker_policy" in capsys.readouterr().err
+    assert main(["simulate", str(spec), "--attacker-path", "P11,P12", "--out", str(tmp_path / "b")]) == 2
+    assert "--attacker-path" in capsys.readouterr().err
+    assert main(["simulate", "specs/example1.py", "--attacker-policy", "adversarial"]) == 2
+    assert "for continuous specs" in capsys.readouterr().err

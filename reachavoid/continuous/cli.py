@@ -215,11 +215,15 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     refuses, unless ``--allow-fallback`` asks for a chasing defender, which the
     output then labels as such.
     """
+    from reachavoid.continuous.policies import ATTACKERS
     from reachavoid.continuous.sim_command import simulate_spec, start_points, summary_lines
 
     if args.attacker_path:
         raise SpecError("--attacker-path names grid cells; a continuous spec takes --attacker-policy",
                         source="<command line>", field="--attacker-path")
+    if args.attacker_policy and args.attacker_policy not in ATTACKERS:
+        raise SpecError(f"a continuous spec takes one of {', '.join(ATTACKERS)}, got {args.attacker_policy!r}",
+                        source="<command line>", field="attacker_policy")
     res = solve_continuous(_scenario(args, spec))
     xa, xd = start_points(res.scenario)
     if not bool(res.defender_wins(xa[0], xa[1], xd[0], xd[1])) and not args.allow_fallback:
@@ -229,10 +233,7 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     out = Path(args.out) if args.out else Path("build") / res.scenario.name
     out.mkdir(parents=True, exist_ok=True)
     policies = [args.attacker_policy] if args.attacker_policy else None
-    try:
-        results = simulate_spec(res, out, policies, seed=args.seed)
-    except SpecError as exc:
-        raise exc.located("<command line>") from None
+    results = simulate_spec(res, out, policies, seed=args.seed)
     if args.json:
         json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -190,6 +190,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     limit0 = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     loaded = load_spec(args.spec, max_memory=limit0)
     if isinstance(loaded, ContinuousScenario):
+        clock.add("load", time.perf_counter() - t0)
         return int(_continuous(args, loaded).synth(args, loaded))
     sc = _scenario(args, loaded)
     if sc.defenders is not None or sc.attackers is not None:  # several robots: reachavoid.teams

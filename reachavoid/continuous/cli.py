@@ -96,19 +96,30 @@ def _anchor(v: Any) -> tuple[float, float]:
 
 
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
-    """Solve a continuous spec; write summary.json and the two region slices."""
+    """Solve a continuous spec; write summary.json and the two region slices.
+
+    The printed time line is the whole command's wall time (``args.clock``, from
+    process start), split into stages that add up to it.
+    """
     from reachavoid.report import atomic_write
+    from reachavoid.screen import time_line
     from reachavoid.viz.continuous_region import plot_region_slice
 
+    clock = args.clock
     t0 = time.perf_counter()
     res = solve_continuous(_scenario(args, spec))
+    clock.add("solve", time.perf_counter() - t0)
+    t0 = time.perf_counter()
     sc = res.scenario
     out = Path(args.out) if args.out else Path("build") / sc.name
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "region_defender.png", out / "region_attacker.png"]
     plot_region_slice(res, _anchor(sc.attacker), "defender", files[0])
     plot_region_slice(res, _anchor(sc.defender), "attacker", files[1])
-    data = summary(res, time.perf_counter() - t0)
+    clock.add("outputs", time.perf_counter() - t0)
+    stages, total = clock.stages()
+    data = summary(res, total)
+    data["timings"] = {**{k: round(v, 6) for k, v in stages.items()}, "total": round(total, 6)}
     data["files"] = [str(p) for p in files] + [str(out / "summary.json")]
     atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
     if args.json:
@@ -120,8 +131,8 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     print(f"{sc.name}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
     print(f"  abstraction: {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
           f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
-    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/ (region_defender.png, "
-          "region_attacker.png, summary.json)")
+    print("  " + time_line(stages, total))
+    print(f"  files: {out}/ (region_defender.png, region_attacker.png, summary.json)")
     return 0
 
 

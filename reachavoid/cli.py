@@ -411,9 +411,7 @@ def _cmd_next(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="reachavoid", description="Symbolic motion planning for the reach-avoid game.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def _add_games(sub: Any) -> None:
     g = sub.add_parser("games", help="the matrix games of eq. (7) and the decision table (17)")
     g.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     g.add_argument("--defender", help="defender cell of the game to print")
@@ -424,6 +422,8 @@ def _parser() -> argparse.ArgumentParser:
     _semantic_options(g)
     g.set_defaults(func=_cmd_games)
 
+
+def _add_synth(sub: Any) -> None:
     y = sub.add_parser("synth", help="synthesize the defender's strategy (GR(1), omega on CUDD)")
     y.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     y.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
@@ -446,6 +446,10 @@ def _parser() -> argparse.ArgumentParser:
     add_options(y)
     y.set_defaults(func=_cmd_synth)
 
+
+def _add_query(sub: Any) -> None:
+    from reachavoid.continuous.cli import add_options
+
     q = sub.add_parser("query", help="certified defender wins for start pairs (continuous specs)")
     q.add_argument("spec", help="a continuous spec file, e.g. specs/continuous_open.py")
     q.add_argument("--pairs", metavar="IN.csv", help="start pairs, header xa,ya,xd,yd")
@@ -456,11 +460,17 @@ def _parser() -> argparse.ArgumentParser:
     add_options(q)
     q.set_defaults(func=_cmd_query)
 
+
+def _add_matrix(sub: Any) -> None:
     m = sub.add_parser("matrix", help="who wins under every objective, defender moves, stay, capture")
     m.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     m.add_argument("--json", action="store_true")
     _semantic_options(m)
     m.set_defaults(func=_cmd_matrix)
+
+
+def _add_simulate(sub: Any) -> None:
+    from reachavoid.continuous.cli import add_options
 
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
@@ -478,6 +488,8 @@ def _parser() -> argparse.ArgumentParser:
     add_options(s)
     s.set_defaults(func=_cmd_simulate)
 
+
+def _add_next(sub: Any) -> None:
     x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")
     x.add_argument("dir", metavar="DIR", help="a synth output folder, or a strategy*.json file")
     x.add_argument("--attacker", required=True, help="the attacker's cell")
@@ -485,6 +497,17 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--attacker-to", dest="attacker_to", required=True, help="the attacker's new cell")
     x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
     x.set_defaults(func=_cmd_next)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="reachavoid", description="Symbolic motion planning for the reach-avoid game.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_games(sub)
+    _add_synth(sub)
+    _add_query(sub)
+    _add_matrix(sub)
+    _add_simulate(sub)
+    _add_next(sub)
 
     from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
 

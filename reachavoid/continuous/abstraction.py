@@ -18,6 +18,10 @@ The players' one-period moves (tau the period):
   is a superset of the exact relation; obstacles are ignored, which is also outer).
 * ``PostD(D)`` = defender cells C with :func:`geometry.defender_move_ok`.
 
+Under ``speed_bound="box"`` (|u|_inf <= v) the distances of the attacker's
+stencil, of touch and of the defender's move test are L-inf distances
+(:mod:`reachavoid.continuous.boxbound`); capture stays Euclidean.
+
 Terminal and losing sets: ``capture[A, D]`` (every pair of points within r),
 ``touch[A]`` (the attacker may reach the target within one period) and the guard
 certificate of :mod:`reachavoid.continuous.certificates`.
@@ -190,6 +194,7 @@ class Abstraction:
             "attacker_step_cells": sc.attacker_speed * self.tau / g.h,
             "defender_step_cells": sc.defender_speed * self.tau / g.h,
             "guard_centre": list(self.guard.centre), "guard_rho": self.guard.rho,
+            "speed_bound": sc.speed_bound,
         }
 
 
@@ -203,8 +208,11 @@ def attacker_stencil(h: float, reach: float, scale: float) -> np.ndarray:
     return np.stack([di[keep], dj[keep]], 1)
 
 
-def defender_moves(grid: Grid, reach: float, obs: Any) -> tuple[np.ndarray, np.ndarray]:
-    """The defender's offsets and, per offset, the cells from which it is legal."""
+def defender_moves(grid: Grid, reach: float, obs: Any, norm: str = "disk") -> tuple[np.ndarray, np.ndarray]:
+    """The defender's offsets and, per offset, the cells from which it is legal (``norm``: the speed bound)."""
+    from reachavoid.continuous.boxbound import dmax_to_box_inf
+
+    worst = dmax_to_box_inf if norm == "box" else geo.dmax_to_box
     r = int(math.floor(reach / grid.h)) + 1
     ii, jj = np.divmod(np.arange(grid.size), grid.nx)
     offsets, masks = [], []
@@ -215,7 +223,7 @@ def defender_moves(grid: Grid, reach: float, obs: Any) -> tuple[np.ndarray, np.n
             tgt = np.where(ok, ti * grid.nx + tj, 0)
             ok &= grid.defender[tgt]
             src = np.nonzero(ok)[0]
-            dist = geo.dmax_to_box(grid.boxes[src], grid.boxes[tgt[src]])
+            dist = worst(grid.boxes[src], grid.boxes[tgt[src]])
             src = src[dist <= reach - geo.EPS * grid.scale]
             if obs is not None and src.size:
                 src = src[_hulls_clear_near(grid.boxes[src], grid.boxes[tgt[src]], obs)]
@@ -245,9 +253,11 @@ def _hulls_clear_near(b: np.ndarray, c: np.ndarray, obs: Any) -> np.ndarray:
 
 def touch_vector(grid: Grid, sc: ContinuousScenario, tau: float) -> np.ndarray:
     """touch[a]: from some point of box a the attacker can reach the target within tau."""
+    from reachavoid.continuous.boxbound import box_target_distance_inf
     from reachavoid.continuous.certificates import box_target_distance
 
-    d = box_target_distance(grid.boxes, geo.target_shape(sc))
+    dist = box_target_distance_inf if sc.speed_bound == "box" else box_target_distance
+    d = dist(grid.boxes, geo.target_shape(sc))
     return d <= sc.attacker_speed * tau + geo.EPS * grid.scale
 
 
@@ -256,8 +266,13 @@ def build_abstraction(sc: ContinuousScenario) -> Abstraction:
     grid = build_grid(sc)
     tau = choose_tau(sc, grid.h)
     obs = geo.obstacle_union(sc)
-    stencil = attacker_stencil(grid.h, sc.attacker_speed * tau, grid.scale)
-    moves, masks = defender_moves(grid, sc.defender_speed * tau, obs)
+    if sc.speed_bound == "box":
+        from reachavoid.continuous.boxbound import attacker_stencil_inf
+
+        stencil = attacker_stencil_inf(grid.h, sc.attacker_speed * tau, geo.EPS * grid.scale)
+    else:
+        stencil = attacker_stencil(grid.h, sc.attacker_speed * tau, grid.scale)
+    moves, masks = defender_moves(grid, sc.defender_speed * tau, obs, sc.speed_bound)
     return Abstraction(
         scenario=sc, grid=grid, tau=tau, stencil=stencil, moves=moves, move_mask=masks,
         touch=touch_vector(grid, sc, tau),

@@ -19,6 +19,11 @@ For a box pair (A, D) the certificate holds for every point pair when
 (max_{x in D} |c - x| - (r - rho))^+ / v_d (infinite unless conv(D u {c}) misses
 the obstacles' interior, which contains every segment from D to c) and
 ``attacker_time[A]`` = min_{x in A} dist(x, T) / v_a (exact box distances).
+
+Under the box speed bound (|u|_inf <= v) the same lemma holds with the
+defender's time of :func:`boxbound.guard_time_box` (straight at full box speed)
+and the attacker's time dist_inf(x_a, T) / v_a (docs/SEMANTICS.md, "The box
+speed bound").
 """
 
 from __future__ import annotations
@@ -78,8 +83,14 @@ def guard_data(sc: Any, boxes: np.ndarray, defender: np.ndarray, scale: float, o
     """The guard certificate for the cells of an abstraction."""
     tgt = geo.target_shape(sc)
     r, rho = sc.capture_radius, tgt.rho
-    dmax = geo.dmax_box_point(boxes, tgt.centre)
-    dtime = np.maximum(dmax - (r - rho), 0.0) / sc.defender_speed
+    box = getattr(sc, "speed_bound", "disk") == "box"
+    if box:  # docs/SEMANTICS.md, "The box speed bound": L-inf times (module boxbound)
+        from reachavoid.continuous import boxbound as bb
+
+        dtime = bb.guard_time_box(boxes, tgt.centre, max(r - rho, 0.0), sc.defender_speed)
+    else:
+        dmax = geo.dmax_box_point(boxes, tgt.centre)
+        dtime = np.maximum(dmax - (r - rho), 0.0) / sc.defender_speed
     clear = defender.copy()
     if obs is not None:
         idx = np.nonzero(defender)[0]
@@ -87,7 +98,7 @@ def guard_data(sc: Any, boxes: np.ndarray, defender: np.ndarray, scale: float, o
                               np.broadcast_to(np.array(tgt.centre), (idx.size, 1, 2))], 1)
         clear[idx] = geo.hulls_clear(pts, obs)
     dtime = np.where(clear, dtime, np.inf)
-    atime = box_target_distance(boxes, tgt) / sc.attacker_speed
+    atime = (bb.box_target_distance_inf(boxes, tgt) if box else box_target_distance(boxes, tgt)) / sc.attacker_speed
     margin = geo.EPS * scale / min(sc.attacker_speed, sc.defender_speed)
     return Guard(tgt.centre, rho, rho <= r, dtime, atime, margin)
 
@@ -102,8 +113,14 @@ def point_guard(sc: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.
         return np.zeros(xa.shape, bool)
     dscale = max(abs(c) for p in sc.domain for c in p) + 1.0
     margin = geo.EPS * dscale / min(sc.attacker_speed, sc.defender_speed)
-    dtime = np.maximum(np.hypot(xd - tgt.centre[0], yd - tgt.centre[1]) - (r - rho), 0.0) / sc.defender_speed
-    atime = point_target_distance(xa, ya, tgt) / sc.attacker_speed
+    if getattr(sc, "speed_bound", "disk") == "box":  # docs/SEMANTICS.md, "The box speed bound"
+        from reachavoid.continuous import boxbound as bb
+
+        dtime = bb.point_guard_time_box(xd, yd, tgt.centre, r - rho, sc.defender_speed)
+        atime = bb.point_target_distance_inf(xa, ya, tgt) / sc.attacker_speed
+    else:
+        dtime = np.maximum(np.hypot(xd - tgt.centre[0], yd - tgt.centre[1]) - (r - rho), 0.0) / sc.defender_speed
+        atime = point_target_distance(xa, ya, tgt) / sc.attacker_speed
     ok = dtime <= atime - margin
     obs = geo.obstacle_union(sc)
     if obs is not None and ok.any():

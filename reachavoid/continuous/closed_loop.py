@@ -44,7 +44,7 @@ def _vertices(geom: Any) -> np.ndarray:
 
 
 def arena_from_scenario(sc: Any) -> Arena:
-    """The :class:`Arena` of a continuous scenario (domain, obstacles, target, radii, speeds)."""
+    """The :class:`Arena` of a continuous scenario (domain, obstacles, target, radii, speeds, speed bound)."""
     target = np.asarray(sc.target, float) if not sc.target_is_polygon else _vertices(sc.target)
     return make_arena(
         _vertices(sc.domain),
@@ -54,6 +54,7 @@ def arena_from_scenario(sc: Any) -> Arena:
         capture_radius=float(sc.capture_radius),
         attacker_speed=float(sc.attacker_speed),
         defender_speed=float(sc.defender_speed),
+        norm=getattr(sc, "speed_bound", "disk"),
     )
 
 
@@ -155,7 +156,7 @@ def simulate_certified(
     policy = ATTACKERS[attacker](seed=seed) if attacker == "random" else ATTACKERS[attacker]()
     if horizon is None:
         horizon = 4 * float(np.linalg.norm(np.ptp(arena.domain, axis=0))) / arena.attacker_speed
-    ctrl = DefenderController(arena.defender_speed, tau, arena=arena)
+    ctrl = DefenderController(arena.defender_speed, tau, norm=arena.norm, arena=arena)
     defender = CertifiedDefender(result, ctrl, arena)
     settings = SimSettings(tau=tau, substeps=substeps, horizon=horizon)
     return simulate(arena, np.asarray(attacker_start, float), np.asarray(defender_start, float),

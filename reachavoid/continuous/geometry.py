@@ -209,7 +209,7 @@ def box_corners(b: np.ndarray) -> np.ndarray:
 
 
 def defender_move_ok(d_box: Any, c_box: Any, v_d: float, tau: float, obstacles: Any = None,
-                     scale: float = 1.0) -> bool:
+                     scale: float = 1.0, norm: str = "disk") -> bool:
     """The defender's move predicate D -> C (the contract with the per-step controller).
 
     True iff max over p in D of dist(p, C) <= v_d * tau (with the safety margin
@@ -225,13 +225,18 @@ def defender_move_ok(d_box: Any, c_box: Any, v_d: float, tau: float, obstacles: 
         A shapely geometry (the union of the obstacles), a list of vertex lists, or None.
     scale
         The domain's size, for the margin (the abstraction passes its own).
+    norm
+        The speed bound: ``"disk"`` (Euclidean distances) or ``"box"`` (L-inf distances).
     """
     from shapely.geometry import Polygon
     from shapely.ops import unary_union
 
     d = np.asarray(d_box, float)
     c = np.asarray(c_box, float)
-    if float(dmax_to_box(d, c)) > v_d * tau - EPS * scale:
+    from reachavoid.continuous.boxbound import dmax_to_box_inf
+
+    worst = dmax_to_box_inf(d, c) if norm == "box" else dmax_to_box(d, c)
+    if float(worst) > v_d * tau - EPS * scale:
         return False
     if obstacles is not None and not hasattr(obstacles, "geom_type"):
         obstacles = unary_union([Polygon(o) for o in obstacles]) if len(obstacles) else None

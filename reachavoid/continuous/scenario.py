@@ -82,7 +82,7 @@ class ContinuousScenario:
     target_radius
         Radius of the target disk; must be 0 when ``target`` is a polygon.
     attacker_speed, defender_speed
-        The speed bounds v_a and v_d (Euclidean norm of the velocity).
+        The speed bounds v_a and v_d (of the velocity's norm given by ``speed_bound``).
     capture_radius
         r: capture when |x_a - x_d| <= r.
     attacker, defender
@@ -94,6 +94,9 @@ class ContinuousScenario:
     cells_per_period
         The automatic period's rule: how many cell sides the faster robot covers in
         one period (used only when ``tau`` is None).
+    speed_bound
+        ``"disk"`` (default): |u|_2 <= v for both robots; ``"box"``: |u_x|, |u_y| <= v
+        (docs/SEMANTICS.md, "The box speed bound"). Capture stays Euclidean.
     """
 
     domain: Any
@@ -108,6 +111,7 @@ class ContinuousScenario:
     resolution: int = 32
     tau: float | None = None
     cells_per_period: float = 4.0
+    speed_bound: str = "disk"
     name: str = field(default="scenario", compare=False)
 
     def __post_init__(self) -> None:
@@ -135,6 +139,9 @@ class ContinuousScenario:
         if self.tau is not None:
             set_(self, "tau", _number(self.tau, "tau", positive=True))
         set_(self, "cells_per_period", _number(self.cells_per_period, "cells_per_period", positive=True))
+        if not isinstance(self.speed_bound, str) or self.speed_bound not in ("disk", "box"):
+            raise SpecError(f"must be 'disk' (|u|_2 <= v) or 'box' (|u_x|, |u_y| <= v), got {self.speed_bound!r}",
+                            field="speed_bound")
         self._check_placement()
 
     @staticmethod

@@ -46,7 +46,7 @@ def _chaser_play(res: Any, name: str, xa: np.ndarray, xd: np.ndarray, seed: int,
 
     arena = arena_from_scenario(res.scenario)
     tau = float(res.abstraction.parameters()["tau"])
-    ctrl = DefenderController(arena.defender_speed, tau, arena=arena)
+    ctrl = DefenderController(arena.defender_speed, tau, norm=arena.norm, arena=arena)
     policy = ATTACKERS[name](seed=seed) if name == "random" else ATTACKERS[name]()
     return simulate(arena, xa, xd, ChaserDefender(ctrl, arena), policy,
                     SimSettings(tau=tau, substeps=5, horizon=horizon))

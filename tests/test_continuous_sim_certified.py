@@ -48,7 +48,7 @@ def test_certified_defender_wins_in_closed_loop_against_every_attacker() -> None
             assert play.winner == "defender", (int(i), name, play.outcome, play.end_time)
             assert play.violations == (), play.violations[:3]
             played += 1
-    assert played == 24
+    assert played == 6 * len(ATTACKERS)
 
 
 def test_certified_defender_uses_cell_moves_then_guards() -> None:

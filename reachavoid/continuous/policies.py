@@ -10,6 +10,8 @@ period, at speed ``<= v_a`` in the arena's norm, every leg in the free space):
   toward the target plus the *reach margin* ``|x_a - x_d(t)| - r`` against the
   defender's committed motion, capped so that it runs straight when safe;
 * :class:`RandomAttacker` - a random walk of headings (seeded);
+* :class:`DiagonalAttacker` - both axes at full speed toward the next
+  waypoint (the worst case under the box bound: Euclidean speed ``v sqrt(2)``);
 * :class:`AdversarialAttacker` - per period, ``n`` headings (and standing
   still) scored against the defender's committed segment in closed form
   (capture during the period: rejected; target entered first: taken), then by
@@ -51,6 +53,7 @@ __all__ = [
     "EvasiveAttacker",
     "RandomAttacker",
     "AdversarialAttacker",
+    "DiagonalAttacker",
     "GuardDefender",
     "ChaserDefender",
     "CellChaserDefender",
@@ -350,12 +353,47 @@ class AdversarialAttacker:
         return None
 
 
+@dataclass
+class DiagonalAttacker:
+    """Per sub-step, both axes at once toward the next waypoint of a shortest free path.
+
+    The step is ``sign(w - x)`` per axis (an axis stops once its gap closes),
+    scaled to full speed in the arena's norm: under the box bound (|u|_inf <= v)
+    it moves at Euclidean speed ``v sqrt(2)`` while both gaps are open, the
+    fastest the bound allows, and reaches the waypoint in the L-inf time
+    ``|w - x|_inf / v``. If the step would meet an obstacle it takes the
+    straight step along the path instead.
+    """
+
+    name: str = "diagonal"
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        x = view.attacker.copy()
+        pts = [x]
+        for t, t_next in zip(view.times[:-1], view.times[1:]):
+            reach = ar.attacker_speed * float(t_next - t)
+            path = ar.shortest_path(x, _goal(ar))
+            gap = path[1] - x if len(path) > 1 else np.zeros(2)
+            step = np.sign(gap)
+            n = float(speed_norm(step, ar.norm))
+            if n > 0:
+                step = np.clip(step * reach / n, -np.abs(gap), np.abs(gap))
+            e = x + step
+            if not ar.segment_free(x, e):
+                e = _walk(path, reach, ar.norm)[-1]
+            x = e
+            pts.append(x)
+        return np.asarray(view.times, float), np.array(pts)
+
+
 #: Attacker policy classes by name.
 ATTACKERS: dict[str, type] = {
     "straight": StraightAttacker,
     "evasive": EvasiveAttacker,
     "random": RandomAttacker,
     "adversarial": AdversarialAttacker,
+    "diagonal": DiagonalAttacker,
 }
 
 

@@ -25,7 +25,7 @@ def test_shipped_continuous_spec(path: Path) -> None:
     assert isinstance(sc, ContinuousScenario)
     got = verdict(solve_continuous(sc))
     assert got["defender_wins"] is load_module(path)["expected_defender_wins"]
-    if path.stem == "continuous_obstacles":  # the game, not a certificate at the start, decides
+    if path.stem in ("continuous_obstacles", "continuous_box"):  # the game, not a certificate at the start, decides
         assert got["certified_by"] == "finite game"
 
 

@@ -42,10 +42,11 @@ __all__ = ["Action", "ContinuousResult", "solve_continuous", "GUARANTEE"]
 GUARANTEE = (
     "If defender_wins(x_a, x_d) is 1, the defender wins the continuous game from (x_a, x_d) "
     "against every attacker trajectory with speed <= v_a that stays in the free space "
+    "(speed in the norm of speed_bound: Euclidean for 'disk', per axis for 'box') "
     "(capture |x_a - x_d| <= r before or at the instant the attacker enters the target), "
     "provided it observes both positions at the instants k*tau, plays defender_move on the "
     "cells and, for a 'move', goes within the period from its exact position to the nearest "
-    "point of the chosen cell's box (a straight segment of length <= v_d*tau in free space), "
+    "point of the chosen cell's box (a straight segment of length <= v_d*tau in that norm, in free space), "
     "and once the action is 'guard' keeps moving straight to the aim point at full speed and "
     "stays there. A 0 claims nothing."
 )

@@ -115,3 +115,47 @@ def attacker_surely_wins(xa, xd, xt, rho, r, va, vd, margin=1e-7):
     for aim in aims:
         best = np.maximum(best, _escape_along(xa, xd, aim, rho, xt, r, va, vd))
     return best > margin
+
+
+def _in_convex(p, V):
+    """Points p (..., 2) in the closed convex polygon with vertices V (either orientation)."""
+    V = np.asarray(V, float)
+    W = np.roll(V, -1, axis=0)
+    cross = (W[:, 0] - V[:, 0]) * (p[..., None, 1] - V[:, 1]) - (W[:, 1] - V[:, 1]) * (p[..., None, 0] - V[:, 0])
+    return np.all(cross >= 0, axis=-1) | np.all(cross <= 0, axis=-1)
+
+
+def attacker_surely_wins_polygon(xa, xd, V, r, va, vd, samples=400, margin=1e-7):
+    """A straight full-box-speed run to the centroid or near a vertex of the convex target ``V`` escapes.
+
+    The arrival is the first of ``samples`` instants at which the run is in the
+    target (an over-estimate by at most one sample step, which only adds instants
+    to check); on [0, arrival] the margin dist(p(t), x_d + [-v_d t, v_d t]^2) - r is
+    convex in t and minimised by golden search.
+    """
+    xa, xd, V = np.asarray(xa, float), np.asarray(xd, float), np.asarray(V, float)
+    cen = V.mean(axis=0)
+    best = np.full(xa.shape[0], -np.inf)
+    for aim in [cen] + [cen + 0.9 * (v - cen) for v in V]:
+        d = aim - xa
+        n_inf = np.max(np.abs(d), axis=-1)
+        vel = va * d / np.maximum(n_inf, 1e-300)[..., None]
+        T = n_inf / va  # at the aim (inside the target) by then
+        ts = np.linspace(0.0, 1.0, samples)[None, :] * T[:, None]
+        inside = _in_convex(xa[:, None, :] + vel[:, None, :] * ts[..., None], V)
+        arrive = ts[np.arange(len(xa)), np.argmax(inside, axis=1)]
+
+        def g(t, vel=vel):
+            return _dist_point_square(xa + vel * t[..., None], xd, vd * t)
+
+        lo, hi = np.zeros_like(arrive), arrive.copy()
+        phi = (np.sqrt(5) - 1) / 2
+        for _ in range(100):
+            m1 = hi - phi * (hi - lo)
+            m2 = lo + phi * (hi - lo)
+            left = g(m1) <= g(m2)
+            hi = np.where(left, m2, hi)
+            lo = np.where(left, lo, m1)
+        m = np.minimum(np.minimum(g(lo), g(hi)), np.minimum(g(np.zeros_like(arrive)), g(arrive)))
+        best = np.maximum(best, m - r)
+    return best > margin

@@ -282,3 +282,22 @@ def test_bad_speed_bound_is_one_line_exit_2(tmp_path: Path, capsys, value: str) 
     err = capsys.readouterr().err.strip()
     assert err.startswith("reachavoid: error:") and "field 'speed_bound'" in err and "\n" not in err
     assert "'disk'" in err and "'box'" in err
+
+
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_polygon_target_box_wins_never_contradict_the_escape(ratio: float) -> None:
+    """A convex polygon target: the tool's L-inf bound is dist_2 / sqrt(2); the oracle samples the run."""
+    from continuous_box_oracle import attacker_surely_wins_polygon
+
+    V = [(6.0, 5.5), (7.2, 5.8), (6.8, 6.9)]
+    sc = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), target=V, attacker=(1.0, 1.0), defender=(9.0, 1.0),
+                            capture_radius=0.9, defender_speed=ratio, resolution=20, speed_bound="box")
+    res = solve_continuous(sc)
+    rng = np.random.default_rng(int(ratio * 10))
+    xa = rng.uniform(0, 10, (3000, 2))
+    xd = np.where(rng.random((3000, 1)) < 0.5, rng.uniform(0, 10, (3000, 2)),
+                  np.array([6.7, 6.1]) + rng.normal(0, 2.0, (3000, 2))).clip(0, 10)
+    win = res.defender_wins(xa[:, 0], xa[:, 1], xd[:, 0], xd[:, 1])
+    escape = attacker_surely_wins_polygon(xa, xd, V, sc.capture_radius, 1.0, ratio)
+    assert escape.sum() > 300 and win.sum() > 300
+    assert not (win & escape).any()

@@ -301,3 +301,32 @@ def test_polygon_target_box_wins_never_contradict_the_escape(ratio: float) -> No
     escape = attacker_surely_wins_polygon(xa, xd, V, sc.capture_radius, 1.0, ratio)
     assert escape.sum() > 300 and win.sum() > 300
     assert not (win & escape).any()
+
+
+def test_tight_guard_under_the_box_bound_in_closed_loop() -> None:
+    """Both robots on the target's diagonal, on opposite sides: the guard lemma is tight there.
+
+    The attacker at c - (4, 4) needs the L-inf time 4 - 0.3 / sqrt(2) = 3.788; the
+    defender at c + (a, a) is within r - rho = 0.3 of c from a - 0.3 / sqrt(2) on.
+    Certified at a = 3.97 and the certified defender beats the diagonal run; at
+    a = 4.03 not certified, and the diagonal run does beat the guard (it enters the
+    disk 0.642 > r from the defender).
+    """
+    from reachavoid.continuous.closed_loop import arena_from_scenario, simulate_certified
+    from reachavoid.continuous.control import DefenderController
+    from reachavoid.continuous.policies import DiagonalAttacker, GuardDefender
+    from reachavoid.continuous.simulate import SimSettings, simulate
+
+    sc = _open(1.0, target=(5.0, 5.0), rho=0.3, r=0.6, res=24)
+    res = solve_continuous(sc)
+    xa = np.array([1.0, 1.0])
+    ok, late = np.array([8.97, 8.97]), np.array([9.03, 9.03])
+    assert bool(res.defender_wins(*xa, *ok)) and not bool(res.defender_wins(*xa, *late))
+    for name in ("diagonal", "straight", "adversarial"):
+        play = simulate_certified(res, name, xa, ok, substeps=4, horizon=8.0)
+        assert play.winner == "defender" and play.violations == (), (name, play.outcome)
+    arena = arena_from_scenario(sc)
+    tau = res.abstraction.tau
+    guard = GuardDefender(DefenderController(1.0, tau, norm="box", arena=arena), arena)
+    play = simulate(arena, xa, late, guard, DiagonalAttacker(), SimSettings(tau=tau, substeps=4, horizon=8.0))
+    assert play.winner == "attacker" and play.violations == ()

@@ -44,8 +44,11 @@ def _open(ratio: float, target=(5.0, 5.0), rho=0.3, r=0.6, res=20, **kw) -> Cont
 
 def test_closed_forms_match_bisection() -> None:
     rng = np.random.default_rng(0)
-    x = rng.uniform(-5, 5, (3000, 2))
     c = np.array([0.3, -0.2])
+    a = rng.uniform(0, 5, 200)
+    edge = [np.column_stack([a, a]), np.column_stack([a + 0.4, a]), np.column_stack([a + 1.7, -a]),
+            np.column_stack([a, np.zeros_like(a)])]  # the diagonal, the side/corner switch at a - b = rho
+    x = np.vstack([rng.uniform(-5, 5, (3000, 2))] + [c + e for e in edge])
     for rho in (0.0, 0.4, 1.7):
         got = bb.point_target_distance_inf(x[:, 0], x[:, 1], _tshape(c, rho))
         hi, lo = linf_to_disk(x, c, rho)

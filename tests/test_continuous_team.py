@@ -52,6 +52,7 @@ CASES = [
     dict(resolution=5, cells_per_period=1.0, domain=[(0, 0), (10, 0), (10, 6), (5, 10), (0, 6)],
          target=[(4.0, 4.0), (6.0, 4.0), (5.0, 5.5)], target_radius=0.0, capture_radius=1.7,
          defenders=((9.0, 1.0), (1.0, 5.0)), tau=1.1),
+    dict(resolution=5, cells_per_period=1.0, speed_bound="box", capture_radius=1.6, defender_speeds=(0.8, 1.0)),
 ]
 
 

@@ -18,6 +18,7 @@ server on a worker's first attempt.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import selectors
@@ -65,6 +66,7 @@ class _Server:
                                      stderr=self.err, env=_env())
         self.buf = b""
         self.ready = False
+        atexit.register(self.close)  # a server left in a process that ran tasks itself dies with it
 
     def line(self, deadline: float | None) -> bytes | None:
         """The next line (b"" at the end of its output), or None at the deadline."""
@@ -90,7 +92,9 @@ class _Server:
         return text.splitlines()[-1] if text else ""
 
     def close(self) -> None:
-        self.proc.kill()
+        """Kill the server and close its streams (idempotent)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
         self.proc.wait()
         for stream in (self.proc.stdin, self.proc.stdout, self.err):
             if stream is not None:

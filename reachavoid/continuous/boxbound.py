@@ -72,17 +72,9 @@ def gap_inf(p: Any, q: Any) -> np.ndarray:
 
 def dmax_to_box_inf(p: Any, q: Any) -> np.ndarray:
     """max over x in box p of dist_inf(x, box q): the worst start of a box-bounded move into q."""
-    px0, py0, px1, py1 = _split(p)
-    qx0, qy0, qx1, qy1 = _split(q)
-    out = None
-    for vx in (px0, px1):
-        gx = np.maximum(np.maximum(qx0 - vx, vx - qx1), 0.0)
-        for vy in (py0, py1):
-            gy = np.maximum(np.maximum(qy0 - vy, vy - qy1), 0.0)
-            d = np.maximum(gx, gy)
-            out = d if out is None else np.maximum(out, d)
-    assert out is not None
-    return out
+    from reachavoid.continuous.geometry import dmax_to_box
+
+    return dmax_to_box(p, q, np.maximum)
 
 
 def disk_distance_inf(gx: Any, gy: Any, rho: float) -> np.ndarray:

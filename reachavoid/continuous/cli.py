@@ -21,7 +21,7 @@ from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_cont
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
 
-__all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary"]
+__all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary", "write_summary"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
 
@@ -79,11 +79,10 @@ def _region_verdict(res: ContinuousResult) -> bool:
     return bool(win.any(axis=1).all())
 
 
-def summary(res: ContinuousResult, seconds: float) -> dict[str, Any]:
+def summary(res: ContinuousResult) -> dict[str, Any]:
     """The content of summary.json for a continuous spec."""
     return {"scenario": res.scenario.name, "game": "continuous", "spec": res.scenario.to_json(),
-            **verdict(res), "parameters": res.parameters(), "guarantee": GUARANTEE,
-            "seconds_total": round(seconds, 4)}
+            **verdict(res), "parameters": res.parameters(), "guarantee": GUARANTEE}
 
 
 def _anchor(v: Any) -> tuple[float, float]:
@@ -96,23 +95,16 @@ def _anchor(v: Any) -> tuple[float, float]:
 
 
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
-    """Solve a continuous spec; write summary.json and the two region slices.
-
-    The printed time line is the whole command's wall time (``args.clock``, from
-    process start), split into stages that add up to it.
-    """
-    from reachavoid.report import atomic_write
-    from reachavoid.screen import time_line
+    """Solve a continuous spec; write summary.json and the two region slices."""
     from reachavoid.viz.continuous_region import plot_region_slice
 
     if spec.team:
         from reachavoid.continuous import team_cli
 
         return team_cli.synth(args, _scenario(args, spec))
-    clock = args.clock
     t0 = time.perf_counter()
     res = solve_continuous(_scenario(args, spec))
-    clock.add("solve", time.perf_counter() - t0)
+    args.clock.add("solve", time.perf_counter() - t0)
     t0 = time.perf_counter()
     sc = res.scenario
     out = Path(args.out) if args.out else Path("build") / sc.name
@@ -120,9 +112,25 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     files = [out / "region_defender.png", out / "region_attacker.png"]
     plot_region_slice(res, _anchor(sc.attacker), "defender", files[0])
     plot_region_slice(res, _anchor(sc.defender), "attacker", files[1])
-    clock.add("outputs", time.perf_counter() - t0)
-    stages, total = clock.stages()
-    data = summary(res, total)
+    args.clock.add("outputs", time.perf_counter() - t0)
+    p = res.parameters()
+    return write_summary(args, summary(res), out, files, "CERTIFIED: the defender wins",
+                         f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
+                         f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
+
+
+def write_summary(args: argparse.Namespace, data: dict[str, Any], out: Path, files: list[Path],
+                  win: str, abstraction: str) -> int:
+    """Write summary.json (with the whole command's timings) and print it or the verdict lines.
+
+    The time line is the whole command's wall time (``args.clock``, from process
+    start), split into stages that add up to it.
+    """
+    from reachavoid.report import atomic_write
+    from reachavoid.screen import time_line
+
+    stages, total = args.clock.stages()
+    data["seconds_total"] = round(total, 4)
     data["timings"] = {**{k: round(v, 6) for k, v in stages.items()}, "total": round(total, 6)}
     data["files"] = [str(p) for p in files] + [str(out / "summary.json")]
     atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
@@ -130,13 +138,11 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
-    p = data["parameters"]
-    word = "CERTIFIED: the defender wins" if data["defender_wins"] else "NOT CERTIFIED (no claim)"
-    print(f"{sc.name}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
-    print(f"  abstraction: {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
-          f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
+    word = win if data["defender_wins"] else "NOT CERTIFIED (no claim)"
+    print(f"{data['scenario']}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
+    print(f"  abstraction: {abstraction}")
     print("  " + time_line(stages, total))
-    print(f"  files: {out}/ (region_defender.png, region_attacker.png, summary.json)")
+    print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ", summary.json)")
     return 0
 
 

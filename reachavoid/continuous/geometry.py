@@ -169,8 +169,13 @@ def dmax_box_box_sq(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return dx * dx + dy * dy
 
 
-def dmax_to_box(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """max over x in box p of dist(x, box q): the worst start of a move into q."""
+def dmax_to_box(p: np.ndarray, q: np.ndarray, combine: Any = np.hypot) -> np.ndarray:
+    """max over x in box p of dist(x, box q): the worst start of a move into q.
+
+    ``combine`` joins the per-axis gaps into the distance: ``np.hypot`` for the
+    Euclidean norm, ``np.maximum`` for L-inf (either is convex, so the maximum over
+    p is attained at a vertex of p).
+    """
     px0, py0, px1, py1 = _split(p)
     qx0, qy0, qx1, qy1 = _split(q)
     out = None
@@ -178,7 +183,7 @@ def dmax_to_box(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         gx = np.maximum(np.maximum(qx0 - vx, vx - qx1), 0.0)
         for vy in (py0, py1):
             gy = np.maximum(np.maximum(qy0 - vy, vy - qy1), 0.0)
-            d = np.hypot(gx, gy)
+            d = combine(gx, gy)
             out = d if out is None else np.maximum(out, d)
     assert out is not None
     return out

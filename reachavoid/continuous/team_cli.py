@@ -49,11 +49,11 @@ def verdict(res: TeamResult) -> dict[str, Any]:
     return {"defender_wins": game or start, "certified_by": how}
 
 
-def summary(res: TeamResult, seconds: float) -> dict[str, Any]:
+def summary(res: TeamResult) -> dict[str, Any]:
     """The content of summary.json for a several-defender continuous spec."""
     return {"scenario": res.scenario.name, "game": "continuous", "defenders": res.k,
             "spec": res.scenario.to_json(), **verdict(res), "parameters": res.parameters(),
-            "guarantee": TEAM_GUARANTEE, "seconds_total": round(seconds, 4)}
+            "guarantee": TEAM_GUARANTEE}
 
 
 @dataclass(frozen=True)
@@ -87,7 +87,7 @@ class TeamSlice:
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
-    from reachavoid.report import atomic_write
+    from reachavoid.continuous.cli import write_summary
     from reachavoid.viz.continuous_region import plot_region_slice
 
     t0 = time.perf_counter()
@@ -97,6 +97,8 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
         res = solve_team_continuous(sc)
     except SpecError as exc:
         raise exc.located(args.spec) from None
+    args.clock.add("solve", time.perf_counter() - t0)
+    t0 = time.perf_counter()
     out = Path(args.out) if args.out else Path("build") / sc.name
     out.mkdir(parents=True, exist_ok=True)
     files = []
@@ -105,22 +107,12 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
         plot_region_slice(TeamSlice(res, i), sc.attacker, "defender", files[-1])
     files.append(out / "region_attacker.png")
     plot_region_slice(TeamSlice(res, 0), sc.defenders[0], "attacker", files[-1])
-    data = summary(res, time.perf_counter() - t0)
-    data["files"] = [str(f) for f in files] + [str(out / "summary.json")]
-    atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
-    if args.json:
-        json.dump(data, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
-    p = data["parameters"]
-    word = "CERTIFIED: the defenders win" if data["defender_wins"] else "NOT CERTIFIED (no claim)"
-    print(f"{sc.name}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
-    print(f"  abstraction: {res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
-          f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
-          f"{p['iterations']} iterations")
-    print(f"  time: {data['seconds_total']:.2f} s; files: {out}/ ("
-          + ", ".join(f.name for f in files) + ", summary.json)")
-    return 0
+    args.clock.add("outputs", time.perf_counter() - t0)
+    p = res.parameters()
+    return write_summary(args, summary(res), out, files, "CERTIFIED: the defenders win",
+                         f"{res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
+                         f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
+                         f"{p['iterations']} iterations")
 
 
 def _numbers(text: str, n: int, flag: str) -> list[float]:

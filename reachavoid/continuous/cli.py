@@ -154,13 +154,14 @@ def _point_arg(text: str, flag: str) -> tuple[float, float]:
     return x, y
 
 
-def _read_pairs(path: str) -> np.ndarray:
+def read_starts(path: str, want: list[str], also: tuple[list[str], ...] = ()) -> np.ndarray:
+    """The numeric rows of a query CSV whose header is ``want`` (or one of ``also``)."""
     p = Path(path)
     if not p.is_file():
         raise SpecError("no such file", source=path, field="--pairs")
     rows = list(csv.reader(io.StringIO(p.read_text())))
-    if not rows or [c.strip() for c in rows[0]] != ["xa", "ya", "xd", "yd"]:
-        raise SpecError("the first line must be the header xa,ya,xd,yd", source=path, field="header")
+    if not rows or [c.strip() for c in rows[0]] not in (want, *also):
+        raise SpecError(f"the first line must be the header {','.join(want)}", source=path, field="header")
     out = []
     for k, row in enumerate(rows[1:], start=2):
         if not row:
@@ -169,11 +170,11 @@ def _read_pairs(path: str) -> np.ndarray:
             vals = [float(v) for v in row]
         except ValueError:
             vals = []
-        if len(vals) != 4 or not all(np.isfinite(vals)):
-            raise SpecError(f"line {k}: needs four numbers xa,ya,xd,yd, got {','.join(row)!r}",
+        if len(vals) != len(want) or not all(np.isfinite(vals)):
+            raise SpecError(f"line {k}: needs {len(want)} numbers {','.join(want)}, got {','.join(row)!r}",
                             source=path, field=f"line {k}")
         out.append(vals)
-    return np.array(out, float).reshape(-1, 4)
+    return np.array(out, float).reshape(-1, len(want))
 
 
 def _check_free(res: ContinuousResult, pts: np.ndarray, source: str) -> None:
@@ -206,7 +207,7 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"),
                          *_point_arg(args.defender_at, "--defender-at")]])
     else:
-        pts = _read_pairs(args.pairs)
+        pts = read_starts(args.pairs, ["xa", "ya", "xd", "yd"])
     res = solve_continuous(_scenario(args, spec))
     _check_free(res, pts, "<command line>" if one else args.pairs)
     win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])

@@ -127,27 +127,10 @@ def _numbers(text: str, n: int, flag: str) -> list[float]:
 
 def read_pairs(path: str, k: int) -> np.ndarray:
     """The starts of a query file for k defenders, (rows, 2 + 2k)."""
-    p = Path(path)
-    if not p.is_file():
-        raise SpecError("no such file", source=path, field="--pairs")
-    rows = list(csv.reader(io.StringIO(p.read_text())))
+    from reachavoid.continuous.cli import read_starts
+
     want = header(k)
-    head = [c.strip() for c in rows[0]] if rows else []
-    if head not in (want, ["xa", "ya", "xd", "yd"] + want[4:]):
-        raise SpecError(f"the first line must be the header {','.join(want)}", source=path, field="header")
-    out = []
-    for n, row in enumerate(rows[1:], start=2):
-        if not row:
-            continue
-        try:
-            vals = [float(v) for v in row]
-        except ValueError:
-            vals = []
-        if len(vals) != len(want) or not all(np.isfinite(vals)):
-            raise SpecError(f"line {n}: needs {len(want)} numbers {','.join(want)}, got {','.join(row)!r}",
-                            source=path, field=f"line {n}")
-        out.append(vals)
-    return np.array(out, float).reshape(-1, len(want))
+    return read_starts(path, want, (["xa", "ya", "xd", "yd"] + want[4:],))
 
 
 def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:

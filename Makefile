@@ -56,6 +56,7 @@ bench: $(BENCH_STAMP)
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
 	$(PY) bench/continuous.py
 	$(PY) bench/continuous_vs_hj.py
+	$(PY) bench/teams.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
@@ -65,6 +66,7 @@ bench-quick: $(BENCH_STAMP)
 	$(PY) bench/controller.py specs/example1.py
 	$(PY) bench/continuous.py --quick
 	$(PY) bench/continuous_vs_hj.py --quick
+	$(PY) bench/teams.py --quick
 
 clean:
 	rm -rf build

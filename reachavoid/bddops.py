@@ -7,11 +7,12 @@ checks evaluate a BDD on millions of assignments at numpy speed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["require_cudd", "from_table", "evaluate", "int_table_bits"]
+__all__ = ["require_cudd", "from_table", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -26,6 +27,23 @@ def require_cudd(bdd) -> None:
             f"the BDD manager is {type(bdd).__module__}.{type(bdd).__name__}, not dd.cudd; "
             "install dd with its CUDD backend (the dd 0.6.0 wheels ship it)"
         )
+
+
+@contextmanager
+def gc_paused(bdd) -> Iterator[None]:
+    """CUDD's garbage collection off for a loop of many small products, restored after.
+
+    Each collection also clears CUDD's computed table; over the 509 predecessors
+    of a 256x256 safety fixpoint, pausing it cuts their time by 25% (measured)
+    for 2.4x the peak node count (351k nodes, 29 MB). Dead nodes are collected
+    at the next collection after the loop.
+    """
+    was = bdd.configure()["garbage_collection"]
+    bdd.configure(garbage_collection=False)
+    try:
+        yield
+    finally:
+        bdd.configure(garbage_collection=was)
 
 
 def int_table_bits(bitnames: Sequence[str]) -> list[str]:

@@ -39,7 +39,7 @@ from typing import Any
 import dd.cudd as cudd
 import numpy as np
 
-from reachavoid.bddops import evaluate
+from reachavoid.bddops import evaluate, gc_paused
 from reachavoid.errors import VerificationError
 from reachavoid.spec import GR1Spec
 
@@ -308,6 +308,12 @@ def check_closure(
     ``layers`` are the defender strategy's nested layers, ``rings``/``targets``
     the attacker strategy's (None: that side is not checked).
     """
+    with gc_paused(spec.encoding.bdd):
+        return _check(spec, win, witness, layers, rings, targets)
+
+
+def _check(spec: GR1Spec, win: Any, witness: dict[int, int], layers: tuple | None,
+           rings: tuple | None, targets: tuple | None) -> ClosureReport:
     ops = _Ops(spec)
     objective = spec.scenario.objective
     safety = objective in ("reach-avoid", "capture")

@@ -166,7 +166,15 @@ class IntegerEncoding(Encoding):
         return from_table(self.bdd, self._axes(player, primed), self._slot_table(np.asarray(mask, bool)))
 
     def func(self, player, f):
+        """``player' = f(player)`` (memoized: the spec and the solver ask for the same moves)."""
         f = np.asarray(f)
+        key = (player, f.dtype.str, f.shape, f.tobytes())
+        memo = self.__dict__.setdefault("_func_memo", {})
+        if key not in memo:
+            memo[key] = self._func(player, f)
+        return memo[key]
+
+    def _func(self, player, f):
         valid = f >= 0
         u = self.in_set(player, valid)
         target_slot = np.zeros(1 << self.width, dtype=np.int64)

@@ -95,6 +95,16 @@ def _atomic(path: Path, write) -> None:
             tmp.unlink()
 
 
+def _json_text(meta: dict[str, Any]) -> str:
+    """``meta`` as JSON, one top-level key per line.
+
+    ``json.dumps`` with ``indent`` runs the pure-Python encoder (0.8 s on the
+    7 MB file of a 256x256 grid); each value dumped flat uses the C encoder.
+    """
+    body = ",\n".join(f" {json.dumps(k)}: {json.dumps(v)}" for k, v in meta.items())
+    return "{\n" + body + "\n}\n"
+
+
 def save_strategy(res, out: Path, stem: str = "strategy") -> list[Path]:
     """Write ``<stem>.json`` and ``<stem>.bdd.json`` under ``out`` (module docstring).
 
@@ -140,7 +150,7 @@ def save_strategy(res, out: Path, stem: str = "strategy") -> list[Path]:
     if part.size <= TABLE_LIMIT:
         meta["table"] = _table(res)
     json_path = out / f"{stem}.json"
-    text = json.dumps(meta, indent=1) + "\n"
+    text = _json_text(meta)
     _atomic(json_path, lambda tmp: tmp.write_text(text))
     return [json_path, bdd_path]
 

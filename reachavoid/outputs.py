@@ -75,10 +75,9 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
         files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
     if res.realizable:
         return {"files": files.entries}, files.written
-    from reachavoid.viz.automaton import automaton_dot
-    from reachavoid.viz.counter import counter_automaton_dot
-
     if story.counter is not None:
+        from reachavoid.viz.counter import counter_automaton_dot  # matplotlib: only to draw
+
         dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
         _draw(files, "counter", out, "strategy_counter", dot, figures)
     else:
@@ -93,6 +92,8 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
     else:
         reading = describe(near.nearest.changes)
         if story.nearest_automaton is not None:
+            from reachavoid.viz.automaton import automaton_dot
+
             dot = automaton_dot(story.nearest_automaton,
                                 title=f"{name} under {reading}: defender automaton (Fig. 3)")
             _draw(files, "nearest", out, "strategy_nearest", dot, figures)

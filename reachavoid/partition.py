@@ -161,7 +161,8 @@ def partition_of(arena: GridArena | PolygonArena) -> Partition:
 def _grid(arena: GridArena) -> Partition:
     rows, cols = arena.rows, arena.cols
     ii, jj = np.meshgrid(np.arange(1, rows + 1), np.arange(1, cols + 1), indexing="ij")
-    names_all = [grid_name(int(i), int(j), rows, cols) for i, j in zip(ii.ravel(), jj.ravel())]
+    sep = grid_name(1, 1, rows, cols)[2:-1]  # "" or "_" (the same names as grid_name, built in bulk)
+    names_all = [f"P{i}{sep}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
     lookup = {n: k for k, n in enumerate(names_all)}
     obst = set()
     for name in arena.obstacles:
@@ -174,7 +175,9 @@ def _grid(arena: GridArena) -> Partition:
                 field="arena.obstacles",
             )
         obst.add(lookup[canon])
-    free = np.array([k for k in range(rows * cols) if k not in obst], dtype=np.int64)
+    keep = np.ones(rows * cols, dtype=bool)
+    keep[sorted(obst)] = False
+    free = np.nonzero(keep)[0].astype(np.int64)
     if free.size < 2:
         raise SpecError("fewer than 2 free cells remain", field="arena.obstacles")
     slot = np.full(rows * cols, -1, dtype=np.int64)
@@ -205,7 +208,7 @@ def _grid(arena: GridArena) -> Partition:
     ocentres = np.stack([jj.ravel()[obst_sorted], -ii.ravel()[obst_sorted]], axis=1).astype(float)
     domain = np.array([[0.5, -rows - 0.5], [cols + 0.5, -rows - 0.5], [cols + 0.5, -0.5], [0.5, -0.5]])
     return Partition(
-        names=tuple(names_all[k] for k in free),
+        names=tuple(names_all) if not obst else tuple(names_all[k] for k in free.tolist()),
         vertices=tuple(verts),
         centres=centres,
         facet=facet,

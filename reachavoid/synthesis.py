@@ -24,13 +24,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import dd.cudd as cudd
 import numpy as np
 
 from reachavoid.abstraction import build_abstraction
-from reachavoid.bddops import evaluate
+from reachavoid.bddops import evaluate, gc_paused
 from reachavoid.errors import SizeLimitError
 from reachavoid.games import build_games
 from reachavoid.preference import preferred
@@ -336,6 +337,44 @@ class CounterStrategy:
     rings: tuple
     targets: tuple
 
+    @cached_property
+    def _upto(self) -> tuple:
+        """``_upto[i]`` is the union of ``rings[0..i]`` (built once, on the first query)."""
+        acc = self.spec.encoding.bdd.false
+        out = []
+        for r in self.rings:
+            acc = acc | r
+            out.append(acc)
+        return tuple(out)
+
+    def _rank(self, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The first ring holding each state (-1 in none), by bisection over :attr:`_upto`.
+
+        The first i with a state in ``rings[i]`` is the first i with it in
+        ``_upto[i]``, a predicate monotone in i: about log2(len(rings))
+        evaluations per distinct midpoint instead of one per ring.
+        """
+        spec, bdd = self.spec, self.spec.encoding.bdd
+        n = len(self.rings)
+        ring = np.full(len(a), -1, dtype=np.int64)
+        if n == 0 or len(a) == 0:
+            return ring
+        inside = evaluate(bdd, self._upto[-1], _state_columns(spec, a, d, k))
+        lo = np.zeros(len(a), dtype=np.int64)
+        hi = np.full(len(a), n - 1, dtype=np.int64)  # invariant: the rank lies in [lo, hi]
+        while True:
+            todo = np.nonzero(inside & (lo < hi))[0]
+            if todo.size == 0:
+                break
+            mid = (lo[todo] + hi[todo]) // 2
+            for m in np.unique(mid):
+                sel = todo[mid == m]
+                hit = evaluate(bdd, self._upto[m], _state_columns(spec, a[sel], d[sel], k[sel]))
+                hi[sel[hit]] = m
+                lo[sel[~hit]] = m + 1
+        ring[inside] = lo[inside]
+        return ring
+
     def next_many(self, a, d, k=None) -> np.ndarray:
         """The attacker's next cell from each state (-1 outside the attacker's winning set)."""
         spec = self.spec
@@ -344,13 +383,7 @@ class CounterStrategy:
         bdd = enc.bdd
         a, d = np.asarray(a, dtype=np.int64), np.asarray(d, dtype=np.int64)
         k = (a == d) if k is None else np.asarray(k, dtype=bool)
-        ring = np.full(len(a), -1, dtype=np.int64)
-        for i, r in enumerate(self.rings):
-            todo = np.nonzero(ring < 0)[0]
-            if todo.size == 0:
-                break
-            hit = evaluate(bdd, r, _state_columns(spec, a[todo], d[todo], k[todo]))
-            ring[todo[hit]] = i
+        ring = self._rank(a, d, k)
         cand = _candidates(ab)
         flags = (False, True) if enc.with_flag else (None,)
         out = np.full(len(a), -1, dtype=np.int64)
@@ -488,6 +521,11 @@ def _witness(spec: GR1Spec, win: Any) -> dict[int, int]:
 
 def _fixpoint(game: _Game, progress: Progress | None):
     """Returns ``(W, strategy layers, counter rings, counter targets, iterations)``."""
+    with gc_paused(game.spec.encoding.bdd):
+        return _fixpoint_sets(game, progress)
+
+
+def _fixpoint_sets(game: _Game, progress: Progress | None):
     spec = game.spec
     base = spec.typed & spec.safe
     if spec.scenario.objective == "reach-avoid":  # safety: nu Z. Safe /\ CPre(Z)

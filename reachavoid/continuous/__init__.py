@@ -13,9 +13,27 @@ Several defenders (``defenders=(...)``): team (k abstractions, joint solver) ->
 team_result (TeamResult) -> team_cli.
 """
 
-from reachavoid.continuous.result import Action, ContinuousResult, solve_continuous
+from typing import TYPE_CHECKING, Any
+
 from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.team_result import TeamResult, solve_team_continuous
+
+if TYPE_CHECKING:
+    from reachavoid.continuous.result import Action, ContinuousResult, solve_continuous
+    from reachavoid.continuous.team_result import TeamResult, solve_team_continuous
+
+#: Names imported on first use: ``reachavoid synth`` on a grid loads the spec
+#: module, which imports the light ``continuous.scenario``, not the solver.
+_LAZY = {"Action": "result", "ContinuousResult": "result", "solve_continuous": "result",
+         "TeamResult": "team_result", "solve_team_continuous": "team_result"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"reachavoid.continuous.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'reachavoid.continuous' has no attribute {name!r}")
+
 
 __all__ = ["Action", "ContinuousResult", "ContinuousScenario", "TeamResult", "solve_continuous",
            "solve_team_continuous"]

@@ -93,6 +93,59 @@ def from_table(bdd, axis_vars: Sequence[str], table: np.ndarray):
     return nodes[int(ids[0])]
 
 
+#: The last graphs dumped by :func:`evaluate`, keyed by (manager, node); each entry
+#: holds its node, so the node (and its number) stays alive while cached. Only one
+#: manager's graphs are kept: a query on another manager empties the cache.
+_DUMPS: dict[tuple[int, int], tuple] = {}
+_DUMPS_KEPT = 32
+
+
+def _dumped(bdd, u) -> tuple:
+    """``u``'s graph as arrays (variables, then low/high successors and complement bits)."""
+    key = (id(bdd), int(u) & ~1)
+    hit = _DUMPS.get(key)
+    if hit is not None:
+        return hit[1]
+    one = int(bdd.true)
+    index: dict[int, int] = {}
+    var: list[str] = []
+    low: list[int] = []
+    high: list[int] = []
+    top = u if not u.negated else ~u
+    stack = [top]
+    while stack:
+        f = stack.pop()
+        k = int(f)
+        if k in index or k == one:
+            continue
+        index[k] = len(var)
+        var.append(f.var)
+        lo, hi = f.low, f.high
+        low.append(int(lo))
+        high.append(int(hi))
+        for c in (lo, hi):
+            r = ~c if c.negated else c
+            if int(r) != one and int(r) not in index:
+                stack.append(r)
+    names = sorted(set(var))
+    col_of = {v: k for k, v in enumerate(names)}
+    index[one] = len(var)  # terminal
+
+    def compact(ptrs: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        p = np.asarray(ptrs, dtype=np.int64)
+        reg = np.array([index[x & ~1] for x in ptrs], dtype=np.int64)
+        return reg, (p & 1).astype(bool)
+
+    lo_n, lo_c = compact(low)
+    hi_n, hi_c = compact(high)
+    vcol = np.array([col_of[v] for v in var], dtype=np.int64)
+    out = (names, vcol, lo_n, lo_c, hi_n, hi_c, index[int(u) & ~1], len(var))
+    if len(_DUMPS) >= _DUMPS_KEPT or any(k[0] != key[0] for k in _DUMPS):
+        _DUMPS.clear()
+    _DUMPS[key] = (top, out)
+    return out
+
+
 def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
     """Evaluate ``u`` on many assignments at once.
 
@@ -107,43 +160,12 @@ def evaluate(bdd, u, columns: Mapping[str, np.ndarray]) -> np.ndarray:
         return np.full(m, not u.negated)
     if m <= _FEW:
         return _evaluate_few(bdd, u, columns, m)
-    index: dict[int, int] = {}
-    var: list[str] = []
-    low: list[int] = []
-    high: list[int] = []
-    stack = [u if not u.negated else ~u]
-    while stack:
-        f = stack.pop()
-        key = int(f)
-        if key in index or key == one:
-            continue
-        index[key] = len(var)
-        var.append(f.var)
-        lo, hi = f.low, f.high
-        low.append(int(lo))
-        high.append(int(hi))
-        for c in (lo, hi):
-            r = ~c if c.negated else c
-            if int(r) != one and int(r) not in index:
-                stack.append(r)
-    names = sorted(set(var))
+    names, vcol, lo_n, lo_c, hi_n, hi_c, root, terminal = _dumped(bdd, u)
     missing = [v for v in names if v not in columns]
     if missing:
         raise KeyError(f"no values given for BDD variables {missing}")
-    col_of = {v: k for k, v in enumerate(names)}
     data = np.stack([np.asarray(columns[v], dtype=bool) for v in names])
-    index[one] = len(var)  # terminal
-    terminal = len(var)
-
-    def compact(ptrs: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        p = np.asarray(ptrs, dtype=np.int64)
-        reg = np.array([index[x & ~1] for x in ptrs], dtype=np.int64)
-        return reg, (p & 1).astype(bool)
-
-    lo_n, lo_c = compact(low)
-    hi_n, hi_c = compact(high)
-    vcol = np.array([col_of[v] for v in var], dtype=np.int64)
-    cur = np.full(m, index[int(u) & ~1], dtype=np.int64)
+    cur = np.full(m, root, dtype=np.int64)
     parity = np.full(m, bool(int(u) & 1))
     rows = np.arange(m)
     live = cur != terminal

@@ -227,6 +227,11 @@ class _Game:
         return out & spec.typed
 
 
+def _distinct(x: np.ndarray) -> list[int]:
+    """The distinct values of ``x``, ascending (``np.unique`` imports ``numpy.ma``: 20-40 ms)."""
+    return sorted(set(x.tolist()))
+
+
 def _state_columns(spec: GR1Spec, a, d, k=None, primed: bool = False) -> dict[str, np.ndarray]:
     enc = spec.encoding
     cols = {**enc.columns("a", a, primed), **enc.columns("d", d, primed)}
@@ -249,7 +254,7 @@ def _rank(spec: GR1Spec, layers: tuple, a, d, k) -> np.ndarray:
         mid = (lo + hi) // 2
         inside = np.zeros(len(a), dtype=bool)
         todo = lo < hi
-        for m in np.unique(mid[todo]):
+        for m in _distinct(mid[todo]):
             idx = np.nonzero(todo & (mid == m))[0]
             inside[idx] = evaluate(bdd, layers[m], _state_columns(spec, a[idx], d[idx], k[idx]))
         hi = np.where(todo & inside, mid, hi)
@@ -312,7 +317,7 @@ class Strategy:
                 if kp is not None:
                     cols["k'"] = np.full(len(idx), kp)
                 legal = evaluate(bdd, self.sys_eff, cols)
-                for m in np.unique(goal_layer[idx[legal]]):
+                for m in _distinct(goal_layer[idx[legal]]):
                     sel = idx[legal][goal_layer[idx[legal]] == m]
                     ksel = None if kp is None else np.full(len(sel), kp)
                     ok[sel] |= evaluate(bdd, self.layers[m], _state_columns(spec, a_new[sel], dn[sel], ksel))
@@ -367,7 +372,7 @@ class CounterStrategy:
             if todo.size == 0:
                 break
             mid = (lo[todo] + hi[todo]) // 2
-            for m in np.unique(mid):
+            for m in _distinct(mid):
                 sel = todo[mid == m]
                 hit = evaluate(bdd, self._upto[m], _state_columns(spec, a[sel], d[sel], k[sel]))
                 hi[sel[hit]] = m
@@ -410,7 +415,7 @@ class CounterStrategy:
                         kk = np.full(len(sel), kp)
                         sub["k'"] = kk
                     hits = evaluate(bdd, self.sys_eff, sub)
-                    for i in np.unique(ring[idx[sel]][hits]):
+                    for i in _distinct(ring[idx[sel]][hits]):
                         m = hits & (ring[idx[sel]] == i)
                         nxt = _state_columns(spec, an[idx[sel]][m], dn[sel][m], None if kk is None else kk[m])
                         hits[m] = evaluate(bdd, self.targets[i], nxt)

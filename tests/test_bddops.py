@@ -67,3 +67,28 @@ def test_pairs_blockwise_matches_the_table(block_bits: int, monkeypatch) -> None
     assert np.array_equal(evaluate(enc.bdd, u, cols), table.reshape(-1))
     assert u == u & enc.typed("d") & enc.typed("a")
     del u
+
+
+def test_evaluate_cache_across_managers_negations_and_reordering() -> None:
+    """The dumped-graph cache of evaluate: alternating managers, a node and its negation,
+    a dead node's number reused, and a reordered manager all give the brute-force answer."""
+    rng = np.random.default_rng(5)
+    names = [f"x{i}" for i in range(8)]
+    managers = []
+    for _ in range(2):
+        bdd = cudd.BDD()
+        bdd.declare(*names)
+        managers.append(bdd)
+    cols = {v: rng.random(200) < 0.5 for v in names}
+    for rnd in range(6):
+        for bdd in managers:
+            table = rng.random((2,) * 5) < 0.5
+            axes = [str(v) for v in rng.permutation(names)[:5]]
+            u = from_table(bdd, axes, table)
+            want = np.array([bool(table[tuple(int(cols[v][i]) for v in axes)]) for i in range(200)])
+            assert (evaluate(bdd, u, cols) == want).all()
+            assert (evaluate(bdd, ~u, cols) == ~want).all()
+            if rnd == 3:  # same functions, new variable order: the cached copy stays a valid graph
+                bdd.reorder({v: k for k, v in enumerate(reversed(names))})
+                assert (evaluate(bdd, u, cols) == want).all()
+            del u

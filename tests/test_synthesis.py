@@ -140,3 +140,26 @@ def test_cpre_forms_agree(seed: int) -> None:
     game = _Game.of(res.spec)
     for z in (*res.strategy.layers, res.spec.typed & res.spec.safe, res.spec.typed):
         assert game.cpre_relational(z) == game.cpre_shifted(z)
+
+
+def test_counter_rank_bisection_matches_first_ring() -> None:
+    """CounterStrategy._rank (bisection over ring unions) equals the first ring holding each state."""
+    from reachavoid.bddops import evaluate
+    from reachavoid.synthesis import _state_columns
+
+    sc = Scenario(arena=GridArena(5, 5), target="P25", attacker="P11", defender="P51",
+                  objective="reach-avoid", stay=True)
+    res = synthesize(sc)
+    assert res.counter is not None and len(res.counter.rings) > 3
+    spec = res.spec
+    n = spec.abstraction.partition.size
+    a, d = (x.ravel() for x in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    k = a == d
+    want = np.full(len(a), -1)
+    for i, r in enumerate(res.counter.rings):
+        hit = evaluate(spec.encoding.bdd, r, _state_columns(spec, a, d, k)) & (want < 0)
+        want[hit] = i
+    assert (want >= 0).any() and (want < 0).any()
+    assert (res.counter._rank(a, d, k) == want).all()
+    for i in range(0, len(a), 97):  # single queries (the few-assignment path)
+        assert res.counter._rank(a[i:i + 1], d[i:i + 1], k[i:i + 1])[0] == want[i]

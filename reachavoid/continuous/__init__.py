@@ -35,5 +35,6 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'reachavoid.continuous' has no attribute {name!r}")
 
 
-__all__ = ["Action", "ContinuousResult", "ContinuousScenario", "TeamResult", "solve_continuous",
-           "solve_team_continuous"]
+#: ``__all__`` holds the names defined here; the solver's names (``_LAZY``) are
+#: documented in their modules, ``continuous.result`` and ``continuous.team_result``.
+__all__ = ["ContinuousScenario"]

@@ -11,6 +11,7 @@ import html
 import subprocess
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import graphviz
 import networkx as nx
@@ -95,6 +96,11 @@ def automaton_dot(
             tooltip=f"attacker {a}, defender {d}, captured={captured}",
             **extra,
         )
+    return _edges(g, automaton)
+
+
+def _edges(g: Any, automaton: Any) -> str:
+    """Add the start arrows and the edges (parallel edges merged into one label); the DOT source."""
     for k in automaton.initial:
         g.edge("__start", f"s{k}", color="black")
     merged: dict[tuple[int, int], list[str]] = defaultdict(list)

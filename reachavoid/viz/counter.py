@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import html
-from collections import defaultdict
 
 from reachavoid.counter_automaton import CounterAutomaton
 from reachavoid.viz._common import ATTACKER, DEFENDER
-from reachavoid.viz.automaton import _digraph, _join
+from reachavoid.viz.automaton import _digraph, _edges
 
 __all__ = ["counter_automaton_dot"]
 
@@ -34,11 +33,4 @@ def counter_automaton_dot(automaton: CounterAutomaton, title: str | None = None)
                  f"<BR/><FONT POINT-SIZE='8'>r{k}</FONT>>")
         extra = {"shape": "doublecircle", "fillcolor": "#f4c7c3"} if won else {}
         g.node(f"s{k}", label=label, tooltip=f"attacker {a}, defender {d}", **extra)
-    for k in automaton.initial:
-        g.edge("__start", f"s{k}", color="black")
-    merged: dict[tuple[int, int], list[str]] = defaultdict(list)
-    for src, cell, dst in automaton.edges:
-        merged[(src, dst)].append(cell)
-    for (src, dst), cells in merged.items():
-        g.edge(f"s{src}", f"s{dst}", label=_join(cells))
-    return g.source
+    return _edges(g, automaton)

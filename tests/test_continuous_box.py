@@ -26,6 +26,7 @@ from continuous_box_oracle import (
     linf_to_disk,
     straight_guard_time,
 )
+from continuous_cases import random_rectangle
 
 from reachavoid.continuous import boxbound as bb
 from reachavoid.continuous.result import solve_continuous
@@ -200,21 +201,13 @@ def test_random_box_scenarios_never_contradict_the_escape() -> None:
     rng = np.random.default_rng(2027)
     checked = 0
     for _ in range(12):
-        w, h = rng.uniform(4, 12), rng.uniform(4, 12)
-        r = rng.uniform(0.3, 1.5)
-        rho = rng.uniform(0, r)
-        va, vd = rng.uniform(0.5, 2.0), rng.uniform(0.5, 2.0)
-        target = (rng.uniform(rho, w - rho), rng.uniform(rho, h - rho))
-        kw = {"tau": rng.uniform(0.05, 2.0)} if rng.random() < 0.5 else {"cells_per_period": rng.uniform(1, 8)}
-        sc = ContinuousScenario(domain=(0.0, 0.0, w, h), target=target, target_radius=rho, capture_radius=r,
-                                attacker_speed=va, defender_speed=vd, attacker=(0.0, 0.0), defender=(w, h),
-                                resolution=int(rng.integers(3, 18)), speed_bound="box", **kw)
-        res = solve_continuous(sc)
-        xa = rng.uniform((0, 0), (w, h), (500, 2))
-        xd = rng.uniform((0, 0), (w, h), (500, 2))
+        case = random_rectangle(rng, 18, speed_bound="box")
+        res = solve_continuous(case.scenario)
+        xa = rng.uniform((0, 0), (case.w, case.h), (500, 2))
+        xd = rng.uniform((0, 0), (case.w, case.h), (500, 2))
         win = res.defender_wins(xa[:, 0], xa[:, 1], xd[:, 0], xd[:, 1])
-        escape = attacker_surely_wins(xa, xd, target, rho, r, va, vd)
-        assert not (win & escape).any(), sc
+        escape = attacker_surely_wins(xa, xd, case.target, case.rho, case.r, case.va, case.vd)
+        assert not (win & escape).any(), case.scenario
         checked += int(escape.sum())
     assert checked > 500
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from continuous_cases import random_rectangle
 from continuous_oracle import attacker_surely_wins, defender_surely_wins
 from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
@@ -169,20 +170,12 @@ def test_random_open_scenarios_never_contradict_the_escape() -> None:
     rng = np.random.default_rng(2026)
     checked = 0
     for _ in range(24):
-        w, h = rng.uniform(4, 12), rng.uniform(4, 12)
-        r = rng.uniform(0.3, 1.5)
-        rho = rng.uniform(0, r)
-        va, vd = rng.uniform(0.5, 2.0), rng.uniform(0.5, 2.0)
-        target = (rng.uniform(rho, w - rho), rng.uniform(rho, h - rho))
-        kw = {"tau": rng.uniform(0.05, 2.0)} if rng.random() < 0.5 else {"cells_per_period": rng.uniform(1, 8)}
-        sc = ContinuousScenario(domain=(0.0, 0.0, w, h), target=target, target_radius=rho, capture_radius=r,
-                                attacker_speed=va, defender_speed=vd, attacker=(0.0, 0.0), defender=(w, h),
-                                resolution=int(rng.integers(3, 22)), **kw)  # stencils wider than the grid too
-        res = solve_continuous(sc)
-        xa = rng.uniform((0, 0), (w, h), (600, 2))
-        xd = rng.uniform((0, 0), (w, h), (600, 2))
+        case = random_rectangle(rng, 22)  # stencils wider than the grid too
+        res = solve_continuous(case.scenario)
+        xa = rng.uniform((0, 0), (case.w, case.h), (600, 2))
+        xd = rng.uniform((0, 0), (case.w, case.h), (600, 2))
         win = res.defender_wins(xa[:, 0], xa[:, 1], xd[:, 0], xd[:, 1])
-        escape = attacker_surely_wins(xa, xd, target, rho, r, va, vd)
-        assert not (win & escape).any(), sc
+        escape = attacker_surely_wins(xa, xd, case.target, case.rho, case.r, case.va, case.vd)
+        assert not (win & escape).any(), case.scenario
         checked += int(escape.sum())
     assert checked > 1000

@@ -1,0 +1,64 @@
+"""The explicit engine: the grid game solved over bit-packed numpy state sets, without BDDs.
+
+Where the BDDs of the winning set grow (random obstacles break the regular
+structure the BDDs compress), the same fixpoints over packed bit arrays are
+faster by one to two orders of magnitude: every iteration is a few shifts and
+word-wise ``and``/``or`` over ``N^2`` bits (:mod:`reachavoid.explicit.bits`).
+:func:`solve_explicit` returns a :class:`reachavoid.synthesis.SynthesisResult`
+(an :class:`~reachavoid.explicit.result.ExplicitResult`) with the same
+winning set, strategy layers and attacker rings as the BDD fixpoint engine,
+so the same checks, queries and outputs apply.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from reachavoid.explicit.fixpoint import Progress, Solved, solve_model
+from reachavoid.explicit.model import build_model
+from reachavoid.explicit.result import ExplicitCounter, ExplicitResult, ExplicitStrategy, bdd_of
+from reachavoid.spec import GR1Spec
+
+__all__ = ["solve_explicit", "ExplicitResult"]
+
+
+def _witness(spec: GR1Spec, win: np.ndarray) -> dict[int, int]:
+    """For each attacker start, the first defender start from which the defender wins (-1: none)."""
+    ab = spec.abstraction
+    starts_d = np.array(ab.initial("defender"), dtype=np.int64)
+    out = {}
+    for a0 in ab.initial("attacker"):
+        plane = (starts_d == a0).astype(np.int64) if win.shape[0] == 2 else 0
+        ok = win[plane, a0, starts_d]
+        out[int(a0)] = int(starts_d[np.argmax(ok)]) if ok.any() else -1
+    return out
+
+
+def solve_explicit(spec: GR1Spec, progress: Progress | None = None) -> ExplicitResult:
+    """Solve the game of ``spec`` with the explicit engine (timings ``solve``, ``initial``)."""
+    t0 = time.perf_counter()
+    model = build_model(spec.abstraction, spec.games)
+    solved: Solved = solve_model(model, progress)
+    safety = spec.scenario.objective == "reach-avoid"
+    if safety:
+        win = solved.rank < 0
+        strategy_rank = np.where(win, 0, -1).astype(solved.rank.dtype)
+        strategy = ExplicitStrategy(spec, strategy_rank, 1)
+        attacker = ExplicitCounter(spec, solved.rank, solved.iterations, True)
+    else:
+        win = solved.rank >= 0
+        strategy = ExplicitStrategy(spec, solved.rank, solved.iterations)
+        attacker = ExplicitCounter(spec, np.where(win, -1, 0).astype(solved.rank.dtype), 1, False)
+    t1 = time.perf_counter()
+    witness = _witness(spec, win)
+    realizable = all(d >= 0 for d in witness.values())
+    t2 = time.perf_counter()
+    winning = bdd_of(spec, win)
+    return ExplicitResult(
+        spec=spec, engine="explicit", realizable=realizable, winning=winning, strategy=strategy,  # type: ignore[arg-type]
+        counter=None if realizable else attacker, witness=witness, iterations=solved.iterations,  # type: ignore[arg-type]
+        timings={"solve": t1 - t0, "initial": t2 - t1, "winning_bdd": time.perf_counter() - t2},
+        attacker=attacker, win=win,  # type: ignore[arg-type]
+    )

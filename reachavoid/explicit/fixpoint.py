@@ -1,0 +1,213 @@
+"""The fixpoints of the grid game over bit-packed state sets (no BDDs).
+
+The same iterates as :mod:`reachavoid.synthesis` computes with BDDs, so the
+same winning set, strategy layers and attacker rings:
+
+- ``reach-avoid`` (safety): ``Z_0 = Safe``, ``Z_{i+1} = Z_i /\\ CPre(Z_i)``;
+- ``paper``/``capture`` (reachability): ``Y_0 = Safe /\\ Goal``,
+  ``Y_{i+1} = Y_i \\/ (Safe /\\ CPre(Y_i))``.
+
+The iterates are not kept: each state's first (or last) iterate is recorded
+as a rank in bit planes, one packed set per bit of the rank.
+
+``CPre(X)`` (the defender can keep the next state in X; Mealy) with
+``Xs = X /\\ Safe`` and ``Xm(a', d') = Xs(k' = [a' = d'], a', d')``:
+
+- free defender: ``Reply(a', d) = \\/_j Xm(a', f_j(d))`` (column pulls), and
+  ``CPre(a, d) = /\\_c Reply(g_c(a), d)`` over the attacker's moves (row pulls);
+- game-guided: ``\\/_r Sec_r(a, d) /\\ Xm(g_c(a), f_r(d))`` inside the conjunction;
+- absorbing states keep their own value, and under ``paper`` an attacker on
+  the target stays while the defender moves freely;
+- under ``swap`` capture the next flag also holds when the players swap cells;
+  the few pairs where that can happen (:attr:`Model.adjacent`) are recomputed
+  move by move.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from reachavoid.explicit.bits import count, pull_columns, pull_rows
+from reachavoid.explicit.model import Model
+
+__all__ = ["Solved", "solve_model"]
+
+_ALL = np.uint64(0xFFFF_FFFF_FFFF_FFFF)
+Progress = Callable[[str, int, int, float], None]
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """The fixpoint's outcome over positions (packed) and its ranks.
+
+    ``win``: the winning set (packed, ``(planes, L, words)``). ``rank``: the
+    ``(planes, N, N)`` ranks over cells, indexed ``[k, a, d]`` (``int16`` or
+    ``int32``): for a reachability game the first iterate holding a winning
+    state (-1 outside W); for a safety game the attacker's rank of a losing
+    state (0: unsafe; ``i + 1``: in ``Z_i`` but not ``Z_{i+1}``; -1 in W).
+    ``iterations``: the number of iterates, the fixpoint included.
+    """
+
+    win: np.ndarray
+    rank: np.ndarray
+    iterations: int
+
+
+def _merged(m: Model, xs: np.ndarray) -> np.ndarray:
+    """``Xm``: plane 0 off the diagonal, plane 1 on it (swap); the one plane otherwise."""
+    if not m.swap:
+        return xs[0]
+    return (xs[0] & ~m.diagonal) | (xs[1] & m.diagonal)
+
+
+def _conjoin(m: Model, per_move) -> np.ndarray:
+    """``/\\_c per_move(c)`` over the attacker's moves, true where move c is undefined."""
+    out = np.full(m.typed.shape[1:], _ALL)
+    for c, move in enumerate(m.att):
+        part = per_move(c, move)
+        part[~move.rows] = _ALL
+        out &= part
+    return out
+
+
+def _reply(m: Model, xm: np.ndarray, moves) -> np.ndarray:
+    out = np.zeros_like(xm)
+    for f in moves:
+        out |= pull_columns(xm, f, m.size)
+    return out
+
+
+def cpre(m: Model, x: np.ndarray) -> np.ndarray:
+    """The controllable predecessor of a packed state set ``x`` (typed states)."""
+    xs = x & m.safe
+    xm = _merged(m, xs)
+    reply = _reply(m, xm, m.free)
+    if m.guided:
+        shifted = [pull_columns(xm, f, m.size) for f in m.guided]
+
+        def per_move(c, g):
+            some = np.zeros_like(xm)
+            for s, sec in zip(shifted, m.security):
+                some |= pull_rows(s, g) & sec
+            return some
+
+        pre = _conjoin(m, per_move)
+    else:
+        pre = _conjoin(m, lambda c, g: pull_rows(reply, g))
+    out = (m.live & pre) | (m.stop & xs) | (m.target_row & reply)
+    if m.swap and len(m.adjacent):
+        _swap_fix(m, xs, out)
+    return out & m.typed
+
+
+def _bit(x: np.ndarray, k, pa, pd) -> np.ndarray:
+    return ((x[k, pa, pd >> 6] >> (pd & 63).astype(np.uint64)) & np.uint64(1)).astype(bool)
+
+
+def _swap_fix(m: Model, xs: np.ndarray, out: np.ndarray) -> None:
+    """Recompute CPre on plane 0 at the pairs where the players can swap cells."""
+    ab = m.ab
+    a, d = m.adjacent[:, 0], m.adjacent[:, 1]
+    live = a != ab.target
+    a, d = a[live], d[live]
+    if a.size == 0:
+        return
+    pos = m.pos
+    ok = np.ones(len(a), dtype=bool)
+    guided = ab.scenario.defender_moves == "game"
+    reply_cells = ab.game_moves[d] if guided else ab.moves[d]
+    if guided:
+        assert m.games is not None
+        sec = m.games.security[d, a].astype(np.int64)
+    for c in range(ab.moves.shape[1]):
+        an = ab.moves[a, c].astype(np.int64)
+        some = np.zeros(len(a), dtype=bool)
+        for r in range(reply_cells.shape[1]):
+            dn = reply_cells[:, r].astype(np.int64)
+            legal = dn >= 0
+            if guided:
+                legal &= ((sec >> r) & 1).astype(bool)
+            kn = (an == dn) | ((an == d) & (dn == a))
+            val = _bit(xs, kn.astype(np.int64), pos[np.maximum(an, 0)], pos[np.maximum(dn, 0)])
+            some |= legal & val
+        ok &= (an < 0) | some
+    pa, pd = pos[a], pos[d]
+    word, bit = pd >> 6, (np.uint64(1) << (pd & 63).astype(np.uint64))
+    plane = out[0]
+    np.bitwise_and.at(plane, (pa, word), ~bit)  # .at: several pairs may share a word
+    np.bitwise_or.at(plane, (pa, word), np.where(ok, bit, np.uint64(0)))
+
+
+_BLOCK = 1024
+
+
+def _ranks(m: Model, planes: list[np.ndarray], final: np.ndarray, inside: bool) -> np.ndarray:
+    """Bit planes of ranks (packed, over positions) to ``(P, N, N)`` ranks over cells.
+
+    States of the packed set ``final`` keep their rank and the others get -1
+    when ``inside``; the other way round when not. Built a block of attacker
+    rows at a time, so that no ``L x L`` array is allocated.
+    """
+    pos, size = m.pos, m.size
+    n = len(pos)
+    dtype = np.int16 if len(planes) < 15 else np.int32
+    rank = np.empty((m.planes, n, n), dtype=dtype)
+
+    def bits(x: np.ndarray) -> np.ndarray:
+        return np.unpackbits(np.ascontiguousarray(x).view(np.uint8), axis=-1, count=size, bitorder="little")
+
+    for k in range(m.planes):
+        for i0 in range(0, n, _BLOCK):
+            rows = pos[i0:i0 + _BLOCK]
+            acc = np.zeros((len(rows), size), dtype=dtype)
+            for b, plane in enumerate(planes):
+                acc |= bits(plane[k, rows]).astype(dtype) << b
+            keep = bits(final[k, rows]).astype(bool)
+            acc[~keep if inside else keep] = -1
+            rank[k, i0:i0 + _BLOCK] = acc[:, pos]
+    return rank
+
+
+def _record(planes: list[np.ndarray], fresh: np.ndarray, value: int) -> None:
+    """Add ``value`` to the rank bit planes on the states of ``fresh``."""
+    b = 0
+    while value >> b:
+        if b == len(planes):
+            planes.append(np.zeros_like(fresh))
+        if (value >> b) & 1:
+            planes[b] |= fresh
+        b += 1
+
+
+def solve_model(m: Model, progress: Progress | None = None) -> Solved:
+    """Run the fixpoint of the scenario's objective on the explicit model."""
+    t0 = time.perf_counter()
+    planes: list[np.ndarray] = []
+    if m.objective == "reach-avoid":
+        z = m.typed & m.safe
+        iters = 1
+        while True:
+            nxt = z & cpre(m, z)
+            if progress:
+                progress("safety", iters, count(nxt), time.perf_counter() - t0)
+            if np.array_equal(nxt, z):
+                break
+            _record(planes, z & ~nxt, iters)
+            z, iters = nxt, iters + 1
+        return Solved(z, _ranks(m, planes, z, inside=False), iters)
+    base = m.typed & m.safe
+    y = base & m.goal
+    iters = 1
+    while True:
+        nxt = y | (base & cpre(m, y))
+        if progress:
+            progress("reach", iters, count(nxt), time.perf_counter() - t0)
+        if np.array_equal(nxt, y):
+            break
+        _record(planes, nxt & ~y, iters)
+        y, iters = nxt, iters + 1
+    return Solved(y, _ranks(m, planes, y, inside=True), iters)

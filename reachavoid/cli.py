@@ -167,7 +167,7 @@ def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
         if getattr(args, k, None) is not None:
             raise SpecError(f"--{k.replace('_', '-')} is not an option of a continuous spec",
                             source="<command line>")
-    if getattr(args, "engine", "fixpoint") != "fixpoint":
+    if getattr(args, "engine", "auto") != "auto":
         raise SpecError("--engine is not an option of a continuous spec (its solver is "
                         "reachavoid.continuous.solve)", source="<command line>")
     return continuous_cli
@@ -208,7 +208,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
                             "use --check auto or symbolic", source="<command line>", field="check")
     out = _out_dir(args, sc)
     clock.add("load", time.perf_counter() - t0)
-    res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json))
+    res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit0)
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
     for k, v in res.timings.items():
@@ -428,8 +428,10 @@ def _add_synth(sub: Any) -> None:
     y.add_argument("spec", help="a spec file, e.g. specs/example1.py")
     y.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     y.add_argument("--json", action="store_true", help="print summary.json")
-    y.add_argument("--engine", choices=("fixpoint", "omega"), default="fixpoint",
-                   help="dedicated fixpoints (default) or omega's generic GR(1) solver")
+    y.add_argument("--engine", choices=("auto", "fixpoint", "explicit", "omega"), default="auto",
+                   help="auto (default: the faster of the next two, by a measured size predictor), "
+                        "fixpoint (dedicated BDD fixpoints), explicit (bit-packed numpy sets), "
+                        "or omega's generic GR(1) solver")
     y.add_argument("--check", choices=("auto", "symbolic", "explicit"), default="auto",
                    help="independent check: symbolic closure at every size, plus the explicit one "
                         "on small arenas (auto) or up to 10^6 pairs (explicit)")

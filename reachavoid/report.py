@@ -56,6 +56,7 @@ def summary(res: SynthesisResult, report: CheckReport, extra: dict[str, Any] | N
         "defender": list(sc.defender),
         "semantics": sc.semantics(),
         "engine": res.engine,
+        "engine_choice": res.choice.to_json() if res.choice is not None else None,
         "realizable": res.realizable,
         "solved": _solved(sc.objective),
         "initial": {names[a]: (names[d] if d >= 0 else None) for a, d in res.witness.items()},

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -48,7 +48,7 @@ __all__ = [
     "ENUMERATION_LIMIT",
 ]
 
-ENGINES = ("fixpoint", "omega")
+ENGINES = ("fixpoint", "explicit", "omega")
 #: Largest number of cell pairs that is ever enumerated explicitly.
 ENUMERATION_LIMIT = 4_000_000
 
@@ -449,6 +449,8 @@ class SynthesisResult:
         realizable (``counter`` is it when the game is not): with the
         strategy's layers it certifies the whole winning set
         (:func:`reachavoid.verify.check`). None from the ``omega`` engine.
+    choice
+        How ``engine="auto"`` chose (:class:`reachavoid.engine_choice.Choice`), else None.
     """
 
     spec: GR1Spec
@@ -461,6 +463,7 @@ class SynthesisResult:
     iterations: int
     timings: dict[str, float] = field(default_factory=dict)
     attacker: CounterStrategy | None = None
+    choice: Any = None  # reachavoid.engine_choice.Choice when the engine was chosen (auto)
 
     @property
     def scenario(self) -> Scenario:
@@ -566,10 +569,30 @@ def _omega(game: _Game) -> tuple[Any, int]:
     return z & game.spec.typed, sum(len(y) for y in yij)
 
 
-def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = None) -> SynthesisResult:
-    """Solve the game of a specification with the chosen engine."""
-    if engine not in ENGINES:
-        raise ValueError(f"unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
+def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = None,
+          memory_limit: int | None = None) -> SynthesisResult:
+    """Solve the game of a specification with the chosen engine (``auto``: :mod:`reachavoid.engine_choice`).
+
+    ``memory_limit`` (bytes, default the available memory) bounds the explicit engine.
+    """
+    if engine not in ENGINES + ("auto",):
+        raise ValueError(f"unknown engine {engine!r}; valid: auto, {', '.join(ENGINES)}")
+    choice = None
+    if engine == "auto":
+        from reachavoid.engine_choice import choose
+
+        choice = choose(spec, memory_limit)
+        engine = choice.engine
+    if engine == "explicit":
+        from reachavoid.explicit import solve_explicit
+
+        res: SynthesisResult = solve_explicit(spec, progress, memory_limit)
+    else:
+        res = _solve_bdd(spec, engine, progress)
+    return res if choice is None else replace(res, choice=choice)
+
+
+def _solve_bdd(spec: GR1Spec, engine: str, progress: Progress | None) -> SynthesisResult:
     game = _Game.of(spec)
     t0 = time.perf_counter()
     if engine == "omega":
@@ -599,7 +622,8 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
     )
 
 
-def synthesize(scenario: Scenario, engine: str = "fixpoint", progress: Progress | None = None) -> SynthesisResult:
+def synthesize(scenario: Scenario, engine: str = "fixpoint", progress: Progress | None = None,
+               memory_limit: int | None = None) -> SynthesisResult:
     """The whole discrete pipeline: partition, abstraction, games, spec, synthesis (timed)."""
     times: dict[str, float] = {}
     t = time.perf_counter()
@@ -611,6 +635,6 @@ def synthesize(scenario: Scenario, engine: str = "fixpoint", progress: Progress 
     t = time.perf_counter()
     spec = build_spec(ab, games)
     times["spec"] = time.perf_counter() - t
-    res = solve(spec, engine, progress)
+    res = solve(spec, engine, progress, memory_limit)
     res.timings.update(times)
     return res

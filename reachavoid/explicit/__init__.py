@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from reachavoid.engine_choice import require_explicit_memory
 from reachavoid.explicit.fixpoint import Progress, Solved, solve_model
 from reachavoid.explicit.model import build_model
 from reachavoid.explicit.result import ExplicitCounter, ExplicitResult, ExplicitStrategy, bdd_of
@@ -36,8 +37,14 @@ def _witness(spec: GR1Spec, win: np.ndarray) -> dict[int, int]:
     return out
 
 
-def solve_explicit(spec: GR1Spec, progress: Progress | None = None) -> ExplicitResult:
-    """Solve the game of ``spec`` with the explicit engine (timings ``solve``, ``initial``)."""
+def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
+                   memory_limit: int | None = None) -> ExplicitResult:
+    """Solve the game of ``spec`` with the explicit engine (timings ``solve``, ``initial``).
+
+    Refused (:class:`reachavoid.resources.ResourceLimitError`) when its sets
+    would not fit ``memory_limit`` (default: the available memory).
+    """
+    require_explicit_memory(spec, memory_limit)
     t0 = time.perf_counter()
     model = build_model(spec.abstraction, spec.games)
     solved: Solved = solve_model(model, progress)

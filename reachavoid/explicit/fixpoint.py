@@ -154,7 +154,7 @@ def _ranks(m: Model, planes: list[np.ndarray], final: np.ndarray, inside: bool) 
     """
     pos, size = m.pos, m.size
     n = len(pos)
-    dtype = np.int16 if len(planes) < 15 else np.int32
+    dtype: type = np.int16 if len(planes) < 15 else np.int32
     rank = np.empty((m.planes, n, n), dtype=dtype)
 
     def bits(x: np.ndarray) -> np.ndarray:
@@ -165,7 +165,7 @@ def _ranks(m: Model, planes: list[np.ndarray], final: np.ndarray, inside: bool) 
             rows = pos[i0:i0 + _BLOCK]
             acc = np.zeros((len(rows), size), dtype=dtype)
             for b, plane in enumerate(planes):
-                acc |= bits(plane[k, rows]).astype(dtype) << b
+                acc |= np.left_shift(bits(plane[k, rows]).astype(dtype), b)
             keep = bits(final[k, rows]).astype(bool)
             acc[~keep if inside else keep] = -1
             rank[k, i0:i0 + _BLOCK] = acc[:, pos]

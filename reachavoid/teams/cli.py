@@ -17,7 +17,7 @@ __all__ = ["synth_team"]
 
 def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
     """Solve a team scenario, check it, write ``build/<name>/`` and print a summary."""
-    if getattr(args, "engine", "fixpoint") != "fixpoint":
+    if getattr(args, "engine", "auto") != "auto":
         raise SpecError("teams are solved by the joint fixpoint engine only; drop --engine",
                         source="<command line>", field="engine")
     team = team_of(sc)

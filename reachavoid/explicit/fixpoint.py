@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachavoid.explicit.bits import count, pull_columns, pull_rows
+from reachavoid.explicit.bits import count, pull_columns
 from reachavoid.explicit.model import Model
 
 __all__ = ["Solved", "solve_model"]
@@ -64,44 +64,71 @@ def _merged(m: Model, xs: np.ndarray) -> np.ndarray:
     return (xs[0] & ~m.diagonal) | (xs[1] & m.diagonal)
 
 
-def _conjoin(m: Model, per_move) -> np.ndarray:
-    """``/\\_c per_move(c)`` over the attacker's moves, true where move c is undefined."""
-    out = np.full(m.typed.shape[1:], _ALL)
-    for c, move in enumerate(m.att):
-        part = per_move(c, move)
-        part[~move.rows] = _ALL
-        out &= part
-    return out
+#: Words of a block of rows (256 KB): the pulls of one block stay in the processor's cache.
+_BLOCK_WORDS = 1 << 15
 
 
-def _reply(m: Model, xm: np.ndarray, moves) -> np.ndarray:
-    out = np.zeros_like(xm)
-    for f in moves:
-        out |= pull_columns(xm, f, m.size)
-    return out
+def _step(m: Model) -> int:
+    return max(8, _BLOCK_WORDS // m.typed.shape[-1])
+
+
+def _rows_of(src: np.ndarray, move, r0: int, r1: int, fill: np.uint64) -> np.ndarray:
+    """Rows ``r0 .. r1`` of ``pull_rows(src, move)``, with ``fill`` where the move is undefined."""
+    n = src.shape[0]
+    if move.shift is None:
+        part = src[np.maximum(move.dest[r0:r1], 0)]
+    else:
+        s = move.shift
+        part = np.full((r1 - r0,) + src.shape[1:], fill)
+        lo, hi = max(r0, -s), min(r1, n - s)
+        if hi > lo:
+            part[lo - r0:hi - r0] = src[lo + s:hi + s]
+    part[~move.rows[r0:r1]] = fill
+    return part
+
+
+def _replies(m: Model, xs: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``Reply`` (free moves) and the game moves' column pulls of ``Xm``, a block of rows at a time."""
+    size = m.size
+    reply = np.empty(xs.shape[1:], dtype=np.uint64)
+    shifted = [np.empty_like(reply) for _ in m.guided]
+    step = _step(m)
+    for r0 in range(0, size, step):
+        r1 = min(size, r0 + step)
+        xm = _merged(m, xs[:, r0:r1])
+        acc = np.zeros_like(xm)
+        for f in m.free:
+            acc |= pull_columns(xm, f, size)
+        reply[r0:r1] = acc
+        for out, g in zip(shifted, m.guided):
+            out[r0:r1] = pull_columns(xm, g, size)
+    return reply, shifted
 
 
 def cpre(m: Model, x: np.ndarray) -> np.ndarray:
     """The controllable predecessor of a packed state set ``x`` (typed states)."""
     xs = x & m.safe
-    xm = _merged(m, xs)
-    reply = _reply(m, xm, m.free)
-    if m.guided:
-        shifted = [pull_columns(xm, f, m.size) for f in m.guided]
-
-        def per_move(c, g):
-            some = np.zeros_like(xm)
-            for s, sec in zip(shifted, m.security):
-                some |= pull_rows(s, g) & sec
-            return some
-
-        pre = _conjoin(m, per_move)
-    else:
-        pre = _conjoin(m, lambda c, g: pull_rows(reply, g))
-    out = (m.live & pre) | (m.stop & xs) | (m.target_row & reply)
+    reply, shifted = _replies(m, xs)
+    out = np.empty_like(x)
+    zero = np.uint64(0)
+    step = _step(m)
+    for r0 in range(0, m.size, step):
+        r1 = min(m.size, r0 + step)
+        pre = np.full(reply[r0:r1].shape, _ALL)
+        for g in m.att:
+            if m.guided:
+                some = np.zeros_like(pre)
+                for sh, sec in zip(shifted, m.security):
+                    some |= _rows_of(sh, g, r0, r1, zero) & sec[r0:r1]
+                some[~g.rows[r0:r1]] = _ALL
+                pre &= some
+            else:
+                pre &= _rows_of(reply, g, r0, r1, _ALL)
+        b = slice(r0, r1)
+        out[:, b] = ((m.live[:, b] & pre) | (m.stop[:, b] & xs[:, b]) | (m.target_row[:, b] & reply[b])) & m.typed[:, b]
     if m.swap and len(m.adjacent):
         _swap_fix(m, xs, out)
-    return out & m.typed
+    return out
 
 
 def _bit(x: np.ndarray, k, pa, pd) -> np.ndarray:
@@ -154,8 +181,8 @@ def _ranks(m: Model, planes: list[np.ndarray], final: np.ndarray, inside: bool) 
     """
     pos, size = m.pos, m.size
     n = len(pos)
-    dtype: type = np.int16 if len(planes) < 15 else np.int32
-    rank = np.empty((m.planes, n, n), dtype=dtype)
+    dtype = np.dtype(np.int16 if len(planes) < 15 else np.int32)
+    rank: np.ndarray = np.empty((m.planes, n, n), dtype=dtype)
 
     def bits(x: np.ndarray) -> np.ndarray:
         return np.unpackbits(np.ascontiguousarray(x).view(np.uint8), axis=-1, count=size, bitorder="little")
@@ -163,7 +190,7 @@ def _ranks(m: Model, planes: list[np.ndarray], final: np.ndarray, inside: bool) 
     for k in range(m.planes):
         for i0 in range(0, n, _BLOCK):
             rows = pos[i0:i0 + _BLOCK]
-            acc = np.zeros((len(rows), size), dtype=dtype)
+            acc: np.ndarray = np.zeros((len(rows), size), dtype=dtype)
             for b, plane in enumerate(planes):
                 acc |= np.left_shift(bits(plane[k, rows]).astype(dtype), b)
             keep = bits(final[k, rows]).astype(bool)

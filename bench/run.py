@@ -5,9 +5,12 @@ For every instance of bench/instances.py this runs the command a user runs,
 summary.json, spec.txt, games.csv where small, a queryable strategy and both
 checks; the baselines draw no pictures either), and times the whole process
 (wall clock, and peak RSS from the child's ``wait4`` resource usage); the stages
-inside it come from its summary.json. Every baseline (bench/engines.py: omega's
-generic solver, the explicit attractor, TuLiP, gr1py) runs on the same instance
-in its own process in the same run, timed the same way, where it finishes.
+inside it come from its summary.json; ``--engine auto`` picks the engine, and
+the row names the one it chose (``reachavoid:exp`` or ``reachavoid:fix``).
+Every baseline runs on the same instance in its own process in the same run,
+timed the same way, where it finishes: our command with each engine forced
+(``ours-bdd``, ``ours-explicit``: is the choice right?), and bench/engines.py's
+omega generic solver, explicit attractor, TuLiP and gr1py.
 Prints one row per run, the ratio of each baseline's wall time to ours, whether
 all agree on the verdict and the winning count, and the goal table of issue 12;
 writes bench/results.csv.
@@ -32,11 +35,15 @@ sys.path.insert(0, str(HERE))
 
 from instances import Instance  # noqa: E402
 
-BASELINES = ("omega", "explicit", "tulip", "gr1py")
+BASELINES = ("ours-bdd", "ours-explicit", "omega", "explicit", "tulip", "gr1py")
+#: Our own command with the engine forced (the default, ``--engine auto``, chooses one of them).
+FORCED = {"ours-bdd": "fixpoint", "ours-explicit": "explicit"}
 # (engine, kind, defender moves) -> largest n in the full and the quick plan
 PLAN_FULL = {
     ("reachavoid", "open", "free"): 256, ("reachavoid", "open", "game"): 64,
-    ("reachavoid", "obst", "free"): 64, ("reachavoid", "obst", "game"): 32,
+    ("reachavoid", "obst", "free"): 128, ("reachavoid", "obst", "game"): 64,
+    ("ours-bdd", "obst", "free"): 64, ("ours-bdd", "obst", "game"): 32,
+    ("ours-explicit", "open", "free"): 64, ("ours-explicit", "open", "game"): 32,
     ("omega", "open", "free"): 256, ("omega", "open", "game"): 64,
     ("omega", "obst", "free"): 32, ("omega", "obst", "game"): 16,
     ("explicit", "open", "free"): 64, ("explicit", "obst", "free"): 64,
@@ -46,19 +53,24 @@ PLAN_FULL = {
 PLAN_QUICK = {
     ("reachavoid", "open", "free"): 64, ("reachavoid", "open", "game"): 16,
     ("reachavoid", "obst", "free"): 32, ("reachavoid", "obst", "game"): 16,
+    ("ours-bdd", "obst", "free"): 32, ("ours-explicit", "open", "free"): 32,
     ("omega", "open", "free"): 32, ("omega", "open", "game"): 16,
     ("omega", "obst", "free"): 16, ("omega", "obst", "game"): 16,
     ("explicit", "open", "free"): 32, ("explicit", "obst", "free"): 32,
     ("tulip", "open", "free"): 4, ("gr1py", "open", "free"): 4,
 }
 OPEN_SIZES = (4, 8, 16, 32, 64, 128, 256)
-OBST_SIZES = (16, 32, 64)
+OBST_SIZES = (16, 32, 64, 128)
 OBJECTIVES = ("reach-avoid", "paper", "capture")
 TIMEOUT = 180.0
 #: Issue 12's goals, whole process, seconds (worst placement).
 GOAL = {("open", "free", 64): 0.8, ("open", "free", 128): 1.5, ("open", "free", 256): 4.0,
         ("open", "game", 64): 2.0, ("open", "game", 128): 12.0, ("open", "game", 256): 60.0,
-        ("obst", "free", 64): 8.0}
+        ("obst", "free", 64): 8.0, ("obst", "free", 128): 120.0}
+#: slugs (a C++ GR(1) synthesizer on CUDD), whole process, as quoted in issue 12: slugs is not
+#: installed here, so these are not measured in this run and no ratio is computed from them.
+SLUGS_QUOTED = {("open", "free", 32): 1.9, ("open", "free", 64): 4.3, ("open", "free", 128): 17.9,
+                ("open", "free", 256): 32.5, ("obst", "free", 64): 165.0}
 
 
 def timed(cmd: list[str], cwd: Path) -> dict:
@@ -89,15 +101,15 @@ def timed(cmd: list[str], cwd: Path) -> dict:
     return {"wall": wall, "cpu": cpu, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": text}
 
 
-def run_ours(spec: Path, work: Path) -> dict:
+def run_ours(spec: Path, work: Path, engine: str = "auto") -> dict:
     r = timed([PY, "-m", "reachavoid.cli", "synth", str(spec), "--quiet", "--json", "--no-figures",
-               "--out", str(work / spec.stem)], ROOT)
+               "--engine", engine, "--out", str(work / f"{spec.stem}_{engine}")], ROOT)
     if "error" in r:
         return r
     data = json.loads(r.pop("stdout"))
     stages = data["timings"]
     r.update(realizable=data["realizable"], winning=data["winning_count"], stages=stages,
-             check=data["check"]["method"], nodes=data["bdd_nodes"]["winning"])
+             check=data["check"]["method"], nodes=data["bdd_nodes"]["winning"], chosen=data["engine"])
     return r
 
 
@@ -128,7 +140,8 @@ def plan(quick: bool) -> list[tuple[Instance, list[str]]]:
 
 
 def _row(inst: Instance, engine: str, r: dict) -> str:
-    head = f"{inst.kind:<4} {inst.n:>4} {inst.moves:<4} {inst.placement:<4} {inst.objective:<11} {engine:<10}"
+    label = f"{engine}:{r['chosen'][:3]}" if engine == "reachavoid" and "chosen" in r else engine
+    head = f"{inst.kind:<4} {inst.n:>4} {inst.moves:<4} {inst.placement:<4} {inst.objective:<11} {label:<13}"
     if "error" in r:
         return f"{head} {r['error']}"
     st = r["stages"]
@@ -153,7 +166,10 @@ def main() -> int:
                 continue
             spec = inst.write(work)
             for engine in engines:
-                r = run_ours(spec, work) if engine == "reachavoid" else run_baseline(engine, spec)
+                if engine == "reachavoid" or engine in FORCED:
+                    r = run_ours(spec, work, FORCED.get(engine, "auto"))
+                else:
+                    r = run_baseline(engine, spec)
                 rows.append({"instance": inst, "engine": engine, **r})
                 print(_row(inst, engine, r), flush=True)
     ok = _ratios(rows)
@@ -192,12 +208,15 @@ def _goals(rows: list[dict]) -> None:
         cpu = max(r["cpu"] for r in got)
         rss = max(r["peak_rss_mb"] for r in got)
         verdict = "meets" if worst <= goal else f"misses by {worst - goal:.1f} s"
+        slugs = SLUGS_QUOTED.get((kind, moves, n))
+        quoted = f"; slugs {slugs} s as quoted in issue 12, not measured here" if slugs else ""
         print(f"  {kind} {n}x{n} {moves}: wall {worst:.2f} s, CPU {cpu:.2f} s, {rss:.0f} MB "
-              f"(goal {goal} s wall: {verdict})")
+              f"(goal {goal} s wall: {verdict}{quoted})")
 
 
 def _write(rows: list[dict]) -> None:
-    fields = ["instance", "engine", "wall", "cpu", "peak_rss_mb", "realizable", "winning", "stages", "error"]
+    fields = ["instance", "engine", "chosen", "wall", "cpu", "peak_rss_mb", "realizable", "winning", "stages",
+              "error"]
     tmp = HERE / "results.csv.tmp"
     with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)

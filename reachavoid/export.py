@@ -95,6 +95,30 @@ def _atomic(path: Path, write) -> None:
             tmp.unlink()
 
 
+def _dump_json(path: Path, roots: dict[str, Any]) -> None:
+    """dd's JSON dump of ``roots``: what ``BDD.dump(..., filetype="json")`` writes.
+
+    ``BDD.dump`` and ``BDD.load`` keep their visited nodes in an on-disk
+    ``shelve`` database in the folder ``__shelve__`` of the *working
+    directory*: two commands run at once from one folder collide on it
+    (``File exists: '__shelve__'``), and it is slow (2.9 s for the 84,000
+    nodes of a 64x64 grid with random obstacles). dd's own writer and reader
+    take any mapping for that; here they get an in-memory dict (4x faster).
+    """
+    from dd import _copy
+
+    with open(path, "w") as fd:
+        _copy._dump_json(roots, fd, {})
+
+
+def _load_json(path: Path, bdd) -> dict[str, Any]:
+    """dd's JSON load (``BDD.load``) with an in-memory cache (see :func:`_dump_json`)."""
+    from dd import _copy
+
+    with open(path) as fd:
+        return dict(_copy._load_json(fd, bdd, False, {}))
+
+
 def _json_text(meta: dict[str, Any]) -> str:
     """``meta`` as JSON, one top-level key per line.
 
@@ -131,7 +155,7 @@ def save_strategy(res, out: Path, stem: str = "strategy") -> list[Path]:
     bdd_path = out / f"{stem}.bdd.json"
     roots = {"sys_eff": strat.sys_eff, "env_trans": spec.env_trans, "winning": res.winning}
     roots.update({f"layer_{i}": u for i, u in enumerate(strat.layers)})
-    _atomic(bdd_path, lambda tmp: spec.encoding.bdd.dump(str(tmp), roots, filetype="json"))
+    _atomic(bdd_path, lambda tmp: _dump_json(tmp, roots))
     meta: dict[str, Any] = {
         "format": FORMAT,
         "scenario": res.scenario.name,
@@ -331,7 +355,7 @@ def load_strategy(path: str | os.PathLike) -> SavedStrategy:
     bdd.configure(reordering=False)
     bdd_file = p.with_name(meta["bdd_file"])
     try:
-        roots = dict(bdd.load(str(bdd_file)))
+        roots = _load_json(bdd_file, bdd)
     except Exception as exc:  # dd raises what its parser meets; all of it means a bad file
         raise SpecError(f"cannot load the BDDs: {exc}", source=str(bdd_file)) from None
     want = ["sys_eff", "env_trans", "winning"] + [f"layer_{i}" for i in range(int(meta["layers"]))]

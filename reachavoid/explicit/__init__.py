@@ -49,20 +49,18 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
     model = build_model(spec.abstraction, spec.games)
     solved: Solved = solve_model(model, progress)
     safety = spec.scenario.objective == "reach-avoid"
-    if safety:
-        win = solved.rank < 0
-        strategy_rank = np.where(win, 0, -1).astype(solved.rank.dtype)
-        strategy = ExplicitStrategy(spec, strategy_rank, 1)
-        attacker = ExplicitCounter(spec, solved.rank, solved.iterations, True)
-    else:
-        win = solved.rank >= 0
-        strategy = ExplicitStrategy(spec, solved.rank, solved.iterations)
-        attacker = ExplicitCounter(spec, np.where(win, -1, 0).astype(solved.rank.dtype), 1, False)
+    win = solved.rank < 0 if safety else solved.rank >= 0
     t1 = time.perf_counter()
     witness = _witness(spec, win)
     realizable = all(d >= 0 for d in witness.values())
     t2 = time.perf_counter()
     winning = bdd_of(spec, win)
+    if safety:
+        strategy = ExplicitStrategy(spec, np.where(win, 0, -1).astype(solved.rank.dtype), 1, winning)
+        attacker = ExplicitCounter(spec, solved.rank, solved.iterations, True, winning)
+    else:
+        strategy = ExplicitStrategy(spec, solved.rank, solved.iterations, winning)
+        attacker = ExplicitCounter(spec, np.where(win, -1, 0).astype(solved.rank.dtype), 1, False, winning)
     return ExplicitResult(
         spec=spec, engine="explicit", realizable=realizable, winning=winning, strategy=strategy,  # type: ignore[arg-type]
         counter=None if realizable else attacker, witness=witness, iterations=solved.iterations,  # type: ignore[arg-type]

@@ -93,6 +93,7 @@ class ExplicitStrategy:
     spec: GR1Spec
     rank: np.ndarray
     count: int
+    winning: Any  # the BDD of W (the states of rank >= 0)
 
     @cached_property
     def round(self) -> Round:
@@ -105,7 +106,9 @@ class ExplicitStrategy:
     @cached_property
     def layers(self) -> tuple:
         """The nested layers as BDDs (for the strategy's export)."""
-        return _Planes(self.spec, self.rank).at_most(range(self.count))
+        if self.count == 1:
+            return (self.winning,)
+        return _Planes(self.spec, self.rank, self.winning).at_most(range(self.count))
 
     def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
         out = self.next_many(np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k]))
@@ -148,6 +151,7 @@ class ExplicitCounter:
     rank: np.ndarray
     count: int
     safety: bool
+    winning: Any  # the BDD of W (the states of rank -1)
 
     @cached_property
     def round(self) -> Round:
@@ -155,7 +159,7 @@ class ExplicitCounter:
 
     @cached_property
     def _planes(self) -> _Planes:
-        return _Planes(self.spec, self.rank)
+        return _Planes(self.spec, self.rank, self.spec.typed & ~self.winning)
 
     @cached_property
     def rings(self) -> tuple:
@@ -202,13 +206,16 @@ class ExplicitCounter:
 
 
 class _Planes:
-    """A rank array as one BDD per bit (of the non-negative ranks), for sets ``rank <= m`` and ``== m``."""
+    """A rank array as one BDD per bit (of the non-negative ranks), for sets ``rank <= m`` and ``== m``.
 
-    def __init__(self, spec: GR1Spec, rank: np.ndarray) -> None:
+    ``has`` is the BDD of the states with a rank (given: it is already built).
+    """
+
+    def __init__(self, spec: GR1Spec, rank: np.ndarray, has: Any) -> None:
         self.spec = spec
         self.bdd = spec.encoding.bdd
         top = int(rank.max(initial=0))
-        self.has = bdd_of(spec, rank >= 0)
+        self.has = has  # the BDD of the states of rank >= 0
         self.bits = [bdd_of(spec, (rank >= 0) & ((rank >> b) & 1).astype(bool)) for b in range(top.bit_length())]
 
     def at_most(self, values) -> tuple:

@@ -116,7 +116,10 @@ def _load_json(path: Path, bdd) -> dict[str, Any]:
     from dd import _copy
 
     with open(path) as fd:
-        return dict(_copy._load_json(fd, bdd, False, {}))
+        roots = _copy._load_json(fd, bdd, False, {})
+    if not isinstance(roots, dict):
+        raise ValueError("the BDD file holds a list of roots, not named ones")
+    return roots
 
 
 def _json_text(meta: dict[str, Any]) -> str:

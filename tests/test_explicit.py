@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import random
 from itertools import product
+from pathlib import Path
 
 import numpy as np
 import pytest
 from oracle import solve
 from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid
 
+from reachavoid import load_spec
 from reachavoid.explicit import solve_explicit
 from reachavoid.explicit.bits import Move, pack, pull_columns, pull_rows, unpack
 from reachavoid.synthesis import synthesize
@@ -106,3 +108,18 @@ def test_pulls_match_dense_gathers(seed: int) -> None:
         assert np.array_equal(unpack(pull_columns(pack(x), move, n), n), want_cols)
         want_rows = np.where(ok[None, :, None], x[:, np.maximum(dest, 0), :], False)
         assert np.array_equal(unpack(pull_rows(pack(x), move), n), want_rows)
+
+
+SHIPPED = sorted(p for p in Path("specs").glob("*.py")
+                 if not p.stem.startswith("continuous_") and p.stem not in ("pincer", "teams_2v2"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_shipped_specs_agree(path: Path) -> None:
+    """Every shipped single-robot grid spec, under every objective: the same W, verdict and layers."""
+    base = load_spec(path)
+    for objective in OBJECTIVES:
+        res = synthesize(base.with_options(objective=objective))
+        ex = solve_explicit(res.spec)
+        assert ex.winning == res.winning and ex.realizable == res.realizable
+        assert ex.strategy.layers == res.strategy.layers

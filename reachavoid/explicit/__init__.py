@@ -19,7 +19,13 @@ import numpy as np
 from reachavoid.engine_choice import require_explicit_memory
 from reachavoid.explicit.fixpoint import Progress, Solved, solve_model
 from reachavoid.explicit.model import build_model
-from reachavoid.explicit.result import ExplicitCounter, ExplicitResult, ExplicitStrategy, bdd_of
+from reachavoid.explicit.result import (
+    ExplicitCounter,
+    ExplicitResult,
+    ExplicitStrategy,
+    Ranks,
+    bdd_of,
+)
 from reachavoid.spec import GR1Spec
 
 __all__ = ["solve_explicit", "ExplicitResult"]
@@ -56,11 +62,11 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
     t2 = time.perf_counter()
     winning = bdd_of(spec, win)
     if safety:
-        strategy = ExplicitStrategy(spec, np.where(win, 0, -1).astype(solved.rank.dtype), 1, winning)
-        attacker = ExplicitCounter(spec, solved.rank, solved.iterations, True, winning)
+        strategy = ExplicitStrategy(spec, Ranks(None, win), 1, winning)
+        attacker = ExplicitCounter(spec, Ranks(solved.rank), solved.iterations, True, winning)
     else:
-        strategy = ExplicitStrategy(spec, solved.rank, solved.iterations, winning)
-        attacker = ExplicitCounter(spec, np.where(win, -1, 0).astype(solved.rank.dtype), 1, False, winning)
+        strategy = ExplicitStrategy(spec, Ranks(solved.rank), solved.iterations, winning)
+        attacker = ExplicitCounter(spec, Ranks(None, ~win), 1, False, winning)
     return ExplicitResult(
         spec=spec, engine="explicit", realizable=realizable, winning=winning, strategy=strategy,  # type: ignore[arg-type]
         counter=None if realizable else attacker, witness=witness, iterations=solved.iterations,  # type: ignore[arg-type]

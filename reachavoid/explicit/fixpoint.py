@@ -87,6 +87,19 @@ def _rows_of(src: np.ndarray, move, r0: int, r1: int, fill: np.uint64) -> np.nda
     return part
 
 
+def _and_rows(pre: np.ndarray, src: np.ndarray, move, r0: int) -> None:
+    """``pre &= rows r0.. of pull_rows(src, move)`` in place, on the rows where the move is defined."""
+    r1 = r0 + pre.shape[0]
+    if move.shift is None:
+        np.bitwise_and(pre, src[np.maximum(move.dest[r0:r1], 0)], out=pre, where=move.rows[r0:r1, None])
+        return
+    s = move.shift
+    lo, hi = max(r0, -s), min(r1, src.shape[0] - s)
+    if hi > lo:
+        view = pre[lo - r0:hi - r0]
+        np.bitwise_and(view, src[lo + s:hi + s], out=view, where=move.rows[lo:hi, None])
+
+
 def _replies(m: Model, xs: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
     """``Reply`` (free moves) and the game moves' column pulls of ``Xm``, a block of rows at a time."""
     size = m.size
@@ -111,6 +124,7 @@ def cpre(m: Model, x: np.ndarray) -> np.ndarray:
     reply, shifted = _replies(m, xs)
     out = np.empty_like(x)
     zero = np.uint64(0)
+    paper = m.objective == "paper"  # (every set here lies in typed: live, stop and target_row do)
     step = _step(m)
     for r0 in range(0, m.size, step):
         r1 = min(m.size, r0 + step)
@@ -123,9 +137,13 @@ def cpre(m: Model, x: np.ndarray) -> np.ndarray:
                 some[~g.rows[r0:r1]] = _ALL
                 pre &= some
             else:
-                pre &= _rows_of(reply, g, r0, r1, _ALL)
+                _and_rows(pre, reply, g, r0)
         b = slice(r0, r1)
-        out[:, b] = ((m.live[:, b] & pre) | (m.stop[:, b] & xs[:, b]) | (m.target_row[:, b] & reply[b])) & m.typed[:, b]
+        block = out[:, b]
+        np.bitwise_and(m.live[:, b], pre, out=block)
+        block |= m.stop[:, b] & xs[:, b]
+        if paper:
+            block |= m.target_row[:, b] & reply[b]
     if m.swap and len(m.adjacent):
         _swap_fix(m, xs, out)
     return out

@@ -21,7 +21,7 @@ from reachavoid.preference import preferred
 from reachavoid.spec import GR1Spec
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["Round", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of"]
+__all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of"]
 
 
 def bdd_of(spec: GR1Spec, mask: np.ndarray) -> Any:
@@ -73,6 +73,29 @@ class Round:
         return ok, kn
 
 
+@dataclass(frozen=True, eq=False)
+class Ranks:
+    """Ranks of the states ``[k, a, d]``, -1 for a state without one.
+
+    Either an integer ``array``, or only the boolean ``member`` set when every
+    state in it has rank 0 (a safety game's strategy, a reachability game's
+    attacker): no array of ``N^2`` integers is then allocated.
+    """
+
+    array: np.ndarray | None
+    member: np.ndarray | None = None
+
+    def at(self, k, a, d) -> np.ndarray:
+        if self.array is not None:
+            return self.array[k, a, d].astype(np.int64)
+        assert self.member is not None
+        return np.where(self.member[k, a, d], 0, -1)
+
+    @property
+    def top(self) -> int:
+        return 0 if self.array is None else int(self.array.max(initial=0))
+
+
 def _plane(rnd: Round, k: np.ndarray) -> np.ndarray:
     return k.astype(np.int64) if rnd.swap else np.zeros(len(k), dtype=np.int64)
 
@@ -86,12 +109,12 @@ def _query(a, d, k) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class ExplicitStrategy:
     """The defender's positional strategy over rank arrays (see :class:`reachavoid.synthesis.Strategy`).
 
-    ``rank[k, a, d]``: the first layer holding the state, -1 outside W (all
-    of W is rank 0 for a safety game, whose only layer is W).
+    ``ranks``: the first layer holding each state, -1 outside W (all of W is
+    rank 0 for a safety game, whose only layer is W).
     """
 
     spec: GR1Spec
-    rank: np.ndarray
+    ranks: Ranks
     count: int
     winning: Any  # the BDD of W (the states of rank >= 0)
 
@@ -108,7 +131,7 @@ class ExplicitStrategy:
         """The nested layers as BDDs (for the strategy's export)."""
         if self.count == 1:
             return (self.winning,)
-        return _Planes(self.spec, self.rank, self.winning).at_most(range(self.count))
+        return _Planes(self.spec, self.ranks, self.winning).at_most(range(self.count))
 
     def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
         out = self.next_many(np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k]))
@@ -122,7 +145,7 @@ class ExplicitStrategy:
         rnd = self.round
         a, d, k = _query(a, d, k)
         a_new = np.asarray(a_new, dtype=np.int64)
-        rank = self.rank[_plane(rnd, k), a, d].astype(np.int64)
+        rank = self.ranks.at(_plane(rnd, k), a, d)
         bound = np.where(rank > 0, rank - 1, self.count - 1)
         ab = self.spec.abstraction
         cand = preferred(rnd.cand[d], ab.partition.centres, a_new, ab.target)
@@ -131,7 +154,7 @@ class ExplicitStrategy:
             dn = cand[:, c]
             legal, kn = rnd.defender_ok(a, d, k, a_new, dn)
             todo = (out < 0) & (rank >= 0) & legal
-            r = self.rank[_plane(rnd, kn), np.where(todo, a_new, 0), np.where(todo, dn, 0)]
+            r = self.ranks.at(_plane(rnd, kn), np.where(todo, a_new, 0), np.where(todo, dn, 0))
             hit = todo & (r >= 0) & (r <= bound)
             out[hit] = dn[hit]
         return out
@@ -141,14 +164,14 @@ class ExplicitStrategy:
 class ExplicitCounter:
     """The attacker's positional strategy over rank arrays (see :class:`reachavoid.synthesis.CounterStrategy`).
 
-    ``rank[k, a, d]``: the attacker's rank of a losing state (its ring), -1 in W.
+    ``ranks``: the attacker's rank of each losing state (its ring), -1 in W.
     From ring ``i`` it keeps the defender out of ``targets[i]``: for a safety
     game W and the losing states of rank ``>= i`` (nothing from ring 0); for
     a reachability game W.
     """
 
     spec: GR1Spec
-    rank: np.ndarray
+    ranks: Ranks
     count: int
     safety: bool
     winning: Any  # the BDD of W (the states of rank -1)
@@ -159,7 +182,7 @@ class ExplicitCounter:
 
     @cached_property
     def _planes(self) -> _Planes:
-        return _Planes(self.spec, self.rank, self.spec.typed & ~self.winning)
+        return _Planes(self.spec, self.ranks, self.spec.typed & ~self.winning)
 
     @cached_property
     def rings(self) -> tuple:
@@ -181,7 +204,7 @@ class ExplicitCounter:
         return int(out[0])
 
     def _in_target(self, ring: np.ndarray, kn, an, dn) -> np.ndarray:
-        r = self.rank[_plane(self.round, kn), an, dn].astype(np.int64)
+        r = self.ranks.at(_plane(self.round, kn), an, dn)
         if not self.safety:
             return r < 0
         return (ring > 0) & ((r < 0) | (r >= ring))
@@ -190,7 +213,7 @@ class ExplicitCounter:
         """The attacker's next cell per state, -1 outside its winning set."""
         rnd = self.round
         a, d, k = _query(a, d, k)
-        ring = self.rank[_plane(rnd, k), a, d].astype(np.int64)
+        ring = self.ranks.at(_plane(rnd, k), a, d)
         out = np.full(len(a), -1, dtype=np.int64)
         for c in range(rnd.cand.shape[1]):
             an = rnd.cand[a, c]
@@ -211,12 +234,13 @@ class _Planes:
     ``has`` is the BDD of the states with a rank (given: it is already built).
     """
 
-    def __init__(self, spec: GR1Spec, rank: np.ndarray, has: Any) -> None:
+    def __init__(self, spec: GR1Spec, ranks: Ranks, has: Any) -> None:
         self.spec = spec
         self.bdd = spec.encoding.bdd
-        top = int(rank.max(initial=0))
         self.has = has  # the BDD of the states of rank >= 0
-        self.bits = [bdd_of(spec, (rank >= 0) & ((rank >> b) & 1).astype(bool)) for b in range(top.bit_length())]
+        rank = ranks.array
+        self.bits = [] if rank is None else [
+            bdd_of(spec, (rank >= 0) & ((rank >> b) & 1).astype(bool)) for b in range(ranks.top.bit_length())]
 
     def at_most(self, values) -> tuple:
         out = []

@@ -1,0 +1,515 @@
+"""Explicit check of a rank certificate of the whole winning set, vectorized over (N, N) arrays.
+
+Written from the round of docs/SEMANTICS.md and the abstraction's arrays alone
+(``ab.moves``, ``ab.game_moves``, ``games.security``, ``ab.target``,
+``ab.initial``); it imports no solver, no BDD and none of the other checks. A
+*certificate* is a claimed winning set ``W`` and integer ranks, as arrays
+indexed ``[k, a, d]`` of shape ``(P, N, N)`` (``P = 2`` planes for the capture
+flag under ``capture="swap"``, ``P = 1`` under ``"same-cell"``, where the
+state ``(a, d)`` is captured iff ``a == d``). With ``Lose`` the complement of
+``W`` among all typed states, ``CPre``/``APre`` the predecessors of
+docs/SEMANTICS.md (over legal moves; a defender reply is legal only if the
+next state is safe), the check establishes:
+
+- *defender side*, reachability (``paper``, ``capture``): every state of ``W``
+  is safe, has rank 0 iff it is a goal (captured) state, and a state of rank
+  ``r > 0`` is in ``CPre({s in W : rank(s) < r})``. Safety (``reach-avoid``):
+  ``W <= Safe`` and ``W <= CPre(W)``;
+- *attacker side*, safety: a state of ``Lose`` of attacker rank 0 is unsafe
+  (the attacker stands on the target uncaptured), one of rank ``i > 0`` is in
+  ``APre({s in Lose : rank(s) < i})``. Reachability: ``Lose`` holds no goal
+  state and ``Lose <= APre(Lose)``;
+- the reported verdict of every attacker start agrees with ``W``.
+
+Why this certifies ``W`` (docs/SEMANTICS.md, "The rank check"): ranks are
+integers and drop strictly along every play the certificate's player steers,
+so the play reaches rank 0 (the goal, or the attacker on the target), or the
+opponent runs out of legal moves and loses; the closure conditions keep the
+play inside the claimed set forever.
+
+Both predecessors are one min-max: with ``Q(s)`` the rank on the claimed set
+and ``+BIG`` off it, ``V(s) = max over legal a' of min over legal d' of
+Q(s')`` (``+BIG`` for no legal reply, ``-BIG`` for no attacker move) and
+``CPre({Q < r})`` is ``{V < r}``; ``APre`` is its dual, ``-V`` of ``-Q``. The
+work rests on one identity: from an uncaptured state off the target the value
+of a free defender's reply depends on ``(a', d)`` only, so ``min over d'`` is
+one pass over the ``(a', d)`` array (column gathers) and ``max over a'`` one
+pass over its rows (row gathers). The exceptions - the target row, captured
+states and, under swap capture, the pairs where the attacker steps onto the
+defender's cell (``k'`` then also depends on ``a``) - are recomputed from the
+round itself, state by state (:func:`_exact`). The game-guided defender's
+replies depend on ``(d, a)`` through the security bits; they are masked per
+game row. Attacker rows are processed in blocks so that memory stays bounded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from reachavoid.errors import VerificationError
+
+if TYPE_CHECKING:
+    from reachavoid.abstraction import Abstraction
+    from reachavoid.games import GameTable
+
+__all__ = ["RankReport", "check_ranks", "BIG"]
+
+#: Value of "no legal reply" / "outside the claimed set" (and, negated, "no attacker move").
+BIG = int(np.iinfo(np.int32).max)
+#: Entries of one ``(rows, N)`` working array of a block (32 MB of int32).
+_BLOCK_ENTRIES = 1 << 23
+_I32 = np.int32
+
+
+@dataclass(frozen=True)
+class RankReport:
+    """What the rank check certified.
+
+    Attributes
+    ----------
+    states
+        Typed states classified (winning plus losing): ``P * N * N``.
+    transitions
+        Attacker moves ``(state, a')`` from those states, each checked against
+        every defender reply.
+    strategy_checked, counter_checked
+        The defender side (``W`` is winning) and the attacker side (its
+        complement is losing) were checked; both together certify ``W``.
+    """
+
+    states: int
+    transitions: int
+    strategy_checked: bool
+    counter_checked: bool
+
+
+class _Round:
+    """The round of docs/SEMANTICS.md on the abstraction's arrays."""
+
+    def __init__(self, ab: Abstraction, games: GameTable | None) -> None:
+        sc = ab.scenario
+        self.name = sc.name
+        self.names = ab.partition.names
+        self.n = ab.partition.size
+        self.t = ab.target
+        self.objective = sc.objective
+        self.swap = sc.capture == "swap"
+        self.planes = 2 if self.swap else 1
+        self.paper = sc.objective == "paper"
+        self.safety = sc.objective in ("reach-avoid", "capture")
+        self.reach = sc.objective in ("paper", "capture")
+        self.moves = ab.moves.astype(np.intp)
+        self.game = sc.defender_moves == "game"
+        self.game_moves = ab.game_moves.astype(np.intp)
+        self.security = np.zeros((0, 0), dtype=np.uint16)
+        if self.game:
+            if games is None:
+                raise ValueError("defender_moves='game' needs the game table (games=None given)")
+            self.security = games.security
+        self.starts_a = ab.initial("attacker")
+        self.starts_d = np.array(ab.initial("defender"), dtype=np.intp)
+
+    def where(self, a: int, d: int, k: int = 0) -> str:
+        """A state by cell names, for messages."""
+        flag = ", capture flag set" if self.swap and k else ""
+        return f"attacker {self.names[a]}, defender {self.names[d]}{flag}"
+
+    def fail(self, claim: str, a: int, d: int, k: int, why: str) -> VerificationError:
+        return VerificationError(f"{self.name}: rank check: {claim} refuted at {self.where(a, d, k)}: {why}")
+
+    def plane(self, k: np.ndarray) -> np.ndarray:
+        """Array plane of a capture flag (always 0 under same-cell capture)."""
+        return k.astype(np.intp) if self.swap else np.zeros(k.shape, dtype=np.intp)
+
+
+class _Values:
+    """``Q`` of a claim: rank on the claimed set, ``BIG`` off it; negated for the attacker.
+
+    ``sign=+1`` (defender): ``Q = rank`` on W and ``BIG`` outside. ``sign=-1``
+    (attacker): ``Q = -rank`` on Lose and ``-BIG`` on W, so that the attacker's
+    ``min over a' of max over d'`` is ``-V`` with the defender's ``V``.
+    ``rank=None`` stands for rank 0 everywhere.
+    """
+
+    def __init__(self, win: np.ndarray, rank: np.ndarray | None, sign: int) -> None:
+        self.win, self.rank, self.sign = win, rank, sign
+        self.off = _I32(BIG * sign)
+
+    def _of(self, w: np.ndarray, r: np.ndarray | None) -> np.ndarray:
+        inside = w if self.sign > 0 else ~w
+        if r is None:
+            return np.where(inside, _I32(0), self.off)
+        r = _narrow(r)
+        return np.where(inside, r if self.sign > 0 else -r, self.off).astype(_I32, copy=False)
+
+    def rows(self, k: int, rows) -> np.ndarray:
+        """``Q[k, rows, :]``, int32."""
+        return self._of(self.win[k, rows], None if self.rank is None else self.rank[k, rows])
+
+    def at(self, k: np.ndarray, a: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """``Q[k, a, d]`` at states given as index arrays."""
+        return self._of(self.win[k, a, d], None if self.rank is None else self.rank[k, a, d])
+
+
+def _narrow(r: np.ndarray) -> np.ndarray:
+    """Ranks as int32, clipped to ``[-BIG, BIG]`` when their type is wider."""
+    if r.dtype.itemsize < 4 or r.dtype == np.int32:
+        return r
+    return np.clip(r, -BIG, BIG).astype(_I32)
+
+
+def _replies(rd: _Round, a: np.ndarray, d: np.ndarray, stop: np.ndarray, on_t: np.ndarray) -> np.ndarray:
+    """Legal defender destinations per state, padded with -1 (round step 4, without safety)."""
+    free = rd.moves[d]
+    if rd.game:
+        bits = rd.security[d, a].astype(np.int64)
+        rows = np.arange(rd.game_moves.shape[1])
+        guided = np.where((bits[:, None] >> rows) & 1 == 1, rd.game_moves[d], -1)
+        width = max(free.shape[1], guided.shape[1])
+        free, guided = _pad(free, width), _pad(guided, width)
+        live = np.where(on_t[:, None], free, guided)
+    else:
+        live = free
+    held = np.full_like(live, -1)
+    held[:, 0] = d
+    return np.where(stop[:, None], held, live)
+
+
+def _pad(x: np.ndarray, width: int) -> np.ndarray:
+    return np.concatenate([x, np.full((len(x), width - x.shape[1]), -1, dtype=x.dtype)], axis=1)
+
+
+def _options(rd: _Round, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> tuple:
+    """Round steps 1-4 at explicit states: (attacker moves, defender replies, stop, captured)."""
+    cap = k if rd.swap else a == d
+    on_t = (a == rd.t) & ~cap
+    stop = cap | ((a == rd.t) & (not rd.paper))
+    att = np.where((cap | (a == rd.t))[:, None], -1, rd.moves[a])
+    att[:, 0] = np.where(cap | (a == rd.t), a, att[:, 0])
+    return att, _replies(rd, a, d, stop, on_t), stop, cap
+
+
+def _exact(rd: _Round, q: _Values, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """``V = max over legal a' of min over legal d' of Q(s')`` state by state (round steps 1-5).
+
+    Returns one row per state and one column per attacker move slot (``-BIG``
+    where the slot holds no move); ``V`` is the maximum of a row.
+    """
+    att, dfd, stop, cap = _options(rd, a, d, k)
+    out = np.full(att.shape, -BIG, dtype=np.int64)
+    for c in range(att.shape[1]):
+        an = att[:, c]
+        best = np.full(len(a), BIG, dtype=np.int64)
+        for j in range(dfd.shape[1]):
+            dn = dfd[:, j]
+            ok = (an >= 0) & (dn >= 0)
+            kn = k | (an == dn) | (rd.swap & (an == d) & (dn == a))
+            kn = np.where(stop, k, kn)
+            caught = kn if rd.swap else an == dn
+            if rd.safety:
+                ok &= ~((an == rd.t) & ~caught)
+            ai, di = np.where(ok, an, 0), np.where(ok, dn, 0)
+            val = np.where(ok, q.at(rd.plane(kn), ai, di), BIG)
+            np.minimum(best, val, out=best)
+        out[:, c] = np.where(an >= 0, best, -BIG)
+    return out
+
+
+def _landing(rd: _Round, q: _Values, need: np.ndarray) -> np.ndarray:
+    """``L[i, d'] = Q(need[i], d', k')`` of an uncaptured move pair off the swap, ``BIG`` if unsafe.
+
+    ``k' = (a' == d')``; column ``N`` is the padding ``BIG`` that move slot -1 reads.
+    """
+    land = np.empty((len(need), rd.n + 1), dtype=_I32)
+    land[:, : rd.n] = q.rows(0, need)
+    land[:, rd.n] = BIG
+    i = np.arange(len(need))
+    if rd.swap:  # landing on the attacker's new cell captures: plane 1
+        land[i, need] = q.at(np.ones(len(need), dtype=np.intp), need, need)
+    if rd.safety:  # the attacker on the target uncaptured: no legal reply lands there
+        for row in np.nonzero(need == rd.t)[0]:
+            keep = land[row, rd.t]
+            land[row, : rd.n] = BIG
+            land[row, rd.t] = keep
+    return land
+
+
+def _free_live(rd: _Round, land: np.ndarray, slot: np.ndarray) -> np.ndarray:
+    """V on regular live states of a block, free defender: min over d' by columns, max over a' by rows."""
+    best = np.empty((land.shape[0] + 1, rd.n), dtype=_I32)
+    best[-1] = -BIG  # read by empty attacker slots
+    body = best[:-1]
+    np.take(land, rd.moves[:, 0], axis=1, out=body, mode="wrap")
+    tmp = np.empty_like(body)
+    for j in range(1, rd.moves.shape[1]):
+        np.take(land, rd.moves[:, j], axis=1, out=tmp, mode="wrap")
+        np.minimum(body, tmp, out=body)
+    v = np.take(best, slot[:, 0], axis=0, mode="wrap")
+    row = np.empty_like(v)
+    for c in range(1, slot.shape[1]):
+        np.take(best, slot[:, c], axis=0, out=row, mode="wrap")
+        np.maximum(v, row, out=v)
+    return v
+
+
+def _game_live(rd: _Round, land: np.ndarray, slot: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """V on regular live states of a block, game-guided defender (row r allowed by bit r of (d, a))."""
+    sec = np.ascontiguousarray(rd.security[:, lo:hi].T)  # [a - lo, d]
+    rows = range(rd.game_moves.shape[1])
+    reply = [np.take(land, rd.game_moves[:, r], axis=1, mode="wrap") for r in rows]
+    barred = [(sec & np.uint16(1 << r)) == 0 for r in rows]
+    v = np.full((hi - lo, rd.n), -BIG, dtype=_I32)
+    best = np.empty_like(v)
+    buf = np.empty_like(v)
+    for c in range(slot.shape[1]):
+        has = slot[:, c] >= 0
+        best.fill(BIG)
+        for r in rows:
+            np.take(reply[r], np.where(has, slot[:, c], 0), axis=0, out=buf, mode="clip")
+            np.copyto(buf, BIG, where=barred[r])
+            np.minimum(best, buf, out=best)
+        best[~has] = -BIG
+        np.maximum(v, best, out=v)
+    return v
+
+
+def _irregular(rd: _Round, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Plane-0 states of rows ``lo..hi-1`` the dense formula does not cover (see the module docstring)."""
+    cells = np.arange(lo, hi)
+    if rd.swap:  # the attacker may step onto the defender's cell: k' depends on a too
+        a = np.repeat(cells, rd.moves.shape[1])
+        d = rd.moves[lo:hi].ravel()
+        a, d = a[d >= 0], d[d >= 0]
+    else:  # captured
+        a, d = cells, cells
+    if lo <= rd.t < hi:  # the attacker on the target: it stays
+        a = np.concatenate([a, np.full(rd.n, rd.t)])
+        d = np.concatenate([d, np.arange(rd.n)])
+    return a, d
+
+
+def _block_value(rd: _Round, q: _Values, lo: int, hi: int) -> np.ndarray:
+    """``V`` on every state with attacker cell in ``lo..hi-1``: shape ``(P, hi - lo, N)``."""
+    rows = rd.moves[lo:hi]
+    need = np.unique(rows[rows >= 0])
+    pos = np.full(rd.n + 1, -1, dtype=np.intp)
+    pos[need] = np.arange(len(need))
+    slot = pos[rows]  # -1 (an empty slot) reads the last row
+    land = _landing(rd, q, need)
+    out = np.empty((rd.planes, hi - lo, rd.n), dtype=_I32)
+    out[0] = _game_live(rd, land, slot, lo, hi) if rd.game else _free_live(rd, land, slot)
+    if rd.swap:  # captured: absorbing and safe, V(s) = Q(s)
+        out[1] = q.rows(1, slice(lo, hi))
+    a, d = _irregular(rd, lo, hi)
+    out[0, a - lo, d] = _exact(rd, q, a, d, np.zeros(len(a), dtype=bool)).max(axis=1)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Side:
+    """One player's claim: its set, its ranks, and how ``V`` must compare with them.
+
+    ``strict``: ranks drop (``V < rank``, rank 0 the base case); otherwise the
+    set is closed (``V <= 0`` with all ranks 0).
+    """
+
+    claim: str
+    attacker: bool
+    values: _Values
+    rank: np.ndarray | None
+
+    @property
+    def strict(self) -> bool:
+        return self.rank is not None
+
+
+def _defender_bad(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """States of W in the block whose claim fails (``V`` of the defender's values)."""
+    w = side.values.win[:, lo:hi]
+    if side.rank is None:  # safety: W <= CPre(W)
+        return w & (v > 0)
+    r = _narrow(side.rank[:, lo:hi])
+    bad = w & ((r <= 0) | (v >= r))
+    # goal (captured) states are absorbing: they need rank 0 exactly
+    if rd.swap:
+        bad[1] = w[1] & (r[1] != 0)
+    else:
+        i = np.arange(hi - lo)
+        bad[0, i, lo + i] = w[0, i, lo + i] & (r[0, i, lo + i] != 0)
+    return bad
+
+
+def _attacker_bad(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """States of Lose in the block whose claim fails (``v`` is ``-U``, from the negated values)."""
+    lose = ~side.values.win[:, lo:hi]
+    if side.rank is None:  # reachability: Lose <= APre(Lose), i.e. U <= 0
+        return lose & (v < 0)
+    r = _narrow(side.rank[:, lo:hi])
+    bad = lose & ((r <= 0) | (v <= -r))
+    if lo <= rd.t < hi:  # rank 0 is right where the attacker stands on the target uncaptured
+        row = bad[0, rd.t - lo]
+        unsafe = np.ones(rd.n, dtype=bool)
+        unsafe[rd.t] = rd.swap
+        row &= ~(unsafe & (r[0, rd.t - lo] == 0))
+    return bad
+
+
+def _explain(rd: _Round, side: _Side, k: int, a: int, d: int) -> str:
+    """Why the claim at one state fails, from the round itself."""
+    r = 0 if side.rank is None else int(side.rank[k, a, d])
+    one = np.array([a]), np.array([d]), np.array([bool(k)])
+    slots = _exact(rd, side.values, *one)[0]
+    moves = _options(rd, *one)[0][0]
+    cap = bool(k) if rd.swap else a == d
+    if not side.attacker:
+        if not side.strict:
+            c = int(np.argmax(slots))
+            return f"the attacker's move to {rd.names[moves[c]]} has no legal defender reply into W"
+        if cap or r <= 0:
+            return f"rank {r}: rank 0 is for goal (captured) states, and only for them"
+        c = int(np.argmax(slots))
+        got = "no legal reply into W" if slots[c] >= BIG else f"best reply rank {slots[c]}"
+        return f"rank {r}, but after the attacker's move to {rd.names[moves[c]]}: {got}"
+    if side.strict and r <= 0:
+        return f"attacker rank {r}: rank 0 is for the attacker on the target uncaptured, and only for it"
+    if slots.max() <= -BIG:
+        return "the attacker has no legal move"
+    need = f"of attacker rank < {r}" if side.strict else "losing"
+    return f"every attacker move has a legal defender reply to a state that is not {need}"
+
+
+def _check_block(rd: _Round, side: _Side, lo: int, hi: int) -> None:
+    v = _block_value(rd, side.values, lo, hi)
+    bad = (_attacker_bad if side.attacker else _defender_bad)(rd, side, v, lo, hi)
+    if bad.any():
+        k, i, d = (int(x) for x in np.unravel_index(int(np.argmax(bad)), bad.shape))
+        raise rd.fail(side.claim, lo + i, d, k, _explain(rd, side, k, lo + i, d))
+
+
+def _validate(rd: _Round, win: np.ndarray, ranks: dict[str, np.ndarray | None]) -> None:
+    """Shapes and types of the certificate's arrays (a programming error, not a refuted claim)."""
+    shape = (rd.planes, rd.n, rd.n)
+    if win.shape != shape or win.dtype != np.bool_:
+        raise ValueError(f"win must be a bool array of shape {shape} ([k, a, d]); got {win.dtype} {win.shape}")
+    for name, r in ranks.items():
+        if r is not None and (r.shape != shape or not np.issubdtype(r.dtype, np.integer)):
+            raise ValueError(f"{name} must be an integer array of shape {shape}; got {r.dtype} {r.shape}")
+
+
+def _sides(rd: _Round, win: np.ndarray, strategy_rank, attacker_rank) -> list[_Side]:
+    """The claims to check; ranks that carry no information here must be None or 0 on their set."""
+    if rd.objective == "reach-avoid" and strategy_rank is not None:
+        if (win & (strategy_rank != 0)).any():
+            raise ValueError("reach-avoid is a safety game: strategy_rank must be None (or 0 on W)")
+        strategy_rank = None
+    if rd.reach and attacker_rank is not None:
+        if (~win & (attacker_rank != 0)).any():
+            raise ValueError(f"{rd.objective}: attacker_rank must be None (or 0 on the losing set)")
+        attacker_rank = None
+    out = []
+    if not rd.reach or strategy_rank is not None:
+        out.append(_Side("strategy", False, _Values(win, strategy_rank, 1), strategy_rank))
+    if rd.reach or attacker_rank is not None:
+        out.append(_Side("counterstrategy", True, _Values(win, attacker_rank, -1), attacker_rank))
+    return out
+
+
+def _check_sets(rd: _Round, win: np.ndarray, sides: list[_Side]) -> None:
+    """``W <= Safe`` (defender side, safety objectives) and ``Lose /\\ Goal`` empty (reachability)."""
+    if rd.safety and any(not s.attacker for s in sides):
+        unsafe = np.ones(rd.n, dtype=bool)
+        unsafe[rd.t] = rd.swap  # (t, t) is captured under same-cell capture
+        hit = np.nonzero(win[0, rd.t] & unsafe)[0]
+        if hit.size:
+            raise rd.fail("strategy", rd.t, int(hit[0]), 0, "a claimed winning state is unsafe")
+    if rd.reach and any(s.attacker for s in sides):
+        lost = ~win[1] if rd.swap else np.diag(~win[0])
+        if lost.any():
+            first = int(np.argmax(lost))
+            a, d = divmod(first, rd.n) if rd.swap else (first, first)
+            raise rd.fail("counterstrategy", a, d, 1, "a captured state is claimed losing")
+
+
+def _check_witness(rd: _Round, win: np.ndarray, witness: dict[int, int]) -> None:
+    """The verdict per attacker start agrees with W at the initial states ``(a0, d0, a0 == d0)``."""
+    if set(witness) != set(rd.starts_a):
+        raise VerificationError(f"{rd.name}: rank check: the verdicts do not cover exactly the attacker's starts")
+    ds = rd.starts_d
+    for a0, d0 in witness.items():
+        caught = ds == a0
+        ok = win[rd.plane(caught), a0, ds]
+        if rd.safety:
+            ok &= ~((a0 == rd.t) & ~caught)
+        if d0 >= 0 and d0 not in ds:
+            raise rd.fail("initial witness", a0, d0, int(a0 == d0), "not a defender start")
+        if d0 >= 0 and not ok[int(np.argmax(ds == d0))]:
+            raise rd.fail("initial witness", a0, d0, int(a0 == d0), "not a safe state of W")
+        if d0 < 0 and ok.any():
+            d = int(ds[np.argmax(ok)])
+            raise rd.fail("initial verdict", a0, d, int(a0 == d), "reported lost, but this start is in W")
+
+
+def _transitions(rd: _Round) -> int:
+    """Legal attacker moves from every typed state (one from captured states and the target row)."""
+    n, deg = rd.n, (rd.moves >= 0).sum(axis=1).astype(np.int64)
+    off_t = int(deg.sum() - deg[rd.t])
+    if rd.swap:
+        return n * n + off_t * n + n
+    return off_t * (n - 1) + (n - 1) + n
+
+
+def check_ranks(
+    ab: Abstraction,
+    games: GameTable | None,
+    win: np.ndarray,
+    strategy_rank: np.ndarray | None = None,
+    attacker_rank: np.ndarray | None = None,
+    witness: dict[int, int] | None = None,
+) -> RankReport:
+    """Certify a claimed winning set and its ranks; raises :class:`VerificationError` on the first refuted claim.
+
+    Parameters
+    ----------
+    ab, games
+        The abstraction (its scenario gives objective, capture and defender
+        moves) and, for ``defender_moves="game"``, the decision table.
+    win
+        Bool ``(P, N, N)`` indexed ``[k, a, d]``: the claimed winning set W.
+    strategy_rank
+        Int ``(P, N, N)``, for ``paper``/``capture``: rank 0 on goal states of
+        W, and from rank ``r > 0`` every legal attacker move has a legal reply
+        into W of rank ``< r``. None under ``reach-avoid`` (checks ``W <= CPre(W)``);
+        None under a reachability objective leaves the defender side unchecked.
+    attacker_rank
+        Int ``(P, N, N)``, for ``reach-avoid``: rank 0 where the attacker stands
+        on the target uncaptured, from rank ``i > 0`` some legal attacker move
+        sends every legal reply to a losing state of rank ``< i``. None (or 0)
+        under ``paper``/``capture`` (checks ``Lose <= APre(Lose)``); None under
+        ``reach-avoid`` leaves the attacker side unchecked.
+    witness
+        Attacker start -> a winning defender start, or -1 (none wins); None: not checked.
+
+    Returns
+    -------
+    RankReport
+        The numbers of states and attacker moves checked, and which sides were.
+    """
+    rd = _Round(ab, games)
+    _validate(rd, win, {"strategy_rank": strategy_rank, "attacker_rank": attacker_rank})
+    sides = _sides(rd, win, strategy_rank, attacker_rank)
+    if witness is not None:
+        _check_witness(rd, win, witness)
+    _check_sets(rd, win, sides)
+    step = max(1, _BLOCK_ENTRIES // max(rd.n, 1))
+    for lo in range(0, rd.n, step):
+        for side in sides:
+            _check_block(rd, side, lo, min(rd.n, lo + step))
+    return RankReport(
+        states=rd.planes * rd.n * rd.n,
+        transitions=_transitions(rd),
+        strategy_checked=any(not s.attacker for s in sides),
+        counter_checked=any(s.attacker for s in sides),
+    )

@@ -1,0 +1,228 @@
+"""The explicit rank check: it passes on true certificates and refutes corrupted ones.
+
+True certificates come from the BDD engine (tests/rank_certificates.py) and
+are confirmed against the independent oracle (tests/oracle.py). Every
+corruption below is a false claim, by the argument given with it, so the check
+must refute each one. The scenarios cover every objective, both capture rules,
+free and game-guided defenders, with and without stay, 4 and 8 neighbours, on
+grids with obstacles and on non-grid (brick) arenas.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import random
+
+import numpy as np
+import pytest
+from oracle import solve
+from rank_certificates import Certificate, certificate
+from scenarios import random_bricks, random_grid
+
+from reachavoid import rankcheck
+from reachavoid.errors import VerificationError
+from reachavoid.rankcheck import check_ranks
+from reachavoid.synthesis import synthesize
+from reachavoid.verify import check_symbolic
+
+COMBOS = list(itertools.product(
+    ("reach-avoid", "paper", "capture"), ("same-cell", "swap"), ("free", "game"), (False, True), (4, 8)
+))
+
+
+def _scenario(i: int, bricks: bool):
+    objective, capture, moves, stay, nb = COMBOS[i % len(COMBOS)]
+    rng = random.Random(7919 * i + bricks)
+    sc, arena, names = random_bricks(rng) if bricks else random_grid(rng, max_side=5)
+    opts = dict(objective=objective, capture=capture, defender_moves=moves, stay=stay,
+                game_stay=stay and i % 3 == 0, neighbours=nb)
+    return dataclasses.replace(sc, **opts), arena, names
+
+
+def _run(res, cert: Certificate, **changes):
+    args = dict(win=cert.win, strategy_rank=cert.strategy_rank, attacker_rank=cert.attacker_rank,
+                witness=cert.witness)
+    args.update(changes)
+    return check_ranks(res.spec.abstraction, res.spec.games, **args)
+
+
+def _truth(sc, arena, names, res) -> np.ndarray:
+    """The oracle's winning pairs (a, d) with k = (a == d), in the partition's cell order."""
+    idx = {n: k for k, n in enumerate(names)}
+    keys = ("neighbours", "stay", "game_stay", "capture", "objective", "defender_moves")
+    want = solve(arena, idx[sc.target], [idx[n] for n in sc.attacker], [idx[n] for n in sc.defender],
+                 **{k: getattr(sc, k) for k in keys})
+    part = res.spec.abstraction.partition
+    out = np.zeros((part.size, part.size), dtype=bool)
+    for a, d in want.winning:
+        out[part.cell(names[a]), part.cell(names[d])] = True
+    return out
+
+
+def _initial_view(cert: Certificate) -> np.ndarray:
+    """W at the states (a, d, a == d): the pairs the oracle classifies."""
+    n = cert.win.shape[1]
+    eye = np.eye(n, dtype=bool)
+    return np.where(eye, cert.win[-1], cert.win[0])
+
+
+CASES = [(i, False) for i in range(len(COMBOS))] + [(i, True) for i in range(0, len(COMBOS), 3)]
+
+
+@pytest.mark.parametrize("i, bricks", CASES)
+def test_true_certificate_passes(i: int, bricks: bool) -> None:
+    sc, arena, names = _scenario(i, bricks)
+    res = synthesize(sc)
+    cert = certificate(res)
+    assert np.array_equal(_initial_view(cert), _truth(sc, arena, names, res))
+    rep = _run(res, cert)
+    assert rep.strategy_checked and rep.counter_checked
+    sym = check_symbolic(res)  # the symbolic check counts the same states and attacker moves
+    assert (rep.states, rep.transitions) == (sym.states, sym.transitions)
+    for muts in _mutations(res, cert, random.Random(i)):
+        what, changes = muts
+        try:
+            _run(res, cert, **changes)
+        except VerificationError as err:
+            assert "rank check" in str(err)
+            continue
+        pytest.fail(f"{sc.name} {COMBOS[i % len(COMBOS)]}: not refuted: {what}")
+
+
+def _pick(rng: random.Random, mask: np.ndarray, count: int = 3) -> list[tuple[int, int, int]]:
+    cells = [tuple(int(x) for x in c) for c in np.argwhere(mask)]
+    return rng.sample(cells, min(count, len(cells)))
+
+
+def _mutations(res, cert: Certificate, rng: random.Random) -> list[tuple[str, dict]]:
+    """(what, changed arguments): each a false claim (W is exact, so any flip of it is false)."""
+    out: list[tuple[str, dict]] = []
+    win, srank, arank = cert.win, cert.strategy_rank, cert.attacker_rank
+    top = 0 if srank is None else int(srank[win].max(initial=0))
+    for s in _pick(rng, ~win):  # a losing state claimed winning, with a rank that might do
+        w = win.copy()
+        w[s] = True
+        ch: dict = {"win": w}
+        if srank is not None:
+            r = srank.copy()
+            r[s] = rng.choice((1, top + 1))
+            ch["strategy_rank"] = r
+        out.append((f"losing {s} claimed winning", ch))
+    for s in _pick(rng, win):  # a winning state claimed losing
+        w = win.copy()
+        w[s] = False
+        ch = {"win": w}
+        if arank is not None:
+            r = arank.copy()
+            r[s] = rng.randint(0, int(arank[~win].max(initial=0)) + 1)
+            ch["attacker_rank"] = r
+        out.append((f"winning {s} claimed losing", ch))
+    if srank is not None:
+        out += _rank_mutations("strategy_rank", srank, win, rng)
+    if arank is not None:
+        out += _rank_mutations("attacker_rank", arank, ~win, rng)
+    out += _witness_mutations(res, cert)
+    return out
+
+
+def _rank_mutations(name: str, rank: np.ndarray, inside: np.ndarray, rng: random.Random) -> list:
+    """Lowered ranks, a raised ring, a negative rank.
+
+    The engine's ranks are tight: a state of rank r > 0 has its best value
+    exactly r - 1 (it is in the predecessor of ring r - 1 and not of r - 2), so
+    rank r - 1 fails there. Raising all of ring r above the top leaves a state of
+    ring r + 1 whose best reply (or attacker move) was of rank r without one below
+    r + 1. (Not the attacker's ring 0: unsafe states are never a legal landing, so
+    their rank is never read; any rank there is a true claim.)
+    """
+    out = []
+    for s in _pick(rng, inside & (rank > 0)):
+        r = rank.copy()
+        r[s] -= 1
+        out.append((f"{name} lowered at {s}", {name: r}))
+    levels = sorted(set(rank[inside].tolist()))
+    for lv in levels[:-1][-2:]:
+        if lv + 1 in levels and not (lv == 0 and name == "attacker_rank"):
+            r = rank.copy()
+            r[inside & (rank == lv)] = levels[-1] + 1
+            out.append((f"{name} ring {lv} raised above the top", {name: r}))
+    for s in _pick(rng, inside, 1):
+        r = rank.copy()
+        r[s] = -1
+        out.append((f"{name} negative at {s}", {name: r}))
+    return out
+
+
+def _witness_mutations(res, cert: Certificate) -> list:
+    """Verdicts that disagree with W (the certificate's own W is exact)."""
+    ab = res.spec.abstraction
+    starts_d = ab.initial("defender")
+    view = _initial_view(cert)
+    out = []
+    for a0, d0 in cert.witness.items():
+        if d0 >= 0:
+            out.append((f"start {a0} reported lost", {a0: -1}))
+            others = [d for d in range(ab.partition.size) if d not in starts_d]
+            if others:
+                out.append((f"witness of {a0} not a defender start", {a0: others[0]}))
+        for d in starts_d:
+            safe = not (ab.target == a0 != d and res.scenario.objective != "paper")
+            if not (view[a0, d] and safe):
+                out.append((f"witness {d} of {a0} not winning", {a0: d}))
+    muts = [(w, {"witness": {**cert.witness, **ch}}) for w, ch in out]
+    first = next(iter(cert.witness))
+    muts.append(("a start missing from the verdicts", {"witness": {k: v for k, v in cert.witness.items() if k != first}}))
+    return muts
+
+
+@pytest.mark.parametrize("i", range(0, len(COMBOS), 2))
+def test_blockwise_values_follow_the_round(i: int) -> None:
+    """The vectorized min-max over blocks equals the round evaluated state by state, on random values."""
+    from reachavoid.abstraction import build_abstraction
+    from reachavoid.games import build_games
+
+    sc, _, _ = _scenario(i, bricks=i % 4 == 2)
+    ab = build_abstraction(sc)
+    games = build_games(ab) if sc.defender_moves == "game" else None
+    rd = rankcheck._Round(ab, games)
+    gen = np.random.default_rng(i)
+    shape = (rd.planes, rd.n, rd.n)
+    win = gen.random(shape) < 0.6
+    rank = gen.integers(0, 6, shape).astype(np.int16)
+    k, a, d = (x.ravel() for x in np.indices(shape))
+    for sign in (1, -1):
+        q = rankcheck._Values(win, rank, sign)
+        want = rankcheck._exact(rd, q, a, d, k.astype(bool)).max(axis=1).reshape(shape)
+        step = int(gen.integers(1, 4))
+        got = np.concatenate([rankcheck._block_value(rd, q, lo, min(rd.n, lo + step))
+                              for lo in range(0, rd.n, step)], axis=1)
+        assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("i", range(1, len(COMBOS), 4))
+def test_random_certificates_pass_only_when_true(i: int) -> None:
+    """Certificates perturbed at random: whenever the check passes, W is the oracle's winning set."""
+    sc, arena, names = _scenario(i, bricks=False)
+    res = synthesize(sc)
+    cert = certificate(res)
+    truth = _truth(sc, arena, names, res)
+    gen = np.random.default_rng(i)
+    refuted = 0
+    for trial in range(40):
+        win = cert.win.copy()
+        flips = gen.random(win.shape) < (0.02 if trial % 2 else 0.0)
+        win ^= flips
+        changes: dict = {"win": win}
+        for name in ("strategy_rank", "attacker_rank"):
+            r = getattr(cert, name)
+            if r is not None:
+                noise = gen.integers(-1, 2, r.shape) * (gen.random(r.shape) < 0.05)
+                changes[name] = (r + noise).astype(np.int32)
+        try:
+            _run(res, cert, **changes)
+        except VerificationError:
+            refuted += 1
+            continue
+        assert np.array_equal(_initial_view(Certificate(win, None, None, {})), truth), f"trial {trial}"
+    assert refuted > 0

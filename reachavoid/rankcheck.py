@@ -55,10 +55,8 @@ if TYPE_CHECKING:
     from reachavoid.abstraction import Abstraction
     from reachavoid.games import GameTable
 
-__all__ = ["RankReport", "check_ranks", "BIG"]
+__all__ = ["RankReport", "check_ranks"]
 
-#: Value of "no legal reply" / "outside the claimed set" (and, negated, "no attacker move").
-BIG = int(np.iinfo(np.int32).max)
 #: Entries of one ``(rows, N)`` working array of a block (32 MB of int32).
 _BLOCK_ENTRIES = 1 << 23
 _I32 = np.int32
@@ -131,34 +129,52 @@ class _Values:
     ``sign=+1`` (defender): ``Q = rank`` on W and ``BIG`` outside. ``sign=-1``
     (attacker): ``Q = -rank`` on Lose and ``-BIG`` on W, so that the attacker's
     ``min over a' of max over d'`` is ``-V`` with the defender's ``V``.
-    ``rank=None`` stands for rank 0 everywhere.
+    ``rank=None`` stands for rank 0 everywhere. ``BIG`` is the largest value of
+    ``dtype``: int16 when every rank lies strictly between -BIG and BIG (half the
+    memory traffic), else int32 (wider ranks are clipped, which keeps every
+    strict comparison that holds after clipping true before it).
     """
 
-    def __init__(self, win: np.ndarray, rank: np.ndarray | None, sign: int) -> None:
+    def __init__(self, win: np.ndarray, rank: np.ndarray | None, sign: int, dtype=None) -> None:
         self.win, self.rank, self.sign = win, rank, sign
-        self.off = _I32(BIG * sign)
+        self.dtype = np.dtype(_value_dtype(rank) if dtype is None else dtype)
+        self.big = int(np.iinfo(self.dtype).max)
+        self.off = self.dtype.type(self.big * sign)
 
-    def _of(self, w: np.ndarray, r: np.ndarray | None) -> np.ndarray:
-        inside = w if self.sign > 0 else ~w
+    def _of(self, w: np.ndarray, r: np.ndarray | None, out: np.ndarray | None = None) -> np.ndarray:
+        out = np.empty(w.shape, dtype=self.dtype) if out is None else out
         if r is None:
-            return np.where(inside, _I32(0), self.off)
-        r = _narrow(r)
-        return np.where(inside, r if self.sign > 0 else -r, self.off).astype(_I32, copy=False)
+            out.fill(0)
+        elif self.sign > 0:
+            np.copyto(out, _narrow(r, self.big - 1), casting="unsafe")
+        else:
+            np.negative(_narrow(r, self.big - 1), out=out, casting="unsafe")
+        np.copyto(out, self.off, where=~w if self.sign > 0 else w)
+        return out
 
-    def rows(self, k: int, rows) -> np.ndarray:
-        """``Q[k, rows, :]``, int32."""
-        return self._of(self.win[k, rows], None if self.rank is None else self.rank[k, rows])
+    def rows(self, k: int, rows: np.ndarray | slice, out: np.ndarray | None = None) -> np.ndarray:
+        """``Q[k, rows, :]``, int32 (into ``out`` if given)."""
+        if isinstance(rows, np.ndarray) and len(rows) and rows[-1] - rows[0] + 1 == len(rows):
+            rows = slice(int(rows[0]), int(rows[-1]) + 1)  # sorted and contiguous: a view, no copy
+        return self._of(self.win[k, rows], None if self.rank is None else self.rank[k, rows], out)
 
     def at(self, k: np.ndarray, a: np.ndarray, d: np.ndarray) -> np.ndarray:
         """``Q[k, a, d]`` at states given as index arrays."""
         return self._of(self.win[k, a, d], None if self.rank is None else self.rank[k, a, d])
 
 
-def _narrow(r: np.ndarray) -> np.ndarray:
-    """Ranks as int32, clipped to ``[-BIG, BIG]`` when their type is wider."""
-    if r.dtype.itemsize < 4 or r.dtype == np.int32:
+def _value_dtype(rank: np.ndarray | None) -> type:
+    small = int(np.iinfo(np.int16).max)
+    if rank is None or rank.size == 0 or (rank.dtype.itemsize == 1 and rank.dtype.kind in "iu"):
+        return np.int16
+    return np.int16 if -small < int(rank.min()) and int(rank.max()) < small else np.int32
+
+
+def _narrow(r: np.ndarray, top: int) -> np.ndarray:
+    """Ranks clipped to ``[-top, top]`` unless their type (or ``top``, int16's) already bounds them."""
+    if top < int(np.iinfo(np.int32).max) - 1 or (r.dtype.itemsize < 4 or r.dtype == np.int32):
         return r
-    return np.clip(r, -BIG, BIG).astype(_I32)
+    return np.clip(r, -top, top)
 
 
 def _replies(rd: _Round, a: np.ndarray, d: np.ndarray, stop: np.ndarray, on_t: np.ndarray) -> np.ndarray:
@@ -199,10 +215,11 @@ def _exact(rd: _Round, q: _Values, a: np.ndarray, d: np.ndarray, k: np.ndarray) 
     where the slot holds no move); ``V`` is the maximum of a row.
     """
     att, dfd, stop, cap = _options(rd, a, d, k)
-    out = np.full(att.shape, -BIG, dtype=np.int64)
+    big = q.big
+    out = np.full(att.shape, -big, dtype=np.int64)
     for c in range(att.shape[1]):
         an = att[:, c]
-        best = np.full(len(a), BIG, dtype=np.int64)
+        best = np.full(len(a), big, dtype=np.int64)
         for j in range(dfd.shape[1]):
             dn = dfd[:, j]
             ok = (an >= 0) & (dn >= 0)
@@ -212,68 +229,84 @@ def _exact(rd: _Round, q: _Values, a: np.ndarray, d: np.ndarray, k: np.ndarray) 
             if rd.safety:
                 ok &= ~((an == rd.t) & ~caught)
             ai, di = np.where(ok, an, 0), np.where(ok, dn, 0)
-            val = np.where(ok, q.at(rd.plane(kn), ai, di), BIG)
+            val = np.where(ok, q.at(rd.plane(kn), ai, di), big)
             np.minimum(best, val, out=best)
-        out[:, c] = np.where(an >= 0, best, -BIG)
+        out[:, c] = np.where(an >= 0, best, -big)
     return out
 
 
-def _landing(rd: _Round, q: _Values, need: np.ndarray) -> np.ndarray:
+class _Scratch:
+    """Working arrays reused from block to block (fresh 30 MB arrays cost their page faults each time)."""
+
+    def __init__(self) -> None:
+        self.flat: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple[int, ...], dtype=_I32) -> np.ndarray:
+        size = int(np.prod(shape))
+        buf = self.flat.get(name)
+        if buf is None or buf.size < size or buf.dtype != dtype:
+            buf = self.flat[name] = np.empty(size, dtype=dtype)
+        return buf[:size].reshape(shape)
+
+
+def _landing(rd: _Round, q: _Values, need: np.ndarray, ws: _Scratch) -> np.ndarray:
     """``L[i, d'] = Q(need[i], d', k')`` of an uncaptured move pair off the swap, ``BIG`` if unsafe.
 
     ``k' = (a' == d')``; column ``N`` is the padding ``BIG`` that move slot -1 reads.
     """
-    land = np.empty((len(need), rd.n + 1), dtype=_I32)
-    land[:, : rd.n] = q.rows(0, need)
-    land[:, rd.n] = BIG
+    land = ws.get("land", (len(need), rd.n + 1), q.dtype)
+    q.rows(0, need, out=land[:, : rd.n])
+    land[:, rd.n] = q.big
     i = np.arange(len(need))
     if rd.swap:  # landing on the attacker's new cell captures: plane 1
         land[i, need] = q.at(np.ones(len(need), dtype=np.intp), need, need)
     if rd.safety:  # the attacker on the target uncaptured: no legal reply lands there
         for row in np.nonzero(need == rd.t)[0]:
             keep = land[row, rd.t]
-            land[row, : rd.n] = BIG
+            land[row, : rd.n] = q.big
             land[row, rd.t] = keep
     return land
 
 
-def _free_live(rd: _Round, land: np.ndarray, slot: np.ndarray) -> np.ndarray:
-    """V on regular live states of a block, free defender: min over d' by columns, max over a' by rows."""
-    best = np.empty((land.shape[0] + 1, rd.n), dtype=_I32)
-    best[-1] = -BIG  # read by empty attacker slots
+def _free_live(rd: _Round, land: np.ndarray, slot: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
+    """V on regular live states of a block into ``v``, free defender: min over d' by columns, max over a' by rows."""
+    best = ws.get("best", (land.shape[0] + 1, rd.n), land.dtype)
+    best[-1] = -np.iinfo(land.dtype).max  # read by empty attacker slots
     body = best[:-1]
     np.take(land, rd.moves[:, 0], axis=1, out=body, mode="wrap")
-    tmp = np.empty_like(body)
+    tmp = ws.get("tmp", body.shape, land.dtype)
     for j in range(1, rd.moves.shape[1]):
         np.take(land, rd.moves[:, j], axis=1, out=tmp, mode="wrap")
         np.minimum(body, tmp, out=body)
-    v = np.take(best, slot[:, 0], axis=0, mode="wrap")
-    row = np.empty_like(v)
+    np.take(best, slot[:, 0], axis=0, out=v, mode="wrap")  # (without out, take is 10x slower here)
+    row = ws.get("row", v.shape, land.dtype)
     for c in range(1, slot.shape[1]):
         np.take(best, slot[:, c], axis=0, out=row, mode="wrap")
         np.maximum(v, row, out=v)
-    return v
 
 
-def _game_live(rd: _Round, land: np.ndarray, slot: np.ndarray, lo: int, hi: int) -> np.ndarray:
-    """V on regular live states of a block, game-guided defender (row r allowed by bit r of (d, a))."""
-    sec = np.ascontiguousarray(rd.security[:, lo:hi].T)  # [a - lo, d]
+def _game_live(rd: _Round, land: np.ndarray, slot: np.ndarray, v: np.ndarray, lo: int, ws: _Scratch) -> None:
+    """V on regular live states of a block into ``v``, game-guided defender (row r allowed by bit r of (d, a))."""
     rows = range(rd.game_moves.shape[1])
-    reply = [np.take(land, rd.game_moves[:, r], axis=1, mode="wrap") for r in rows]
-    barred = [(sec & np.uint16(1 << r)) == 0 for r in rows]
-    v = np.full((hi - lo, rd.n), -BIG, dtype=_I32)
-    best = np.empty_like(v)
-    buf = np.empty_like(v)
+    sec = ws.get("sec", v.shape, rd.security.dtype)
+    sec[...] = rd.security[:, lo : lo + len(v)].T  # [a - lo, d]
+    big = np.iinfo(land.dtype).max
+    reply = [ws.get(f"reply{r}", (land.shape[0], rd.n), land.dtype) for r in rows]
+    barred = [ws.get(f"barred{r}", v.shape, np.bool_) for r in rows]
+    for r in rows:
+        np.take(land, rd.game_moves[:, r], axis=1, out=reply[r], mode="wrap")
+        np.equal(sec & rd.security.dtype.type(1 << r), 0, out=barred[r])
+    v.fill(-big)
+    best, buf = ws.get("best", v.shape, land.dtype), ws.get("row", v.shape, land.dtype)
     for c in range(slot.shape[1]):
         has = slot[:, c] >= 0
-        best.fill(BIG)
+        best.fill(big)
         for r in rows:
             np.take(reply[r], np.where(has, slot[:, c], 0), axis=0, out=buf, mode="clip")
-            np.copyto(buf, BIG, where=barred[r])
+            np.copyto(buf, big, where=barred[r])
             np.minimum(best, buf, out=best)
-        best[~has] = -BIG
+        best[~has] = -big
         np.maximum(v, best, out=v)
-    return v
 
 
 def _irregular(rd: _Round, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
@@ -291,18 +324,22 @@ def _irregular(rd: _Round, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
     return a, d
 
 
-def _block_value(rd: _Round, q: _Values, lo: int, hi: int) -> np.ndarray:
+def _block_value(rd: _Round, q: _Values, lo: int, hi: int, ws: _Scratch | None = None) -> np.ndarray:
     """``V`` on every state with attacker cell in ``lo..hi-1``: shape ``(P, hi - lo, N)``."""
     rows = rd.moves[lo:hi]
     need = np.unique(rows[rows >= 0])
     pos = np.full(rd.n + 1, -1, dtype=np.intp)
     pos[need] = np.arange(len(need))
     slot = pos[rows]  # -1 (an empty slot) reads the last row
-    land = _landing(rd, q, need)
-    out = np.empty((rd.planes, hi - lo, rd.n), dtype=_I32)
-    out[0] = _game_live(rd, land, slot, lo, hi) if rd.game else _free_live(rd, land, slot)
+    ws = _Scratch() if ws is None else ws
+    land = _landing(rd, q, need, ws)
+    out = ws.get("value", (rd.planes, hi - lo, rd.n), q.dtype)
+    if rd.game:
+        _game_live(rd, land, slot, out[0], lo, ws)
+    else:
+        _free_live(rd, land, slot, out[0], ws)
     if rd.swap:  # captured: absorbing and safe, V(s) = Q(s)
-        out[1] = q.rows(1, slice(lo, hi))
+        q.rows(1, slice(lo, hi), out=out[1])
     a, d = _irregular(rd, lo, hi)
     out[0, a - lo, d] = _exact(rd, q, a, d, np.zeros(len(a), dtype=bool)).max(axis=1)
     return out
@@ -331,7 +368,7 @@ def _defender_bad(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> n
     w = side.values.win[:, lo:hi]
     if side.rank is None:  # safety: W <= CPre(W)
         return w & (v > 0)
-    r = _narrow(side.rank[:, lo:hi])
+    r = _narrow(side.rank[:, lo:hi], side.values.big - 1)
     bad = w & ((r <= 0) | (v >= r))
     # goal (captured) states are absorbing: they need rank 0 exactly
     if rd.swap:
@@ -347,7 +384,7 @@ def _attacker_bad(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> n
     lose = ~side.values.win[:, lo:hi]
     if side.rank is None:  # reachability: Lose <= APre(Lose), i.e. U <= 0
         return lose & (v < 0)
-    r = _narrow(side.rank[:, lo:hi])
+    r = _narrow(side.rank[:, lo:hi], side.values.big - 1)
     bad = lose & ((r <= 0) | (v <= -r))
     if lo <= rd.t < hi:  # rank 0 is right where the attacker stands on the target uncaptured
         row = bad[0, rd.t - lo]
@@ -371,18 +408,18 @@ def _explain(rd: _Round, side: _Side, k: int, a: int, d: int) -> str:
         if cap or r <= 0:
             return f"rank {r}: rank 0 is for goal (captured) states, and only for them"
         c = int(np.argmax(slots))
-        got = "no legal reply into W" if slots[c] >= BIG else f"best reply rank {slots[c]}"
+        got = "no legal reply into W" if slots[c] >= side.values.big else f"best reply rank {slots[c]}"
         return f"rank {r}, but after the attacker's move to {rd.names[moves[c]]}: {got}"
     if side.strict and r <= 0:
         return f"attacker rank {r}: rank 0 is for the attacker on the target uncaptured, and only for it"
-    if slots.max() <= -BIG:
+    if slots.max() <= -side.values.big:
         return "the attacker has no legal move"
     need = f"of attacker rank < {r}" if side.strict else "losing"
     return f"every attacker move has a legal defender reply to a state that is not {need}"
 
 
-def _check_block(rd: _Round, side: _Side, lo: int, hi: int) -> None:
-    v = _block_value(rd, side.values, lo, hi)
+def _check_block(rd: _Round, side: _Side, lo: int, hi: int, ws: _Scratch) -> None:
+    v = _block_value(rd, side.values, lo, hi, ws)
     bad = (_attacker_bad if side.attacker else _defender_bad)(rd, side, v, lo, hi)
     if bad.any():
         k, i, d = (int(x) for x in np.unravel_index(int(np.argmax(bad)), bad.shape))
@@ -504,9 +541,10 @@ def check_ranks(
         _check_witness(rd, win, witness)
     _check_sets(rd, win, sides)
     step = max(1, _BLOCK_ENTRIES // max(rd.n, 1))
+    ws = _Scratch()
     for lo in range(0, rd.n, step):
         for side in sides:
-            _check_block(rd, side, lo, min(rd.n, lo + step))
+            _check_block(rd, side, lo, min(rd.n, lo + step), ws)
     return RankReport(
         states=rd.planes * rd.n * rd.n,
         transitions=_transitions(rd),

@@ -191,8 +191,8 @@ def test_blockwise_values_follow_the_round(i: int) -> None:
     win = gen.random(shape) < 0.6
     rank = gen.integers(0, 6, shape).astype(np.int16)
     k, a, d = (x.ravel() for x in np.indices(shape))
-    for sign in (1, -1):
-        q = rankcheck._Values(win, rank, sign)
+    for sign, dtype in itertools.product((1, -1), (np.int16, np.int32)):
+        q = rankcheck._Values(win, rank, sign, dtype)
         want = rankcheck._exact(rd, q, a, d, k.astype(bool)).max(axis=1).reshape(shape)
         step = int(gen.integers(1, 4))
         got = np.concatenate([rankcheck._block_value(rd, q, lo, min(rd.n, lo + step))

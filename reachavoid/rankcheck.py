@@ -57,8 +57,8 @@ if TYPE_CHECKING:
 
 __all__ = ["RankReport", "check_ranks"]
 
-#: Entries of one ``(rows, N)`` working array of a block (32 MB of int32).
-_BLOCK_ENTRIES = 1 << 23
+#: Entries of one ``(rows, N)`` working array of a block (4 MB of int16).
+_BLOCK_ENTRIES = 1 << 21
 _I32 = np.int32
 
 
@@ -268,41 +268,94 @@ def _landing(rd: _Round, q: _Values, need: np.ndarray, ws: _Scratch) -> np.ndarr
     return land
 
 
-def _free_live(rd: _Round, land: np.ndarray, slot: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
-    """V on regular live states of a block into ``v``, free defender: min over d' by columns, max over a' by rows."""
-    best = ws.get("best", (land.shape[0] + 1, rd.n), land.dtype)
-    best[-1] = -np.iinfo(land.dtype).max  # read by empty attacker slots
-    body = best[:-1]
+def _reply_rows(rd: _Round, land: np.ndarray, out: np.ndarray, ws: _Scratch) -> None:
+    """Defender-side rows ``F[., a', d]`` from landing rows, by column gathers over ``d'``.
+
+    Free defender: ``F[0, a', d] = min over j of L[a', moves[d, j]]``. Game-guided:
+    ``F[r, a', d] = L[a', game_moves[d, r]]``, one per game row (masked per state later).
+    """
+    if rd.game:
+        for r in range(rd.game_moves.shape[1]):
+            np.take(land, rd.game_moves[:, r], axis=1, out=out[r], mode="wrap")
+        return
+    body = out[0]
     np.take(land, rd.moves[:, 0], axis=1, out=body, mode="wrap")
     tmp = ws.get("tmp", body.shape, land.dtype)
     for j in range(1, rd.moves.shape[1]):
         np.take(land, rd.moves[:, j], axis=1, out=tmp, mode="wrap")
         np.minimum(body, tmp, out=body)
+
+
+def _span(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for sorted contiguous indices (a view, no copy), else the indices."""
+    if len(idx) and idx[-1] - idx[0] + 1 == len(idx):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+class _Window:
+    """The rows ``F[., a', .]`` of the last block, reused by the next one (consecutive blocks share a').
+
+    Each row is computed once per side, so blocks can be small without
+    repeating the column gathers of their neighbours' rows.
+    """
+
+    def __init__(self, rd: _Round, q: _Values, ws: _Scratch) -> None:
+        self.rd, self.q, self.ws = rd, q, ws
+        self.depth = rd.game_moves.shape[1] if rd.game else 1
+        self.cells = np.zeros(0, dtype=np.intp)
+        self.rows: np.ndarray | None = None
+        self.flip = 0
+
+    def get(self, need: np.ndarray) -> np.ndarray:
+        """``F`` for the sorted cells ``need``, shape ``(depth, len(need) + 1, N)``; the last row reads ``-BIG``."""
+        rd, q = self.rd, self.q
+        self.flip ^= 1
+        out = self.ws.get(f"window{self.flip}", (self.depth, len(need) + 1, rd.n), q.dtype)
+        kept = np.isin(need, self.cells)
+        if self.rows is not None and kept.any():
+            out[:, _span(np.nonzero(kept)[0])] = self.rows[:, _span(np.searchsorted(self.cells, need[kept]))]
+        where = _span(np.nonzero(~kept)[0])
+        fresh = need[~kept]
+        if len(fresh):
+            land = _landing(rd, q, fresh, self.ws)
+            if isinstance(where, slice):
+                _reply_rows(rd, land, out[:, where], self.ws)
+            else:
+                part = np.empty((self.depth, len(fresh), rd.n), dtype=q.dtype)
+                _reply_rows(rd, land, part, self.ws)
+                out[:, where] = part
+        out[:, -1] = -q.big
+        self.cells, self.rows = need, out
+        return out
+
+
+def _free_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
+    """V on regular live states of a block into ``v``, free defender: max over a' of row gathers."""
+    best = rows[0]
     np.take(best, slot[:, 0], axis=0, out=v, mode="wrap")  # (without out, take is 10x slower here)
-    row = ws.get("row", v.shape, land.dtype)
+    row = ws.get("row", v.shape, v.dtype)
     for c in range(1, slot.shape[1]):
         np.take(best, slot[:, c], axis=0, out=row, mode="wrap")
         np.maximum(v, row, out=v)
 
 
-def _game_live(rd: _Round, land: np.ndarray, slot: np.ndarray, v: np.ndarray, lo: int, ws: _Scratch) -> None:
+def _game_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, lo: int, ws: _Scratch) -> None:
     """V on regular live states of a block into ``v``, game-guided defender (row r allowed by bit r of (d, a))."""
-    rows = range(rd.game_moves.shape[1])
+    games = range(rd.game_moves.shape[1])
     sec = ws.get("sec", v.shape, rd.security.dtype)
     sec[...] = rd.security[:, lo : lo + len(v)].T  # [a - lo, d]
-    big = np.iinfo(land.dtype).max
-    reply = [ws.get(f"reply{r}", (land.shape[0], rd.n), land.dtype) for r in rows]
-    barred = [ws.get(f"barred{r}", v.shape, np.bool_) for r in rows]
-    for r in rows:
-        np.take(land, rd.game_moves[:, r], axis=1, out=reply[r], mode="wrap")
+    barred = [ws.get(f"barred{r}", v.shape, np.bool_) for r in games]
+    for r in games:
         np.equal(sec & rd.security.dtype.type(1 << r), 0, out=barred[r])
+    big = np.iinfo(v.dtype).max
     v.fill(-big)
-    best, buf = ws.get("best", v.shape, land.dtype), ws.get("row", v.shape, land.dtype)
+    best, buf = ws.get("best", v.shape, v.dtype), ws.get("row", v.shape, v.dtype)
     for c in range(slot.shape[1]):
         has = slot[:, c] >= 0
         best.fill(big)
-        for r in rows:
-            np.take(reply[r], np.where(has, slot[:, c], 0), axis=0, out=buf, mode="clip")
+        for r in games:
+            np.take(rows[r], slot[:, c], axis=0, out=buf, mode="wrap")
             np.copyto(buf, big, where=barred[r])
             np.minimum(best, buf, out=best)
         best[~has] = -big
@@ -324,25 +377,33 @@ def _irregular(rd: _Round, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
     return a, d
 
 
-def _block_value(rd: _Round, q: _Values, lo: int, hi: int, ws: _Scratch | None = None) -> np.ndarray:
+def _block_value(rd: _Round, q: _Values, lo: int, hi: int, ws: _Scratch, window: _Window) -> np.ndarray:
     """``V`` on every state with attacker cell in ``lo..hi-1``: shape ``(P, hi - lo, N)``."""
-    rows = rd.moves[lo:hi]
-    need = np.unique(rows[rows >= 0])
+    moves = rd.moves[lo:hi]
+    need = np.unique(moves[moves >= 0])
     pos = np.full(rd.n + 1, -1, dtype=np.intp)
     pos[need] = np.arange(len(need))
-    slot = pos[rows]  # -1 (an empty slot) reads the last row
-    ws = _Scratch() if ws is None else ws
-    land = _landing(rd, q, need, ws)
+    slot = pos[moves]  # -1 (an empty slot) reads the last row
+    rows = window.get(need)
     out = ws.get("value", (rd.planes, hi - lo, rd.n), q.dtype)
     if rd.game:
-        _game_live(rd, land, slot, out[0], lo, ws)
+        _game_live(rd, rows, slot, out[0], lo, ws)
     else:
-        _free_live(rd, land, slot, out[0], ws)
+        _free_live(rd, rows, slot, out[0], ws)
     if rd.swap:  # captured: absorbing and safe, V(s) = Q(s)
         q.rows(1, slice(lo, hi), out=out[1])
     a, d = _irregular(rd, lo, hi)
     out[0, a - lo, d] = _exact(rd, q, a, d, np.zeros(len(a), dtype=bool)).max(axis=1)
     return out
+
+
+def _values(rd: _Round, q: _Values, step: int):
+    """``(lo, hi, V)`` block by block, in order (so that the window's rows carry over)."""
+    ws = _Scratch()
+    window = _Window(rd, q, ws)
+    for lo in range(0, rd.n, step):
+        hi = min(rd.n, lo + step)
+        yield lo, hi, _block_value(rd, q, lo, hi, ws, window)
 
 
 @dataclass(frozen=True, eq=False)
@@ -418,8 +479,12 @@ def _explain(rd: _Round, side: _Side, k: int, a: int, d: int) -> str:
     return f"every attacker move has a legal defender reply to a state that is not {need}"
 
 
-def _check_block(rd: _Round, side: _Side, lo: int, hi: int, ws: _Scratch) -> None:
-    v = _block_value(rd, side.values, lo, hi, ws)
+def _check_side(rd: _Round, side: _Side, step: int) -> None:
+    for lo, hi, v in _values(rd, side.values, step):
+        _check_block(rd, side, v, lo, hi)
+
+
+def _check_block(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> None:
     bad = (_attacker_bad if side.attacker else _defender_bad)(rd, side, v, lo, hi)
     if bad.any():
         k, i, d = (int(x) for x in np.unravel_index(int(np.argmax(bad)), bad.shape))
@@ -541,10 +606,8 @@ def check_ranks(
         _check_witness(rd, win, witness)
     _check_sets(rd, win, sides)
     step = max(1, _BLOCK_ENTRIES // max(rd.n, 1))
-    ws = _Scratch()
-    for lo in range(0, rd.n, step):
-        for side in sides:
-            _check_block(rd, side, lo, min(rd.n, lo + step), ws)
+    for side in sides:
+        _check_side(rd, side, step)
     return RankReport(
         states=rd.planes * rd.n * rd.n,
         transitions=_transitions(rd),

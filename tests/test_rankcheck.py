@@ -195,8 +195,7 @@ def test_blockwise_values_follow_the_round(i: int) -> None:
         q = rankcheck._Values(win, rank, sign, dtype)
         want = rankcheck._exact(rd, q, a, d, k.astype(bool)).max(axis=1).reshape(shape)
         step = int(gen.integers(1, 4))
-        got = np.concatenate([rankcheck._block_value(rd, q, lo, min(rd.n, lo + step))
-                              for lo in range(0, rd.n, step)], axis=1)
+        got = np.concatenate([v.copy() for _, _, v in rankcheck._values(rd, q, step)], axis=1)
         assert np.array_equal(got, want)
 
 

@@ -60,6 +60,10 @@ __all__ = ["RankReport", "check_ranks"]
 #: Entries of one ``(rows, N)`` working array of a block (4 MB of int16).
 _BLOCK_ENTRIES = 1 << 21
 _I32 = np.int32
+#: Side of the tiles in which the security table is transposed.
+_TILE = 64
+#: Width of the column tiles of the game-guided defender's inner loop.
+_COLUMNS = 512
 
 
 @dataclass(frozen=True)
@@ -341,23 +345,35 @@ def _free_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, ws
 
 
 def _game_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, lo: int, ws: _Scratch) -> None:
-    """V on regular live states of a block into ``v``, game-guided defender (row r allowed by bit r of (d, a))."""
+    """V on regular live states of a block into ``v``, game-guided defender (row r allowed by bit r of (d, a)).
+
+    A barred row reads ``BIG`` through ``max(F_r, bar_r)``, ``bar_r`` being ``BIG``
+    where bit r is clear and ``-BIG`` where it is set (plain ufuncs, no masks).
+    """
     games = range(rd.game_moves.shape[1])
-    sec = ws.get("sec", v.shape, rd.security.dtype)
-    sec[...] = rd.security[:, lo : lo + len(v)].T  # [a - lo, d]
-    barred = [ws.get(f"barred{r}", v.shape, np.bool_) for r in games]
-    for r in games:
-        np.equal(sec & rd.security.dtype.type(1 << r), 0, out=barred[r])
     big = np.iinfo(v.dtype).max
+    sec = ws.get("sec", v.shape, rd.security.dtype)
+    for d in range(0, rd.n, _TILE):  # sec[a - lo, d] = security[d, a], in tiles (7x faster than at once)
+        sec[:, d : d + _TILE] = rd.security[d : d + _TILE, lo : lo + len(v)].T
+    bar = [ws.get(f"bar{r}", v.shape, v.dtype) for r in games]
+    for r in games:
+        bar[r].fill(-big)
+        np.copyto(bar[r], big, where=(sec & rd.security.dtype.type(1 << r)) == 0)
     v.fill(-big)
+    for d in range(0, rd.n, _COLUMNS):  # column tiles: the working set stays in cache
+        cols = slice(d, min(rd.n, d + _COLUMNS))
+        _game_tile(rows[:, :, cols], slot, [x[:, cols] for x in bar], v[:, cols], ws)
+
+
+def _game_tile(rows: np.ndarray, slot: np.ndarray, bar: list, v: np.ndarray, ws: _Scratch) -> None:
+    big = np.iinfo(v.dtype).max
     best, buf = ws.get("best", v.shape, v.dtype), ws.get("row", v.shape, v.dtype)
     for c in range(slot.shape[1]):
         has = slot[:, c] >= 0
         best.fill(big)
-        for r in games:
+        for r in range(len(bar)):
             np.take(rows[r], slot[:, c], axis=0, out=buf, mode="wrap")
-            np.copyto(buf, big, where=barred[r])
-            np.minimum(best, buf, out=best)
+            np.minimum(best, np.maximum(buf, bar[r], out=buf), out=best)
         best[~has] = -big
         np.maximum(v, best, out=v)
 

@@ -225,3 +225,123 @@ def test_random_certificates_pass_only_when_true(i: int) -> None:
             continue
         assert np.array_equal(_initial_view(Certificate(win, None, None, {})), truth), f"trial {trial}"
     assert refuted > 0
+
+
+def _one(i: int):
+    sc, arena, names = _scenario(i, bricks=False)
+    res = synthesize(sc)
+    return sc, res, certificate(res)
+
+
+def test_refutation_names_the_claim_and_the_cells() -> None:
+    sc, res, cert = _one(COMBOS.index(("paper", "same-cell", "free", True, 4)))
+    names = res.spec.abstraction.partition.names
+    r = cert.strategy_rank.copy()
+    s = tuple(int(x) for x in np.argwhere(cert.win & (r > 0))[0])
+    r[s] -= 1
+    with pytest.raises(VerificationError) as err:
+        _run(res, cert, strategy_rank=r)
+    msg = str(err.value)
+    assert msg.startswith(f"{sc.name}: rank check: strategy refuted at attacker {names[s[1]]}, defender {names[s[2]]}")
+    assert f"rank {r[s]}" in msg
+
+
+def test_wide_and_large_ranks() -> None:
+    """Ranks shifted past int16 (all but the goal's 0) are still a certificate, in int64 too; a lowered one is not."""
+    for i, combo in enumerate(COMBOS):  # the first reachability scenario with a ring beyond rank 1
+        if combo[0] != "reach-avoid":
+            _, res, cert = _one(i)
+            if (cert.win & (cert.strategy_rank > 1)).any():
+                break
+    r = cert.strategy_rank.astype(np.int64)
+    r[cert.win & (r > 0)] += 40_000
+    _run(res, cert, strategy_rank=r)
+    _run(res, cert, strategy_rank=r.astype(np.int32))
+    s = tuple(np.argwhere(cert.win & (r > 40_001))[0])  # its best reply has rank r - 1 exactly
+    r[s] -= 1
+    with pytest.raises(VerificationError):
+        _run(res, cert, strategy_rank=r)
+
+
+def test_sides_left_unchecked_are_reported() -> None:
+    _, res, cert = _one(COMBOS.index(("paper", "swap", "free", False, 4)))
+    rep = _run(res, cert, strategy_rank=None)
+    assert not rep.strategy_checked and rep.counter_checked
+    _, res, cert = _one(COMBOS.index(("reach-avoid", "swap", "free", False, 4)))
+    rep = _run(res, cert, attacker_rank=None)
+    assert rep.strategy_checked and not rep.counter_checked
+    rep = _run(res, cert, strategy_rank=np.zeros_like(cert.attacker_rank), attacker_rank=None)
+    assert rep.strategy_checked and not rep.counter_checked
+
+
+def test_bad_arguments_are_value_errors() -> None:
+    _, res, cert = _one(COMBOS.index(("reach-avoid", "same-cell", "game", True, 4)))
+    ab = res.spec.abstraction
+    with pytest.raises(ValueError, match="game table"):
+        check_ranks(ab, None, cert.win)
+    with pytest.raises(ValueError, match="bool array of shape"):
+        _run(res, cert, win=cert.win[None])
+    with pytest.raises(ValueError, match="integer array"):
+        _run(res, cert, attacker_rank=cert.attacker_rank.astype(float))
+    with pytest.raises(ValueError, match="strategy_rank must be None"):
+        _run(res, cert, strategy_rank=np.ones_like(cert.attacker_rank))
+    _, res, cert = _one(COMBOS.index(("paper", "same-cell", "free", True, 4)))
+    with pytest.raises(ValueError, match="attacker_rank must be None"):
+        _run(res, cert, attacker_rank=np.ones_like(cert.strategy_rank))
+
+
+def _distance_certificate(ab) -> tuple[np.ndarray, np.ndarray]:
+    """W and attacker ranks from the theorem "No pincers under reach-avoid with stay" (docs/SEMANTICS.md).
+
+    With stay and a free defender, the defender wins iff dist(d, t) <= dist(a, t)
+    (or captured); a losing attacker walks a shortest path, so its rank is dist(a, t).
+    """
+    n = ab.partition.size
+    dist = np.full(n, np.inf)
+    dist[ab.target] = 0
+    frontier = [ab.target]
+    while frontier:  # breadth-first search on the (symmetric) move graph
+        nxt = [int(c) for a in frontier for c in ab.moves[a] if c >= 0 and dist[c] == np.inf]
+        for c in nxt:
+            dist[c] = dist[frontier[0]] + 1
+        frontier = sorted(set(nxt))
+    win = (dist[None, :] <= dist[:, None]) | np.eye(n, dtype=bool)
+    rank = np.repeat(np.where(np.isfinite(dist), dist, 0).astype(np.int32)[:, None], n, axis=1)
+    return win, rank
+
+
+@pytest.mark.parametrize("capture, neighbours", list(itertools.product(("same-cell", "swap"), (4, 8))))
+def test_distance_certificates_from_the_theorem(capture: str, neighbours: int) -> None:
+    """An independent source of certificates, on a 12x12 grid with obstacles: it passes, corrupted it fails."""
+    from reachavoid import GridArena, Scenario
+    from reachavoid.abstraction import build_abstraction
+
+    rng = random.Random(neighbours)
+    cells = [f"P{i}_{j}" for i in range(1, 13) for j in range(1, 13)]
+    blocked = tuple(rng.sample(cells[2:], 20))
+    sc = Scenario(arena=GridArena(12, 12, obstacles=blocked), target="P1_1", attacker="P12_12",
+                  defender="P1_2", objective="reach-avoid", defender_moves="free", stay=True,
+                  capture=capture, neighbours=neighbours)
+    ab = build_abstraction(sc)
+    win, rank = _distance_certificate(ab)
+    planes = 2 if capture == "swap" else 1
+    w = np.repeat(win[None], planes, axis=0)
+    if planes == 2:
+        w[1] = True  # captured states are winning
+        w[0, ab.target, ab.target] = False  # on the target with the flag clear: unsafe (rank 0)
+    r = np.repeat(rank[None], planes, axis=0)
+    rep = check_ranks(ab, None, w, None, r, None)
+    assert rep.states == planes * ab.partition.size ** 2
+    gen = np.random.default_rng(neighbours)
+    for _ in range(6):
+        bad_w, bad_r = w.copy(), r.copy()
+        s = tuple(gen.integers(0, ab.partition.size, 2))
+        if gen.random() < 0.5:
+            bad_w[(0, *s)] = ~bad_w[(0, *s)]
+        else:
+            lose = np.argwhere(~w & (r > 0))
+            bad_r[tuple(lose[gen.integers(len(lose))])] -= 1
+        if np.array_equal(bad_w, w) and np.array_equal(bad_r, r):
+            continue
+        with pytest.raises(VerificationError):
+            check_ranks(ab, None, bad_w, None, bad_r, None)

@@ -433,8 +433,9 @@ def _add_synth(sub: Any) -> None:
                         "fixpoint (dedicated BDD fixpoints), explicit (bit-packed numpy sets), "
                         "or omega's generic GR(1) solver")
     y.add_argument("--check", choices=("auto", "symbolic", "explicit"), default="auto",
-                   help="independent check: symbolic closure at every size, plus the explicit one "
-                        "on small arenas (auto) or up to 10^6 pairs (explicit)")
+                   help="independent check at every size: the symbolic closure (BDD engine) or the "
+                        "rank check (explicit engine; --check symbolic forces the closure), plus the "
+                        "explicit one on small arenas (auto) or up to 10^6 pairs (explicit)")
     y.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
                    help="draw strategy.png (up to 400 states) and winning_region.png (up to 100 cells); "
                         "about 1-3 s")

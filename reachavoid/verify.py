@@ -32,7 +32,7 @@ from reachavoid.closure import check_closure
 from reachavoid.errors import SizeLimitError, VerificationError
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["CHECK_LIMIT", "CHECKS", "EXPLICIT_AUTO_LIMIT", "CheckReport", "check", "check_symbolic"]
+__all__ = ["CHECK_LIMIT", "CHECKS", "EXPLICIT_AUTO_LIMIT", "CheckReport", "check", "check_ranked", "check_symbolic"]
 
 #: Largest number of cell pairs checked explicitly.
 CHECK_LIMIT = 1_000_000
@@ -49,7 +49,9 @@ class CheckReport:
     Attributes
     ----------
     method
-        ``'symbolic'`` (closure, every size) or ``'symbolic+explicit'``.
+        ``'symbolic'`` (closure, every size) or ``'rank'`` (the explicit
+        engine's rank certificate, every size), each with ``'+explicit'`` when
+        the explicit check ran too.
     states, transitions
         Typed states classified (winning or losing) and attacker moves from
         them, each checked against every defender reply (symbolic check).
@@ -263,14 +265,17 @@ def check(res: SynthesisResult, method: str = "auto") -> CheckReport:
     """Check a synthesis result; raises :class:`VerificationError` on the first refuted claim.
 
     The symbolic check by closure (:mod:`reachavoid.closure`) runs at every
-    size. The explicit check runs as well with ``method="explicit"`` (up to
+    size; for the explicit engine's results (which hold their sets as arrays)
+    the rank check (:func:`check_ranked`) runs instead, unless ``method`` is
+    ``"symbolic"``. The explicit check runs as well with ``method="explicit"`` (up to
     ``CHECK_LIMIT`` pairs), and with ``"auto"`` on arenas up to
     ``EXPLICIT_AUTO_LIMIT`` pairs, where it costs milliseconds.
     """
     if method not in CHECKS:
         raise ValueError(f"unknown check {method!r}; valid: {', '.join(CHECKS)}")
     n = res.spec.abstraction.partition.size
-    sym = check_symbolic(res)
+    ranked = res.engine == "explicit" and method != "symbolic"
+    sym = check_ranked(res) if ranked else check_symbolic(res)
     explicit = method == "explicit" or (method == "auto" and n * n <= EXPLICIT_AUTO_LIMIT)
     if not explicit:
         return sym
@@ -286,7 +291,24 @@ def check(res: SynthesisResult, method: str = "auto") -> CheckReport:
         trans += _check_strategy(res, rules, win)
     if res.attacker is not None:
         trans += _check_counter(res, rules, win)
-    return replace(sym, method="symbolic+explicit", explicit_transitions=trans)
+    return replace(sym, method=f"{sym.method}+explicit", explicit_transitions=trans)
+
+
+def check_ranked(res: SynthesisResult) -> CheckReport:
+    """The rank check (:mod:`reachavoid.rankcheck`) of an explicit engine's result: its sets and ranks.
+
+    The explicit engine keeps W and the ranks as arrays, so the certificate is
+    checked in one pass over them instead of through BDDs of the layers.
+    """
+    from reachavoid.rankcheck import check_ranks
+
+    reach = res.scenario.objective != "reach-avoid"
+    strat, att = res.strategy, res.attacker
+    rep = check_ranks(res.spec.abstraction, res.spec.games, res.win,  # type: ignore[attr-defined]
+                      strategy_rank=strat.ranks.array if reach and strat is not None else None,  # type: ignore[attr-defined]
+                      attacker_rank=att.ranks.array if not reach and att is not None else None,  # type: ignore[attr-defined]
+                      witness=res.witness)
+    return CheckReport("rank", rep.states, rep.transitions, rep.strategy_checked, rep.counter_checked)
 
 
 def check_symbolic(res: SynthesisResult) -> CheckReport:

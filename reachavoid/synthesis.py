@@ -262,8 +262,46 @@ def _rank(spec: GR1Spec, layers: tuple, a, d, k) -> np.ndarray:
     return lo
 
 
+class DefenderQueries:
+    """``next`` from ``next_many`` (shared by the strategies of both engines)."""
+
+    spec: GR1Spec
+
+    def next_many(self, a, d, a_new, k=None) -> np.ndarray:
+        raise NotImplementedError
+
+    def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
+        """The defender's next cell after the attacker moved from a to ``a_new``."""
+        out = self.next_many(
+            np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k])
+        )
+        if out[0] < 0:
+            names = self.spec.abstraction.partition.names
+            raise KeyError(
+                f"the strategy has no move at attacker {names[a]} -> {names[a_new]}, defender {names[d]}"
+            )
+        return int(out[0])
+
+
+class AttackerQueries:
+    """``next`` from ``next_many`` (shared by the attacker's strategies of both engines)."""
+
+    spec: GR1Spec
+
+    def next_many(self, a, d, k=None) -> np.ndarray:
+        raise NotImplementedError
+
+    def next(self, a: int, d: int, k: bool | None = None) -> int:
+        """The attacker's next cell (raises outside its winning set)."""
+        out = self.next_many(np.array([a]), np.array([d]), None if k is None else np.array([k]))
+        if out[0] < 0:
+            names = self.spec.abstraction.partition.names
+            raise KeyError(f"no winning attacker move at attacker {names[a]}, defender {names[d]}")
+        return int(out[0])
+
+
 @dataclass(frozen=True, eq=False)
-class Strategy:
+class Strategy(DefenderQueries):
     """The defender's positional strategy, kept symbolic as nested layers.
 
     ``layers[0] <= layers[1] <= ... <= layers[-1] = W``. From a state of rank
@@ -279,17 +317,6 @@ class Strategy:
     sys_eff: Any
     layers: tuple
 
-    def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
-        """The defender's next cell after the attacker moved from a to ``a_new``."""
-        out = self.next_many(
-            np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k])
-        )
-        if out[0] < 0:
-            names = self.spec.abstraction.partition.names
-            raise KeyError(
-                f"the strategy has no move at attacker {names[a]} -> {names[a_new]}, defender {names[d]}"
-            )
-        return int(out[0])
 
     def next_many(self, a, d, a_new, k=None) -> np.ndarray:
         """Vectorized :meth:`next`: -1 where the strategy has no move."""
@@ -326,7 +353,7 @@ class Strategy:
 
 
 @dataclass(frozen=True, eq=False)
-class CounterStrategy:
+class CounterStrategy(AttackerQueries):
     """The attacker's positional winning strategy where the defender loses.
 
     ``rings[i]`` are the states of attacker rank i and ``targets[i]`` the set
@@ -423,13 +450,6 @@ class CounterStrategy:
             out[idx[good]] = an[idx[good]]
         return out
 
-    def next(self, a: int, d: int, k: bool | None = None) -> int:
-        """The attacker's next cell (raises outside its winning set)."""
-        out = self.next_many(np.array([a]), np.array([d]), None if k is None else np.array([k]))
-        if out[0] < 0:
-            names = self.spec.abstraction.partition.names
-            raise KeyError(f"no winning attacker move at attacker {names[a]}, defender {names[d]}")
-        return int(out[0])
 
 
 @dataclass(frozen=True, eq=False)

@@ -228,31 +228,28 @@ def _record(planes: list[np.ndarray], fresh: np.ndarray, value: int) -> None:
         b += 1
 
 
-def solve_model(m: Model, progress: Progress | None = None) -> Solved:
-    """Run the fixpoint of the scenario's objective on the explicit model."""
+def _iterate(start: np.ndarray, step, fresh, kind: str, progress: Progress | None):
+    """Iterate ``step`` from ``start`` to its fixpoint; rank planes of the states ``fresh(old, new)``."""
     t0 = time.perf_counter()
     planes: list[np.ndarray] = []
-    if m.objective == "reach-avoid":
-        z = m.typed & m.safe
-        iters = 1
-        while True:
-            nxt = z & cpre(m, z)
-            if progress:
-                progress("safety", iters, count(nxt), time.perf_counter() - t0)
-            if np.array_equal(nxt, z):
-                break
-            _record(planes, z & ~nxt, iters)
-            z, iters = nxt, iters + 1
-        return Solved(z, _ranks(m, planes, z, inside=False), iters)
-    base = m.typed & m.safe
-    y = base & m.goal
-    iters = 1
+    x, iters = start, 1
     while True:
-        nxt = y | (base & cpre(m, y))
+        nxt = step(x)
         if progress:
-            progress("reach", iters, count(nxt), time.perf_counter() - t0)
-        if np.array_equal(nxt, y):
-            break
-        _record(planes, nxt & ~y, iters)
-        y, iters = nxt, iters + 1
+            progress(kind, iters, count(nxt), time.perf_counter() - t0)
+        if np.array_equal(nxt, x):
+            return x, planes, iters
+        _record(planes, fresh(x, nxt), iters)
+        x, iters = nxt, iters + 1
+
+
+def solve_model(m: Model, progress: Progress | None = None) -> Solved:
+    """Run the fixpoint of the scenario's objective on the explicit model."""
+    base = m.typed & m.safe
+    if m.objective == "reach-avoid":  # a state leaving Z at step i gets the attacker's rank i
+        z, planes, iters = _iterate(base, lambda z: z & cpre(m, z), lambda old, new: old & ~new,
+                                    "safety", progress)
+        return Solved(z, _ranks(m, planes, z, inside=False), iters)
+    y, planes, iters = _iterate(base & m.goal, lambda y: y | (base & cpre(m, y)), lambda old, new: new & ~old,
+                                "reach", progress)
     return Solved(y, _ranks(m, planes, y, inside=True), iters)

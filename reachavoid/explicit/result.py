@@ -19,7 +19,7 @@ import numpy as np
 
 from reachavoid.preference import preferred
 from reachavoid.spec import GR1Spec
-from reachavoid.synthesis import SynthesisResult
+from reachavoid.synthesis import AttackerQueries, DefenderQueries, SynthesisResult
 
 __all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of"]
 
@@ -106,7 +106,7 @@ def _query(a, d, k) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True, eq=False)
-class ExplicitStrategy:
+class ExplicitStrategy(DefenderQueries):
     """The defender's positional strategy over rank arrays (see :class:`reachavoid.synthesis.Strategy`).
 
     ``ranks``: the first layer holding each state, -1 outside W (all of W is
@@ -133,13 +133,6 @@ class ExplicitStrategy:
             return (self.winning,)
         return _Planes(self.spec, self.ranks, self.winning).at_most(range(self.count))
 
-    def next(self, a: int, d: int, a_new: int, k: bool | None = None) -> int:
-        out = self.next_many(np.array([a]), np.array([d]), np.array([a_new]), None if k is None else np.array([k]))
-        if out[0] < 0:
-            names = self.spec.abstraction.partition.names
-            raise KeyError(f"the strategy has no move at attacker {names[a]} -> {names[a_new]}, defender {names[d]}")
-        return int(out[0])
-
     def next_many(self, a, d, a_new, k=None) -> np.ndarray:
         """The defender's next cell per query, -1 where the strategy has no move."""
         rnd = self.round
@@ -161,7 +154,7 @@ class ExplicitStrategy:
 
 
 @dataclass(frozen=True, eq=False)
-class ExplicitCounter:
+class ExplicitCounter(AttackerQueries):
     """The attacker's positional strategy over rank arrays (see :class:`reachavoid.synthesis.CounterStrategy`).
 
     ``ranks``: the attacker's rank of each losing state (its ring), -1 in W.
@@ -195,13 +188,6 @@ class ExplicitCounter:
             return (typed & ~self.rings[0],)
         lower = self._planes.at_most(range(self.count - 1))
         return (self.spec.encoding.bdd.false, *(typed & ~x for x in lower))
-
-    def next(self, a: int, d: int, k: bool | None = None) -> int:
-        out = self.next_many(np.array([a]), np.array([d]), None if k is None else np.array([k]))
-        if out[0] < 0:
-            names = self.spec.abstraction.partition.names
-            raise KeyError(f"no winning attacker move at attacker {names[a]}, defender {names[d]}")
-        return int(out[0])
 
     def _in_target(self, ring: np.ndarray, kn, an, dn) -> np.ndarray:
         r = self.ranks.at(_plane(self.round, kn), an, dn)

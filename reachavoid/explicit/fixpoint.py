@@ -100,53 +100,87 @@ def _and_rows(pre: np.ndarray, src: np.ndarray, move, r0: int) -> None:
         np.bitwise_and(view, src[lo + s:hi + s], out=view, where=move.rows[lo:hi, None])
 
 
-def _replies(m: Model, xs: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-    """``Reply`` (free moves) and the game moves' column pulls of ``Xm``, a block of rows at a time."""
-    size = m.size
-    reply = np.empty(xs.shape[1:], dtype=np.uint64)
-    shifted = [np.empty_like(reply) for _ in m.guided]
-    step = _step(m)
-    for r0 in range(0, size, step):
-        r1 = min(size, r0 + step)
-        xm = _merged(m, xs[:, r0:r1])
+class CPre:
+    """The controllable predecessor of packed state sets, recomputed only where its argument changed.
+
+    Row ``a`` of ``CPre(X)`` reads the rows ``g_c(a)`` of ``Reply``, and a row
+    of ``Reply`` reads the same row of ``X``. On a grid every attacker move is
+    a row offset of at most ``halo`` rows, so a block of rows whose rows within
+    ``halo`` did not change since the last call keeps its value (as do its
+    ``Reply`` rows). Elsewhere (gather moves) every call recomputes all.
+    The returned array is this object's buffer, overwritten by the next call.
+    """
+
+    def __init__(self, m: Model) -> None:
+        self.m = m
+        self.step = _step(m)
+        shifts = [g.shift for g in m.att]
+        self.halo = None if any(x is None for x in shifts) else max((abs(x) for x in shifts if x is not None), default=0)
+        self.out: np.ndarray | None = None
+
+    def _blocks(self) -> list[tuple[int, int]]:
+        size = self.m.size
+        return [(r0, min(size, r0 + self.step)) for r0 in range(0, size, self.step)]
+
+    def __call__(self, x: np.ndarray, dirty: np.ndarray | None = None) -> np.ndarray:
+        """``CPre(x)``; ``dirty`` marks the rows where ``x`` differs from the last call's argument."""
+        m = self.m
+        blocks = self._blocks()
+        if self.out is None or dirty is None or self.halo is None:
+            self.xs, self.out = np.empty_like(x), np.empty_like(x)
+            self.reply = np.empty(x.shape[1:], dtype=np.uint64)
+            self.shifted = [np.empty_like(self.reply) for _ in m.guided]
+            replies, pres = blocks, blocks
+        else:
+            c = np.concatenate([[0], np.cumsum(dirty)])
+            h, n = self.halo, m.size
+            replies = [(r0, r1) for r0, r1 in blocks if c[r1] > c[r0]]
+            pres = [(r0, r1) for r0, r1 in blocks if c[min(n, r1 + h)] > c[max(0, r0 - h)]]
+        for r0, r1 in replies:
+            self._reply(x, r0, r1)
+        for r0, r1 in pres:
+            self._pre(r0, r1)
+        if m.swap and len(m.adjacent):
+            _swap_fix(m, self.xs, self.out)
+        return self.out
+
+    def _reply(self, x: np.ndarray, r0: int, r1: int) -> None:
+        """``Xs``, ``Reply`` (free moves) and the game moves' column pulls of ``Xm`` on rows r0..r1."""
+        m = self.m
+        xs = self.xs[:, r0:r1]
+        np.bitwise_and(x[:, r0:r1], m.safe[:, r0:r1], out=xs)
+        xm = _merged(m, xs)
         acc = np.zeros_like(xm)
         for f in m.free:
-            acc |= pull_columns(xm, f, size)
-        reply[r0:r1] = acc
-        for out, g in zip(shifted, m.guided):
-            out[r0:r1] = pull_columns(xm, g, size)
-    return reply, shifted
+            acc |= pull_columns(xm, f, m.size)
+        self.reply[r0:r1] = acc
+        for out, g in zip(self.shifted, m.guided):
+            out[r0:r1] = pull_columns(xm, g, m.size)
 
-
-def cpre(m: Model, x: np.ndarray) -> np.ndarray:
-    """The controllable predecessor of a packed state set ``x`` (typed states)."""
-    xs = x & m.safe
-    reply, shifted = _replies(m, xs)
-    out = np.empty_like(x)
-    zero = np.uint64(0)
-    paper = m.objective == "paper"  # (every set here lies in typed: live, stop and target_row do)
-    step = _step(m)
-    for r0 in range(0, m.size, step):
-        r1 = min(m.size, r0 + step)
+    def _pre(self, r0: int, r1: int) -> None:
+        """Rows r0..r1 of the predecessor, from ``Reply`` (or the game moves' pulls) and ``Xs``."""
+        m, reply = self.m, self.reply
         pre = np.full(reply[r0:r1].shape, _ALL)
         for g in m.att:
             if m.guided:
                 some = np.zeros_like(pre)
-                for sh, sec in zip(shifted, m.security):
-                    some |= _rows_of(sh, g, r0, r1, zero) & sec[r0:r1]
+                for sh, sec in zip(self.shifted, m.security):
+                    some |= _rows_of(sh, g, r0, r1, np.uint64(0)) & sec[r0:r1]
                 some[~g.rows[r0:r1]] = _ALL
                 pre &= some
             else:
                 _and_rows(pre, reply, g, r0)
         b = slice(r0, r1)
-        block = out[:, b]
+        block = self.out[:, b]  # (every set here lies in typed: live, stop and target_row do)
         np.bitwise_and(m.live[:, b], pre, out=block)
-        block |= m.stop[:, b] & xs[:, b]
-        if paper:
+        block |= m.stop[:, b] & self.xs[:, b]
+        if m.objective == "paper":
             block |= m.target_row[:, b] & reply[b]
-    if m.swap and len(m.adjacent):
-        _swap_fix(m, xs, out)
-    return out
+
+
+def cpre(m: Model, x: np.ndarray) -> np.ndarray:
+    """The controllable predecessor of a packed state set ``x`` (typed states), a fresh array."""
+    return CPre(m)(x).copy()
 
 
 def _bit(x: np.ndarray, k, pa, pd) -> np.ndarray:
@@ -228,16 +262,22 @@ def _record(planes: list[np.ndarray], fresh: np.ndarray, value: int) -> None:
         b += 1
 
 
-def _iterate(start: np.ndarray, step, fresh, kind: str, progress: Progress | None):
-    """Iterate ``step`` from ``start`` to its fixpoint; rank planes of the states ``fresh(old, new)``."""
+def _iterate(m: Model, start: np.ndarray, combine, fresh, kind: str, progress: Progress | None):
+    """Iterate ``x -> combine(x, CPre(x))`` from ``start`` to its fixpoint.
+
+    Returns the fixpoint, the rank planes of the states ``fresh(old, new)``
+    of each step, and the number of iterates.
+    """
     t0 = time.perf_counter()
+    op = CPre(m)
     planes: list[np.ndarray] = []
-    x, iters = start, 1
+    x, iters, dirty = start, 1, None
     while True:
-        nxt = step(x)
+        nxt = combine(x, op(x, dirty))
         if progress:
             progress(kind, iters, count(nxt), time.perf_counter() - t0)
-        if np.array_equal(nxt, x):
+        dirty = (nxt ^ x).any(axis=(0, 2))
+        if not dirty.any():
             return x, planes, iters
         _record(planes, fresh(x, nxt), iters)
         x, iters = nxt, iters + 1
@@ -247,9 +287,8 @@ def solve_model(m: Model, progress: Progress | None = None) -> Solved:
     """Run the fixpoint of the scenario's objective on the explicit model."""
     base = m.typed & m.safe
     if m.objective == "reach-avoid":  # a state leaving Z at step i gets the attacker's rank i
-        z, planes, iters = _iterate(base, lambda z: z & cpre(m, z), lambda old, new: old & ~new,
-                                    "safety", progress)
+        z, planes, iters = _iterate(m, base, lambda z, c: z & c, lambda old, new: old & ~new, "safety", progress)
         return Solved(z, _ranks(m, planes, z, inside=False), iters)
-    y, planes, iters = _iterate(base & m.goal, lambda y: y | (base & cpre(m, y)), lambda old, new: new & ~old,
+    y, planes, iters = _iterate(m, base & m.goal, lambda y, c: y | (base & c), lambda old, new: new & ~old,
                                 "reach", progress)
     return Solved(y, _ranks(m, planes, y, inside=True), iters)

@@ -116,7 +116,9 @@ class CPre:
         self.step = _step(m)
         shifts = [g.shift for g in m.att]
         self.halo = None if any(x is None for x in shifts) else max((abs(x) for x in shifts if x is not None), default=0)
-        self.out: np.ndarray | None = None
+        self.out = np.empty((0,), dtype=np.uint64)
+        self.xs = self.reply = self.out
+        self.shifted: list[np.ndarray] = []
 
     def _blocks(self) -> list[tuple[int, int]]:
         size = self.m.size
@@ -126,7 +128,7 @@ class CPre:
         """``CPre(x)``; ``dirty`` marks the rows where ``x`` differs from the last call's argument."""
         m = self.m
         blocks = self._blocks()
-        if self.out is None or dirty is None or self.halo is None:
+        if self.out.shape != x.shape or dirty is None or self.halo is None:
             self.xs, self.out = np.empty_like(x), np.empty_like(x)
             self.reply = np.empty(x.shape[1:], dtype=np.uint64)
             self.shifted = [np.empty_like(self.reply) for _ in m.guided]

@@ -123,3 +123,62 @@ def test_shipped_specs_agree(path: Path) -> None:
         ex = solve_explicit(res.spec)
         assert ex.winning == res.winning and ex.realizable == res.realizable
         assert ex.strategy.layers == res.strategy.layers
+
+
+def _grid_spec(n: int, obstacle_share: float):
+    from reachavoid import GridArena, Scenario
+    from reachavoid.abstraction import build_abstraction
+    from reachavoid.spec import build_spec
+
+    rng = random.Random(n)
+    names = [f"P{i}_{j}" for i in range(1, n + 1) for j in range(1, n + 1)]
+    keep = {"P1_1", f"P{n}_1", f"P2_{n}"}
+    obstacles = tuple(c for c in rng.sample(names, int(obstacle_share * n * n)) if c not in keep)
+    sc = Scenario(arena=GridArena(n, n, obstacles=obstacles), target=f"P2_{n}", attacker="P1_1",
+                  defender=f"P{n}_1", objective="reach-avoid", defender_moves="free")
+    return build_spec(build_abstraction(sc))
+
+
+def test_auto_keeps_bdds_on_open_grids_and_takes_arrays_around_obstacles() -> None:
+    from reachavoid.engine_choice import choose
+
+    assert choose(_grid_spec(48, 0.0)).engine == "fixpoint"
+    obstacles = choose(_grid_spec(32, 0.1))
+    assert obstacles.engine == "explicit" and obstacles.explicit_s < obstacles.bdd_s
+    tight = choose(_grid_spec(32, 0.1), memory_limit=1 << 20)
+    assert tight.engine == "fixpoint" and "MB" in tight.reason
+
+
+def test_explicit_engine_refuses_what_will_not_fit() -> None:
+    from reachavoid.resources import ResourceLimitError
+
+    with pytest.raises(ResourceLimitError, match="explicit engine needs about"):
+        solve_explicit(_grid_spec(16, 0.1), memory_limit=1 << 10)
+
+
+def test_cli_engines_write_the_same_strategy(tmp_path: Path, capsys) -> None:
+    """`synth --engine explicit` and `--engine fixpoint`: same summary, same saved strategy's answers."""
+    import json
+
+    from reachavoid.cli import main
+    from reachavoid.export import load_strategy
+
+    saved = {}
+    for engine in ("explicit", "fixpoint", "auto"):
+        out = tmp_path / engine
+        assert main(["synth", "specs/example1.py", "--engine", engine, "--no-figures", "--out", str(out)]) == 0
+        text = capsys.readouterr().out
+        data = json.loads((out / "summary.json").read_text())
+        assert f"engine: {data['engine']} (" in text
+        assert (data["engine_choice"] is None) == (engine != "auto")
+        saved[engine] = (data["winning_count"], data["realizable"], load_strategy(out / "strategy.json"))
+    assert saved["explicit"][:2] == saved["fixpoint"][:2]
+    ex, fx = saved["explicit"][2], saved["fixpoint"][2]
+    names = ex.cells
+    for a in names:
+        for d in names:
+            if ex.is_winning(a, d) != fx.is_winning(a, d):
+                raise AssertionError((a, d))
+            if ex.is_winning(a, d) and a != d:
+                for an in ex.attacker_moves(a, d):
+                    assert ex.next(a, d, an) == fx.next(a, d, an)

@@ -7,7 +7,9 @@ with 10% random obstacles, 2 cores):
 
 - the explicit engine touches every pair: about ``C_EXPLICIT * P * L^2 * K``
   seconds (``L`` positions, ``P`` planes of the capture flag, ``K`` attacker
-  moves per cell);
+  moves per cell) on a grid, where every move is a bit shift; elsewhere a
+  defender move is a gather over unpacked bits, ``C_GATHER`` per pair and
+  move (measured 230x slower per pull than a shift at 4,096 cells);
 - the BDD engine costs about ``C_BDD * E^2`` seconds, where ``E`` is the node
   count of the attacker's transition relation ``EnvTrans``: small on an open
   grid (the BDDs compress its regularity: 433 nodes at 64x64), large when
@@ -26,10 +28,12 @@ from dataclasses import dataclass
 
 from reachavoid.spec import GR1Spec
 
-__all__ = ["Choice", "choose", "explicit_bytes", "require_explicit_memory", "C_EXPLICIT", "C_BDD"]
+__all__ = ["Choice", "choose", "explicit_bytes", "require_explicit_memory", "C_EXPLICIT", "C_GATHER", "C_BDD"]
 
 #: Seconds per bit-pair, attacker move and iteration of the explicit engine (measured).
 C_EXPLICIT = 2.4e-10
+#: The same off a grid (a defender move is a gather over unpacked bits; measured).
+C_GATHER = 1.6e-8
 #: Seconds per squared EnvTrans node and iteration of the BDD engine (measured).
 C_BDD = 1.25e-8
 
@@ -75,7 +79,8 @@ def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     moves = spec.abstraction.moves.shape[1]
     guided = spec.scenario.defender_moves == "game"
     factor = spec.abstraction.game_moves.shape[1] if guided else 1
-    t_explicit = C_EXPLICIT * planes * size * size * moves * factor
+    per_pair = C_EXPLICIT if spec.abstraction.partition.grid is not None else C_GATHER
+    t_explicit = per_pair * planes * size * size * moves * factor
     env = len(spec.env_trans)
     t_bdd = C_BDD * env * env * factor
     need = explicit_bytes(spec)

@@ -38,7 +38,7 @@ def pack(mask: np.ndarray) -> np.ndarray:
     pad = words(n) * 64 - n
     if pad:
         mask = np.concatenate([mask, np.zeros(mask.shape[:-1] + (pad,), dtype=bool)], axis=-1)
-    return np.packbits(mask, axis=-1, bitorder="little").view(np.uint64)
+    return np.ascontiguousarray(np.packbits(mask, axis=-1, bitorder="little")).view(np.uint64)
 
 
 def unpack(x: np.ndarray, n: int) -> np.ndarray:
@@ -49,8 +49,7 @@ def unpack(x: np.ndarray, n: int) -> np.ndarray:
 
 def count(x: np.ndarray) -> int:
     """Number of set bits."""
-    return int(np.bitwise_count(x).sum(dtype=np.int64)) if hasattr(np, "bitwise_count") else \
-        int(np.unpackbits(np.ascontiguousarray(x).view(np.uint8)).sum(dtype=np.int64))
+    return int(np.bitwise_count(x).sum(dtype=np.int64))
 
 
 @dataclass(frozen=True, eq=False)

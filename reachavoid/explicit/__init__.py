@@ -28,7 +28,7 @@ from reachavoid.explicit.result import (
 )
 from reachavoid.spec import GR1Spec
 
-__all__ = ["solve_explicit", "ExplicitResult"]
+__all__ = ["solve_explicit"]
 
 
 def _witness(spec: GR1Spec, win: np.ndarray) -> dict[int, int]:

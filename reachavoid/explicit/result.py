@@ -19,7 +19,13 @@ import numpy as np
 
 from reachavoid.preference import preferred
 from reachavoid.spec import GR1Spec
-from reachavoid.synthesis import AttackerQueries, DefenderQueries, SynthesisResult
+from reachavoid.synthesis import (  # noqa: F401  (the inherited fields' annotations, for pdoc)
+    AttackerQueries,
+    CounterStrategy,
+    DefenderQueries,
+    Strategy,
+    SynthesisResult,
+)
 
 __all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of"]
 

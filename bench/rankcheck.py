@@ -10,7 +10,11 @@ the check, and the ratio check / solve. Certificates come from
   ``dist(d, t) <= dist(a, t)`` (or captured); the attacker's rank of a losing
   state is ``dist(a, t)`` (it walks a shortest path, every reply stays losing).
   One breadth-first search; used where the BDD engine is slow (random obstacles);
-- ``bdd``: the BDD engine (``synthesize``), its layers and rings read by bisection.
+- ``bdd``: the BDD engine (``synthesize``), its layers and rings read by bisection;
+- ``values``: no certificate (the BDD engine is too slow there): the game table
+  is built and both sides' min-max values are computed block by block on the
+  ``dist`` arrays, which is the bulk of a check's work (``solve_s`` is then the
+  game table's time).
 
 Usage: ``python bench/rankcheck.py [CASE ...]`` (default: all cases).
 """
@@ -39,6 +43,9 @@ CASES = {
     "open64-free-paper-bdd": (Instance("open", 64, "free", "far", "paper"), "bdd"),
     "obst64-free-dist": (Instance("obst", 64, "free", "far"), "dist"),
     "obst128-free-dist": (Instance("obst", 128, "free", "far"), "dist"),
+    # no certificate: the cost of both sides' min-max values (the bulk of a check), game-guided
+    "obst64-game-values": (Instance("obst", 64, "game", "far"), "values"),
+    "obst128-game-values": (Instance("obst", 128, "game", "far"), "values"),
 }
 _CHUNK = 1 << 20
 
@@ -108,19 +115,46 @@ def _bdd_certificate(sc):
     return spec.abstraction, spec.games, win.reshape(shape), srank, arank, dict(res.witness), res.timings["solve"]
 
 
+def _values_only(sc):
+    from reachavoid import rankcheck
+    from reachavoid.games import build_games
+
+    ab, _, win, _, arank, _, _ = _dist_certificate(sc)
+    t = time.perf_counter()
+    games = build_games(ab)
+    built = time.perf_counter() - t
+
+    def run() -> rankcheck.RankReport:
+        rd = rankcheck._Round(ab, games)
+        step = max(1, rankcheck._BLOCK_ENTRIES // rd.n)
+        for values in (rankcheck._Values(win, None, 1), rankcheck._Values(win, arank, -1)):
+            for _ in rankcheck._values(rd, values, step):
+                pass
+        return rankcheck.RankReport(rd.planes * rd.n**2, rankcheck._transitions(rd), False, False)
+
+    return ab, run, built
+
+
 def child(name: str) -> dict:
     from reachavoid.rankcheck import check_ranks
 
     inst, source = CASES[name]
     sc = _scenario(inst)
-    ab, games, win, srank, arank, witness, solve = (_dist_certificate if source == "dist" else _bdd_certificate)(sc)
+    if source == "values":
+        ab, run, solve = _values_only(sc)
+    else:
+        ab, games, win, srank, arank, witness, solve = (_dist_certificate if source == "dist" else _bdd_certificate)(sc)
+
+        def run():
+            return check_ranks(ab, games, win, srank, arank, witness)
+
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    t = time.perf_counter()
-    rep = check_ranks(ab, games, win, srank, arank, witness)
-    check = time.perf_counter() - t
+    t, cpu = time.perf_counter(), time.process_time()
+    rep = run()
+    check, cpu = time.perf_counter() - t, time.process_time() - cpu
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {"case": name, "cells": ab.partition.size, "states": rep.states, "transitions": rep.transitions,
-            "source": source, "solve_s": round(solve, 3), "check_s": round(check, 3),
+            "source": source, "solve_s": round(solve, 3), "check_s": round(check, 3), "check_cpu_s": round(cpu, 3),
             "check_per_solve": round(check / solve, 3), "rss_before_mb": round(before), "rss_peak_mb": round(peak)}
 
 

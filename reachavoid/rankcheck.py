@@ -39,7 +39,17 @@ states and, under swap capture, the pairs where the attacker steps onto the
 defender's cell (``k'`` then also depends on ``a``) - are recomputed from the
 round itself, state by state (:func:`_exact`). The game-guided defender's
 replies depend on ``(d, a)`` through the security bits; they are masked per
-game row. Attacker rows are processed in blocks so that memory stays bounded.
+game row.
+
+Cost and memory: attacker rows are processed in blocks of about
+``_BLOCK_ENTRIES`` pairs; the defender rows ``F[a', .]`` a block needs are
+kept in a sliding window, so each is computed once per side. Per side that is
+``K_d`` column gathers and ``K_a`` row gathers over the ``P N^2`` values (a
+free defender; ``K_g`` and ``K_a K_g`` for the game-guided one), in int16 when
+every rank fits, and a few ``(rows, N)`` working arrays beyond the
+certificate. Measured on 2 shared cores: 0.3 s at 64x64 (16.8 million pairs),
+5-10 s at 128x128 with 10% obstacles (217 million states), 40-70 MB beyond
+the certificate (``bench/rankcheck.py``).
 """
 
 from __future__ import annotations

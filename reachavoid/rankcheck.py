@@ -70,8 +70,6 @@ __all__ = ["RankReport", "check_ranks"]
 #: Entries of one ``(rows, N)`` working array of a block (4 MB of int16).
 _BLOCK_ENTRIES = 1 << 21
 _I32 = np.int32
-#: Side of the tiles in which the security table is transposed.
-_TILE = 64
 #: Width of the column tiles of the game-guided defender's inner loop.
 _COLUMNS = 512
 
@@ -151,7 +149,7 @@ class _Values:
 
     def __init__(self, win: np.ndarray, rank: np.ndarray | None, sign: int, dtype=None) -> None:
         self.win, self.rank, self.sign = win, rank, sign
-        self.dtype = np.dtype(_value_dtype(rank) if dtype is None else dtype)
+        self.dtype = np.dtype(_value_dtype(rank, win, sign) if dtype is None else dtype)
         self.big = int(np.iinfo(self.dtype).max)
         self.off = self.dtype.type(self.big * sign)
 
@@ -177,11 +175,19 @@ class _Values:
         return self._of(self.win[k, a, d], None if self.rank is None else self.rank[k, a, d])
 
 
-def _value_dtype(rank: np.ndarray | None) -> type:
+def _value_dtype(rank: np.ndarray | None, win: np.ndarray, sign: int) -> type:
+    """int16 if every rank on the claimed set lies strictly inside int16's range, else int32."""
     small = int(np.iinfo(np.int16).max)
     if rank is None or rank.size == 0 or (rank.dtype.itemsize == 1 and rank.dtype.kind in "iu"):
         return np.int16
-    return np.int16 if -small < int(rank.min()) and int(rank.max()) < small else np.int32
+    step = max(1, _BLOCK_ENTRIES // max(rank.shape[2], 1))
+    for k in range(rank.shape[0]):  # the values off the set are no claim: skip them, block by block
+        for lo in range(0, rank.shape[1], step):
+            r, w = rank[k, lo : lo + step], win[k, lo : lo + step]
+            inside = w if sign > 0 else ~w
+            if not (-small < int(r.min(where=inside, initial=0)) and int(r.max(where=inside, initial=0)) < small):
+                return np.int32
+    return np.int16
 
 
 def _narrow(r: np.ndarray, top: int) -> np.ndarray:
@@ -282,17 +288,30 @@ def _landing(rd: _Round, q: _Values, need: np.ndarray, ws: _Scratch) -> np.ndarr
     return land
 
 
-def _reply_rows(rd: _Round, land: np.ndarray, out: np.ndarray, ws: _Scratch) -> None:
-    """Defender-side rows ``F[., a', d]`` from landing rows, by column gathers over ``d'``.
+def _tiles(rd: _Round) -> tuple[int, int]:
+    """``(count, width)`` of the column tiles of the defender rows: one for a free defender.
 
-    Free defender: ``F[0, a', d] = min over j of L[a', moves[d, j]]``. Game-guided:
-    ``F[r, a', d] = L[a', game_moves[d, r]]``, one per game row (masked per state later).
+    The game-guided inner loop gathers rows of ``width`` entries; stored tile by
+    tile, its working set stays in cache (measured 2x faster than strided).
+    """
+    width = _COLUMNS if rd.game else max(rd.n, 1)
+    return -(-rd.n // width), width
+
+
+def _reply_rows(rd: _Round, land: np.ndarray, out: np.ndarray, ws: _Scratch) -> None:
+    """Defender-side rows ``F[tile, ., a', d]`` from landing rows, by column gathers over ``d'``.
+
+    Free defender: ``F[0, 0, a', d] = min over j of L[a', moves[d, j]]``. Game-guided:
+    ``F[tile, r, a', d] = L[a', game_moves[d, r]]``, one per game row (masked per state later).
     """
     if rd.game:
-        for r in range(rd.game_moves.shape[1]):
-            np.take(land, rd.game_moves[:, r], axis=1, out=out[r], mode="wrap")
+        width = out.shape[-1]
+        for j in range(out.shape[0]):
+            cols = rd.game_moves[j * width : (j + 1) * width]
+            for r in range(rd.game_moves.shape[1]):
+                np.take(land, cols[:, r], axis=1, out=out[j, r, :, : len(cols)], mode="wrap")
         return
-    body = out[0]
+    body = out[0, 0]
     np.take(land, rd.moves[:, 0], axis=1, out=body, mode="wrap")
     tmp = ws.get("tmp", body.shape, land.dtype)
     for j in range(1, rd.moves.shape[1]):
@@ -308,45 +327,49 @@ def _span(idx: np.ndarray) -> slice | np.ndarray:
 
 
 class _Window:
-    """The rows ``F[., a', .]`` of the last block, reused by the next one (consecutive blocks share a').
+    """The rows ``F[., ., a', .]`` of the last block, reused by the next one (consecutive blocks share a').
 
     Each row is computed once per side, so blocks can be small without
-    repeating the column gathers of their neighbours' rows.
+    repeating the column gathers of their neighbours' rows. Rows are stored
+    per column tile: shape ``(tiles, depth, rows + 1, width)``.
     """
 
     def __init__(self, rd: _Round, q: _Values, ws: _Scratch) -> None:
         self.rd, self.q, self.ws = rd, q, ws
         self.depth = rd.game_moves.shape[1] if rd.game else 1
+        self.tiles, self.width = _tiles(rd)
         self.cells = np.zeros(0, dtype=np.intp)
         self.rows: np.ndarray | None = None
         self.flip = 0
 
     def get(self, need: np.ndarray) -> np.ndarray:
-        """``F`` for the sorted cells ``need``, shape ``(depth, len(need) + 1, N)``; the last row reads ``-BIG``."""
+        """``F`` for the sorted cells ``need``; row ``len(need)`` (the last) reads ``-BIG``."""
         rd, q = self.rd, self.q
         self.flip ^= 1
-        out = self.ws.get(f"window{self.flip}", (self.depth, len(need) + 1, rd.n), q.dtype)
+        shape = (self.tiles, self.depth, len(need) + 1, self.width)
+        out = self.ws.get(f"window{self.flip}", shape, q.dtype)
         kept = np.isin(need, self.cells)
         if self.rows is not None and kept.any():
-            out[:, _span(np.nonzero(kept)[0])] = self.rows[:, _span(np.searchsorted(self.cells, need[kept]))]
+            old = _span(np.searchsorted(self.cells, need[kept]))
+            out[:, :, _span(np.nonzero(kept)[0])] = self.rows[:, :, old]
         where = _span(np.nonzero(~kept)[0])
         fresh = need[~kept]
         if len(fresh):
             land = _landing(rd, q, fresh, self.ws)
             if isinstance(where, slice):
-                _reply_rows(rd, land, out[:, where], self.ws)
+                _reply_rows(rd, land, out[:, :, where], self.ws)
             else:
-                part = np.empty((self.depth, len(fresh), rd.n), dtype=q.dtype)
+                part = np.empty((*shape[:2], len(fresh), shape[3]), dtype=q.dtype)
                 _reply_rows(rd, land, part, self.ws)
-                out[:, where] = part
-        out[:, -1] = -q.big
+                out[:, :, where] = part
+        out[:, :, -1] = -q.big
         self.cells, self.rows = need, out
         return out
 
 
 def _free_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
     """V on regular live states of a block into ``v``, free defender: max over a' of row gathers."""
-    best = rows[0]
+    best = rows[0, 0]
     np.take(best, slot[:, 0], axis=0, out=v, mode="wrap")  # (without out, take is 10x slower here)
     row = ws.get("row", v.shape, v.dtype)
     for c in range(1, slot.shape[1]):
@@ -357,33 +380,32 @@ def _free_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, ws
 def _game_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, lo: int, ws: _Scratch) -> None:
     """V on regular live states of a block into ``v``, game-guided defender (row r allowed by bit r of (d, a)).
 
-    A barred row reads ``BIG`` through ``max(F_r, bar_r)``, ``bar_r`` being ``BIG``
-    where bit r is clear and ``-BIG`` where it is set (plain ufuncs, no masks).
+    Column tile by column tile; a barred row reads ``BIG`` through ``max(F_r, bar_r)``,
+    ``bar_r`` being ``BIG`` where bit r is clear and ``-BIG`` where it is set.
     """
-    games = range(rd.game_moves.shape[1])
+    width = rows.shape[-1]
+    for j in range(rows.shape[0]):
+        d = j * width
+        w = min(rd.n, d + width) - d
+        sec = ws.get("sec", (len(v), w), rd.security.dtype)
+        sec[...] = rd.security[d : d + w, lo : lo + len(v)].T  # sec[a - lo, d] = security[d, a]
+        _game_tile(rows[j, :, :, :w], slot, sec, v[:, d : d + w], ws)
+
+
+def _game_tile(rows: np.ndarray, slot: np.ndarray, sec: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
     big = np.iinfo(v.dtype).max
-    sec = ws.get("sec", v.shape, rd.security.dtype)
-    for d in range(0, rd.n, _TILE):  # sec[a - lo, d] = security[d, a], in tiles (7x faster than at once)
-        sec[:, d : d + _TILE] = rd.security[d : d + _TILE, lo : lo + len(v)].T
-    bar = [ws.get(f"bar{r}", v.shape, v.dtype) for r in games]
-    for r in games:
-        bar[r].fill(-big)
-        np.copyto(bar[r], big, where=(sec & rd.security.dtype.type(1 << r)) == 0)
+    bar = [ws.get(f"bar{r}", v.shape, v.dtype) for r in range(rows.shape[0])]
+    for r, b in enumerate(bar):
+        b.fill(-big)
+        np.copyto(b, big, where=(sec & sec.dtype.type(1 << r)) == 0)
     v.fill(-big)
-    for d in range(0, rd.n, _COLUMNS):  # column tiles: the working set stays in cache
-        cols = slice(d, min(rd.n, d + _COLUMNS))
-        _game_tile(rows[:, :, cols], slot, [x[:, cols] for x in bar], v[:, cols], ws)
-
-
-def _game_tile(rows: np.ndarray, slot: np.ndarray, bar: list, v: np.ndarray, ws: _Scratch) -> None:
-    big = np.iinfo(v.dtype).max
     best, buf = ws.get("best", v.shape, v.dtype), ws.get("row", v.shape, v.dtype)
     for c in range(slot.shape[1]):
         has = slot[:, c] >= 0
         best.fill(big)
-        for r in range(len(bar)):
+        for r, b in enumerate(bar):
             np.take(rows[r], slot[:, c], axis=0, out=buf, mode="wrap")
-            np.minimum(best, np.maximum(buf, bar[r], out=buf), out=best)
+            np.minimum(best, np.maximum(buf, b, out=buf), out=best)
         best[~has] = -big
         np.maximum(v, best, out=v)
 

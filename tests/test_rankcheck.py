@@ -71,7 +71,9 @@ CASES = [(i, False) for i in range(len(COMBOS))] + [(i, True) for i in range(0, 
 
 
 @pytest.mark.parametrize("i, bricks", CASES)
-def test_true_certificate_passes(i: int, bricks: bool) -> None:
+def test_true_certificate_passes(i: int, bricks: bool, monkeypatch) -> None:
+    if i % 2:
+        monkeypatch.setattr(rankcheck, "_COLUMNS", 3)  # game-guided rows in several column tiles
     sc, arena, names = _scenario(i, bricks)
     res = synthesize(sc)
     cert = certificate(res)
@@ -177,8 +179,8 @@ def _witness_mutations(res, cert: Certificate) -> list:
 
 
 @pytest.mark.parametrize("i", range(0, len(COMBOS), 2))
-def test_blockwise_values_follow_the_round(i: int) -> None:
-    """The vectorized min-max over blocks equals the round evaluated state by state, on random values."""
+def test_blockwise_values_follow_the_round(i: int, monkeypatch) -> None:
+    """The vectorized min-max over blocks (and column tiles) equals the round state by state, on random values."""
     from reachavoid.abstraction import build_abstraction
     from reachavoid.games import build_games
 
@@ -187,6 +189,7 @@ def test_blockwise_values_follow_the_round(i: int) -> None:
     games = build_games(ab) if sc.defender_moves == "game" else None
     rd = rankcheck._Round(ab, games)
     gen = np.random.default_rng(i)
+    monkeypatch.setattr(rankcheck, "_COLUMNS", int(gen.integers(2, 6)))  # several tiles, the last one partial
     shape = (rd.planes, rd.n, rd.n)
     win = gen.random(shape) < 0.6
     rank = gen.integers(0, 6, shape).astype(np.int16)
@@ -345,3 +348,15 @@ def test_distance_certificates_from_the_theorem(capture: str, neighbours: int) -
             continue
         with pytest.raises(VerificationError):
             check_ranks(ab, None, bad_w, None, bad_r, None)
+
+
+def test_values_off_the_claimed_set_are_ignored() -> None:
+    """Extreme ranks where they carry no claim neither break the check nor widen its arithmetic."""
+    for combo in (("paper", "swap", "game", True, 4), ("reach-avoid", "swap", "free", True, 8)):
+        _, res, cert = _one(COMBOS.index(combo))
+        name = "strategy_rank" if cert.strategy_rank is not None else "attacker_rank"
+        r = getattr(cert, name).copy()
+        inside = cert.win if name == "strategy_rank" else ~cert.win
+        r[~inside] = np.where(np.indices(r.shape)[2][~inside] % 2 == 0, np.iinfo(np.int32).max, np.iinfo(np.int32).min)
+        _run(res, cert, **{name: r})
+        assert rankcheck._Values(cert.win, r, 1 if name == "strategy_rank" else -1).dtype == np.int16

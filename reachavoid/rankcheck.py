@@ -47,9 +47,10 @@ kept in a sliding window, so each is computed once per side. Per side that is
 ``K_d`` column gathers and ``K_a`` row gathers over the ``P N^2`` values (a
 free defender; ``K_g`` and ``K_a K_g`` for the game-guided one), in int16 when
 every rank fits, and a few ``(rows, N)`` working arrays beyond the
-certificate. Measured on 2 shared cores: 0.3 s at 64x64 (16.8 million pairs),
-5-10 s at 128x128 with 10% obstacles (217 million states), 40-70 MB beyond
-the certificate (``bench/rankcheck.py``).
+certificate. Measured on 2 shared cores (``bench/rankcheck.py``): at 64x64
+(16.8 million pairs) 0.3 s with a free defender, 0.7 s game-guided; at
+128x128 with 10% obstacles (217 million states) 5-8 s free, about 12 s
+game-guided; 40-70 MB beyond the certificate.
 """
 
 from __future__ import annotations

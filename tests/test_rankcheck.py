@@ -360,3 +360,40 @@ def test_values_off_the_claimed_set_are_ignored() -> None:
         r[~inside] = np.where(np.indices(r.shape)[2][~inside] % 2 == 0, np.iinfo(np.int32).max, np.iinfo(np.int32).min)
         _run(res, cert, **{name: r})
         assert rankcheck._Values(cert.win, r, 1 if name == "strategy_rank" else -1).dtype == np.int16
+
+
+@pytest.mark.parametrize("objective, capture, moves", list(itertools.product(
+    ("reach-avoid", "paper", "capture"), ("same-cell", "swap"), ("free", "game"))))
+def test_stuck_players(objective: str, capture: str, moves: str) -> None:
+    """An isolated cell without stay: there the attacker has no move (it loses) and the defender none (it loses)."""
+    from reachavoid import GridArena, Scenario
+
+    sc = Scenario(arena=GridArena(3, 4, obstacles=("P12", "P21", "P22")), target="P34",
+                  attacker={"P11", "P23"}, defender={"P11", "P33"}, objective=objective, capture=capture,
+                  defender_moves=moves, stay=False, neighbours=8)
+    res = synthesize(sc)
+    cert = certificate(res)
+    part = res.spec.abstraction.partition
+    iso, other = part.cell("P11", "cell"), part.cell("P24", "cell")
+    assert cert.win[0, iso, other] and not cert.win[0, other, iso]  # the oracle agrees (below)
+    assert np.array_equal(_initial_view(cert), _truth(sc, *_oracle_grid(sc), res))
+    _run(res, cert)
+    for s in ((0, iso, other), (0, other, iso)):
+        w = cert.win.copy()
+        w[s] = ~w[s]
+        ranks = {}
+        for name in ("strategy_rank", "attacker_rank"):  # a rank that would do, were the flip true
+            r = getattr(cert, name)
+            if r is not None:
+                r = r.copy()
+                r[s] = int(r.max()) + 1
+                ranks[name] = r
+        with pytest.raises(VerificationError, match="refuted"):
+            _run(res, cert, win=w, **ranks)
+
+
+def _oracle_grid(sc):
+    from oracle import grid_arena
+
+    arena, names = grid_arena(3, 4, list(sc.arena.obstacles))
+    return arena, names

@@ -1,15 +1,16 @@
 """Cost of the explicit rank check (reachavoid/rankcheck.py) against the solve that produced the certificate.
 
 Each case runs in its own process: it builds a certificate, then checks it with
-:func:`reachavoid.rankcheck.check_ranks`, and prints the check's wall time,
-the certificate's source and its time, the process's peak RSS before and after
-the check, and the ratio check / solve. Certificates come from
+:func:`reachavoid.rankcheck.check_ranks`, and prints the check's wall and CPU
+time, the certificate's source and the time it took (``solve_s``), the
+process's peak RSS before and after the check, and their ratio. Certificates come from
 
 - ``dist``: reach-avoid with stay and a free defender, where docs/SEMANTICS.md
   ("No pincers under reach-avoid with stay") proves that the defender wins iff
   ``dist(d, t) <= dist(a, t)`` (or captured); the attacker's rank of a losing
   state is ``dist(a, t)`` (it walks a shortest path, every reply stays losing).
-  One breadth-first search; used where the BDD engine is slow (random obstacles);
+  One breadth-first search (``solve_s`` is its time: no solve to compare with);
+  used where the BDD engine is slow (random obstacles);
 - ``bdd``: the BDD engine (``synthesize``), its layers and rings read by bisection;
 - ``values``: no certificate (the BDD engine is too slow there): the game table
   is built and both sides' min-max values are computed block by block on the

@@ -129,6 +129,7 @@ class _Round:
         return f"attacker {self.names[a]}, defender {self.names[d]}{flag}"
 
     def fail(self, claim: str, a: int, d: int, k: int, why: str) -> VerificationError:
+        """The error refuting ``claim`` at state ``(a, d, k)``."""
         return VerificationError(f"{self.name}: rank check: {claim} refuted at {self.where(a, d, k)}: {why}")
 
     def plane(self, k: np.ndarray) -> np.ndarray:
@@ -155,6 +156,7 @@ class _Values:
         self.off = self.dtype.type(self.big * sign)
 
     def _of(self, w: np.ndarray, r: np.ndarray | None, out: np.ndarray | None = None) -> np.ndarray:
+        """``Q`` from membership ``w`` and ranks ``r`` of the same states."""
         out = np.empty(w.shape, dtype=self.dtype) if out is None else out
         if r is None:
             out.fill(0)
@@ -216,6 +218,7 @@ def _replies(rd: _Round, a: np.ndarray, d: np.ndarray, stop: np.ndarray, on_t: n
 
 
 def _pad(x: np.ndarray, width: int) -> np.ndarray:
+    """``x`` padded with -1 columns to ``width``."""
     return np.concatenate([x, np.full((len(x), width - x.shape[1]), -1, dtype=x.dtype)], axis=1)
 
 
@@ -263,6 +266,7 @@ class _Scratch:
         self.flat: dict[str, np.ndarray] = {}
 
     def get(self, name: str, shape: tuple[int, ...], dtype=_I32) -> np.ndarray:
+        """A working array of ``shape`` (contents undefined), reusing the buffer ``name``."""
         size = int(np.prod(shape))
         buf = self.flat.get(name)
         if buf is None or buf.size < size or buf.dtype != dtype:
@@ -394,6 +398,7 @@ def _game_live(rd: _Round, rows: np.ndarray, slot: np.ndarray, v: np.ndarray, lo
 
 
 def _game_tile(rows: np.ndarray, slot: np.ndarray, sec: np.ndarray, v: np.ndarray, ws: _Scratch) -> None:
+    """``v = max over a' of min over the security rows r of F_r[a']`` on one column tile."""
     big = np.iinfo(v.dtype).max
     bar = [ws.get(f"bar{r}", v.shape, v.dtype) for r in range(rows.shape[0])]
     for r, b in enumerate(bar):
@@ -470,6 +475,7 @@ class _Side:
 
     @property
     def strict(self) -> bool:
+        """Ranks are given (they must drop), else the set must be closed."""
         return self.rank is not None
 
 
@@ -529,11 +535,13 @@ def _explain(rd: _Round, side: _Side, k: int, a: int, d: int) -> str:
 
 
 def _check_side(rd: _Round, side: _Side, step: int) -> None:
+    """One player's claim, block by block."""
     for lo, hi, v in _values(rd, side.values, step):
         _check_block(rd, side, v, lo, hi)
 
 
 def _check_block(rd: _Round, side: _Side, v: np.ndarray, lo: int, hi: int) -> None:
+    """Raise on the first state of the block whose claim fails."""
     bad = (_attacker_bad if side.attacker else _defender_bad)(rd, side, v, lo, hi)
     if bad.any():
         k, i, d = (int(x) for x in np.unravel_index(int(np.argmax(bad)), bad.shape))

@@ -71,7 +71,9 @@ CASES = [(i, False) for i in range(len(COMBOS))] + [(i, True) for i in range(0, 
 
 
 @pytest.mark.parametrize("i, bricks", CASES)
-def test_true_certificate_passes(i: int, bricks: bool) -> None:
+def test_true_certificate_passes(i: int, bricks: bool, monkeypatch) -> None:
+    if i % 2:
+        monkeypatch.setattr(rankcheck, "_COLUMNS", 3)  # game-guided rows in several column tiles
     sc, arena, names = _scenario(i, bricks)
     res = synthesize(sc)
     cert = certificate(res)
@@ -177,8 +179,8 @@ def _witness_mutations(res, cert: Certificate) -> list:
 
 
 @pytest.mark.parametrize("i", range(0, len(COMBOS), 2))
-def test_blockwise_values_follow_the_round(i: int) -> None:
-    """The vectorized min-max over blocks equals the round evaluated state by state, on random values."""
+def test_blockwise_values_follow_the_round(i: int, monkeypatch) -> None:
+    """The vectorized min-max over blocks (and column tiles) equals the round state by state, on random values."""
     from reachavoid.abstraction import build_abstraction
     from reachavoid.games import build_games
 
@@ -187,6 +189,7 @@ def test_blockwise_values_follow_the_round(i: int) -> None:
     games = build_games(ab) if sc.defender_moves == "game" else None
     rd = rankcheck._Round(ab, games)
     gen = np.random.default_rng(i)
+    monkeypatch.setattr(rankcheck, "_COLUMNS", int(gen.integers(2, 6)))  # several tiles, the last one partial
     shape = (rd.planes, rd.n, rd.n)
     win = gen.random(shape) < 0.6
     rank = gen.integers(0, 6, shape).astype(np.int16)
@@ -345,3 +348,52 @@ def test_distance_certificates_from_the_theorem(capture: str, neighbours: int) -
             continue
         with pytest.raises(VerificationError):
             check_ranks(ab, None, bad_w, None, bad_r, None)
+
+
+def test_values_off_the_claimed_set_are_ignored() -> None:
+    """Extreme ranks where they carry no claim neither break the check nor widen its arithmetic."""
+    for combo in (("paper", "swap", "game", True, 4), ("reach-avoid", "swap", "free", True, 8)):
+        _, res, cert = _one(COMBOS.index(combo))
+        name = "strategy_rank" if cert.strategy_rank is not None else "attacker_rank"
+        r = getattr(cert, name).copy()
+        inside = cert.win if name == "strategy_rank" else ~cert.win
+        r[~inside] = np.where(np.indices(r.shape)[2][~inside] % 2 == 0, np.iinfo(np.int32).max, np.iinfo(np.int32).min)
+        _run(res, cert, **{name: r})
+        assert rankcheck._Values(cert.win, r, 1 if name == "strategy_rank" else -1).dtype == np.int16
+
+
+@pytest.mark.parametrize("objective, capture, moves", list(itertools.product(
+    ("reach-avoid", "paper", "capture"), ("same-cell", "swap"), ("free", "game"))))
+def test_stuck_players(objective: str, capture: str, moves: str) -> None:
+    """An isolated cell without stay: there the attacker has no move (it loses) and the defender none (it loses)."""
+    from reachavoid import GridArena, Scenario
+
+    sc = Scenario(arena=GridArena(3, 4, obstacles=("P12", "P21", "P22")), target="P34",
+                  attacker={"P11", "P23"}, defender={"P11", "P33"}, objective=objective, capture=capture,
+                  defender_moves=moves, stay=False, neighbours=8)
+    res = synthesize(sc)
+    cert = certificate(res)
+    part = res.spec.abstraction.partition
+    iso, other = part.cell("P11", "cell"), part.cell("P24", "cell")
+    assert cert.win[0, iso, other] and not cert.win[0, other, iso]  # the oracle agrees (below)
+    assert np.array_equal(_initial_view(cert), _truth(sc, *_oracle_grid(sc), res))
+    _run(res, cert)
+    for s in ((0, iso, other), (0, other, iso)):
+        w = cert.win.copy()
+        w[s] = ~w[s]
+        ranks = {}
+        for name in ("strategy_rank", "attacker_rank"):  # a rank that would do, were the flip true
+            r = getattr(cert, name)
+            if r is not None:
+                r = r.copy()
+                r[s] = int(r.max()) + 1
+                ranks[name] = r
+        with pytest.raises(VerificationError, match="refuted"):
+            _run(res, cert, win=w, **ranks)
+
+
+def _oracle_grid(sc):
+    from oracle import grid_arena
+
+    arena, names = grid_arena(3, 4, list(sc.arena.obstacles))
+    return arena, names

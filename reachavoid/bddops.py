@@ -12,7 +12,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["require_cudd", "from_table", "evaluate", "int_table_bits", "gc_paused"]
+__all__ = ["require_cudd", "from_table", "TableBuilder", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -70,27 +70,101 @@ def from_table(bdd, axis_vars: Sequence[str], table: np.ndarray):
         raise ValueError(f"table shape {table.shape} does not match {len(axis_vars)} variables")
     if not axis_vars:
         return bdd.true if bool(table) else bdd.false
-    order = np.argsort([bdd.level_of_var(v) for v in axis_vars], kind="stable")
-    flat = np.transpose(table, order).reshape(-1)
-    names = [axis_vars[i] for i in order]
-    nodes = [bdd.false, bdd.true]
-    ids = flat.astype(np.int64)
-    for v in reversed(names):
-        pair = ids.reshape(-1, 2)
-        lo, hi = pair[:, 0], pair[:, 1]
-        diff = lo != hi
-        if diff.any():
-            key = lo[diff] * len(nodes) + hi[diff]
-            uniq, inv = np.unique(key, return_inverse=True)
-            base = len(nodes)
-            var = bdd.var(v)
-            width = len(nodes)
-            for k in uniq.tolist():
-                nodes.append(bdd.ite(var, nodes[k % width], nodes[k // width]))
-            lo = lo.copy()
-            lo[diff] = base + inv
-        ids = lo
-    return nodes[int(ids[0])]
+    builder = TableBuilder(bdd, axis_vars)
+    return builder.build(builder.level_order(table))
+
+
+def _dedupe_words(words: np.ndarray, full: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(distinct words, index of each word among them)``; None when all words are 0 or all
+    ``full`` (every entry true). Most words of a relation's table are constant: those are
+    numbered without sorting.
+    """
+    zero, ones = words == 0, words == np.uint64(full)
+    const = zero | ones
+    if const.all() and (zero.all() or ones.all()):
+        return None
+    ids = np.where(ones, 1, 0).astype(np.int64)
+    rest = ~const
+    if not rest.any():
+        return np.array([0, full], dtype=np.uint64), ids
+    uniq, inv = np.unique(words[rest], return_inverse=True)
+    ids[rest] = 2 + inv.reshape(-1)
+    return np.r_[np.array([0, full], dtype=np.uint64), uniq], ids
+
+
+#: Variables at the bottom of a table packed into one 64-bit word (2**6 entries).
+_WORD_VARS = 6
+
+
+class TableBuilder:
+    """Truth tables over one list of axis variables to BDDs, many tables sharing work.
+
+    :meth:`level_order` flattens a table (of any dtype) so that the BDD's
+    variable order runs from the slowest to the fastest index; :meth:`build`
+    reduces a flat Boolean table bottom-up: the last six variables are packed
+    into 64-bit words (one numpy pass), each distinct word becomes a BDD once
+    (memoized across tables), then one level at a time the pairs of children
+    are deduplicated with numpy and one ``ite`` is made per distinct pair.
+    """
+
+    def __init__(self, bdd, axis_vars: Sequence[str]):
+        self.bdd = bdd
+        self.order = np.argsort([bdd.level_of_var(v) for v in axis_vars], kind="stable")
+        self.names = [axis_vars[i] for i in self.order]
+        self._words: dict[tuple[int, int], object] = {}
+
+    def level_order(self, table: np.ndarray) -> np.ndarray:
+        """``table`` (shape ``(2,) * len(axis_vars)``) flattened in the BDD's variable order."""
+        return np.transpose(table, self.order).reshape(-1)
+
+    def _word(self, word: int, m: int):
+        """BDD of the 2**m-entry word over the last m variables (bit j = entry j)."""
+        if word == 0:
+            return self.bdd.false
+        if word == (1 << (1 << m)) - 1:
+            return self.bdd.true
+        key = (m, word)
+        hit = self._words.get(key)
+        if hit is None:
+            half = 1 << (m - 1)
+            lo = self._word(word & ((1 << half) - 1), m - 1)
+            hi = self._word(word >> half, m - 1)
+            var = self.bdd.var(self.names[len(self.names) - m])
+            hit = lo if lo == hi else self.bdd.ite(var, hi, lo)
+            self._words[key] = hit
+        return hit
+
+    def build(self, flat: np.ndarray):
+        """The BDD of a flat Boolean table in :meth:`level_order`."""
+        bdd = self.bdd
+        names = self.names
+        flat = np.asarray(flat)  # any dtype: nonzero is true
+        if flat.size != 1 << len(names):
+            raise ValueError(f"{flat.size} entries for {len(names)} variables")
+        m = min(_WORD_VARS, len(names))
+        if m == _WORD_VARS:
+            words = np.packbits(flat, bitorder="little").view("<u8")
+        else:  # fewer than six variables: one small word
+            words = np.array([int(((flat != 0).astype(np.uint64) << np.arange(flat.size, dtype=np.uint64)).sum())])
+        found = _dedupe_words(words, (1 << (1 << m)) - 1)
+        if found is None:  # one constant
+            return bdd.true if words[0] else bdd.false
+        uniq, ids = found
+        nodes = [self._word(int(w), m) for w in uniq.tolist()]
+        for v in reversed(names[: len(names) - m]):
+            pair = ids.reshape(-1, 2)
+            lo, hi = pair[:, 0], pair[:, 1]
+            diff = lo != hi
+            if diff.any():
+                width = len(nodes)
+                key = lo[diff] * width + hi[diff]
+                uniq, inv = np.unique(key, return_inverse=True)
+                var = bdd.var(v)
+                nodes.extend(bdd.ite(var, nodes[k % width], nodes[k // width]) for k in uniq.tolist())
+                lo = lo.copy()
+                lo[diff] = width + inv
+            ids = lo
+        return nodes[int(ids[0])]
 
 
 #: The last graphs dumped by :func:`evaluate`, keyed by (manager, node); each entry

@@ -18,13 +18,14 @@ the type invariants are explicit BDDs that the spec conjoins.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 from omega.symbolic import temporal as trl
 
 from reachavoid.abstraction import proposition
-from reachavoid.bddops import from_table, int_table_bits, require_cudd
+from reachavoid.bddops import TableBuilder, from_table, int_table_bits, require_cudd
 from reachavoid.errors import SizeLimitError
 from reachavoid.partition import Partition
 
@@ -64,7 +65,37 @@ class Encoding:
         raise NotImplementedError
 
     def pairs(self, table: np.ndarray) -> Any:
-        """BDD over (d, a) of ``table[d, a]`` (bool ``(N, N)``), unprimed."""
+        """BDD over (d, a) of ``table[d, a]`` (bool ``(N, N)``), unprimed.
+
+        Built block by block (:meth:`pairs_blockwise`): the extra memory is one block.
+        """
+        table = np.asarray(table)
+        if table.shape != (self.part.size, self.part.size):
+            raise ValueError(f"pair table of shape {table.shape}, expected {(self.part.size,) * 2}")
+        return self.pairs_blockwise(lambda d: table[d].astype(bool, copy=False))
+
+    def pairs_blockwise(self, rows: Callable[[np.ndarray], np.ndarray], bits: int | None = None) -> Any:
+        """BDDs over unprimed (d, a) of a pair relation handed over a block of defender rows at a time.
+
+        Parameters
+        ----------
+        rows
+            ``rows(d)`` is called with a 1-D int64 array of defender cell indices
+            (each cell exactly once over all calls, in blocks of at most about
+            ``2**PAIRS_BLOCK_BITS / N`` cells) and returns an array of shape
+            ``(len(d), N)`` indexed ``[i, a]``: Boolean (the relation holds at
+            ``(d[i], a)``) when ``bits`` is None, else unsigned integers whose
+            bit j is relation j. It may be called from one worker thread while
+            the previous block is turned into BDDs (it must not touch the BDD
+            manager).
+        bits
+            None for one relation, else the number of relations packed as bits.
+
+        Returns
+        -------
+        One BDD (``bits`` None) or a tuple of ``bits`` BDDs. Peak extra memory:
+        two blocks (the one being converted and the one being computed).
+        """
         raise NotImplementedError
 
     def equal(self, pa: bool, pd: bool) -> Any:
@@ -185,27 +216,52 @@ class IntegerEncoding(Encoding):
             u &= self.bdd.apply("<=>", self.bdd.var(_prime(b)), from_table(self.bdd, axes, bit))
         return u
 
-    def pairs(self, table):
-        """Built block by block: one truth table per value of the defender's high bits
-        (at most ``PAIRS_BLOCK`` entries each), so no 2^(2w)-entry table is ever allocated."""
-        table = np.asarray(table, dtype=bool)
+    def pairs_blockwise(self, rows, bits=None):
+        """Blocks of defender cells sharing the defender's high slot bits: a truth table
+        of at most ``2**PAIRS_BLOCK_BITS`` entries per block over the rest of the bits
+        (:class:`reachavoid.bddops.TableBuilder`), joined under the high bits."""
         w = self.width
         high = max(0, min(w, 2 * w - PAIRS_BLOCK_BITS))  # defender bits fixed per block
         low = w - high
         d_bits = self.bits["d"]  # little-endian: d_bits[i] has weight 2**i
-        axes = [b for b in int_table_bits(d_bits[:low])] + self._axes("a", False)
+        builder = TableBuilder(self.bdd, int_table_bits(d_bits[:low]) + self._axes("a", False))
         block_of = self.slot >> low
-        u = self.bdd.false
-        for p in np.unique(block_of[table.any(axis=1)]).tolist():
-            rows = np.nonzero(block_of == p)[0]
-            big = np.zeros((1 << low, 1 << w), dtype=bool)
-            big[np.ix_(self.slot[rows] & ((1 << low) - 1), self.slot)] = table[rows]
-            part = from_table(self.bdd, axes, big.reshape((2,) * (low + w)))
+        order = np.argsort(block_of, kind="stable")
+        starts = np.r_[0, np.flatnonzero(np.diff(block_of[order])) + 1]
+        blocks = [(int(block_of[order[s]]), order[s:e]) for s, e in zip(starts, np.r_[starts[1:], order.size])]
+        count = 1 if bits is None else bits
+        out = [self.bdd.false] * count
+        for p, cells, vals in _prefetched(rows, blocks):
+            vals = np.asarray(vals)
+            if vals.shape != (cells.size, self.part.size):
+                raise ValueError(f"rows() returned shape {vals.shape}, expected {(cells.size, self.part.size)}")
+            if not vals.any():
+                continue
+            flat = builder.level_order(self._block_table(cells, low, vals).reshape((2,) * (low + w)))
+            cube = self.bdd.true
             for i in range(low, w):  # the block's defender high bits
                 v = self.bdd.var(d_bits[i])
-                part &= v if (p >> (i - low)) & 1 else ~v
-            u |= part
-        return u
+                cube &= v if (p >> (i - low)) & 1 else ~v
+            for j in range(count):
+                u = builder.build(flat if bits is None else flat & flat.dtype.type(1 << j))
+                if u != self.bdd.false:
+                    out[j] |= u & cube
+        return out[0] if bits is None else tuple(out)
+
+    def _block_table(self, cells: np.ndarray, low: int, vals: np.ndarray) -> np.ndarray:
+        """``vals[i, a]`` placed at ``[slot(cells[i]) mod 2**low, slot(a)]`` of a
+        ``(2**low, 2**w)`` table (0 on slots that are no cell); the smallest dtype that holds it."""
+        dtype = np.bool_ if vals.dtype == np.bool_ else (np.uint8 if vals.max() < 256 else vals.dtype)
+        rows = self.slot[cells] & ((1 << low) - 1)
+        full = self.slot.size == 1 << self.width and bool((self.slot == np.arange(self.slot.size)).all())
+        if full and rows.size == 1 << low and bool((rows == np.arange(rows.size)).all()):
+            return vals.astype(dtype, copy=False)
+        big = np.zeros((1 << low, 1 << self.width), dtype=dtype)
+        if full:
+            big[rows] = vals
+        else:
+            big[np.ix_(rows, self.slot)] = vals
+        return big
 
     def equal(self, pa, pd):
         u = self.bdd.true
@@ -285,13 +341,20 @@ class OneHotEncoding(Encoding):
                 u |= self._var(player, k, False) & self._var(player, int(t), True)
         return u & self.mutex(player) & self.mutex(player, True)
 
-    def pairs(self, table):
-        u = self.bdd.false
-        for d in range(self.part.size):
-            row = np.nonzero(table[d])[0]
-            if row.size:
-                u |= self._var("d", d, False) & self.in_set("a", np.isin(np.arange(self.part.size), row))
-        return u & self.mutex("d")
+    def pairs_blockwise(self, rows, bits=None):
+        """One block (the one-hot encoding is limited to ``ONEHOT_LIMIT`` cells)."""
+        n = self.part.size
+        vals = np.asarray(rows(np.arange(n, dtype=np.int64)))
+        if vals.shape != (n, n):
+            raise ValueError(f"rows() returned shape {vals.shape}, expected {(n, n)}")
+        out = []
+        for j in range(1 if bits is None else bits):
+            table = vals.astype(bool) if bits is None else ((vals >> j) & 1).astype(bool)
+            u = self.bdd.false
+            for d in np.flatnonzero(table.any(axis=1)).tolist():
+                u |= self._var("d", d, False) & self.in_set("a", table[d])
+            out.append(u & self.mutex("d"))
+        return out[0] if bits is None else tuple(out)
 
     def equal(self, pa, pd):
         u = self.bdd.false
@@ -310,6 +373,23 @@ class OneHotEncoding(Encoding):
         if len(hits) != 1:
             raise ValueError(f"not a one-hot assignment of {player}: {hits}")
         return hits[0]
+
+
+def _prefetched(rows: Callable[[np.ndarray], np.ndarray], blocks: list) -> Iterator[tuple]:
+    """``(key, cells, rows(cells))`` per block, the next block computed in a worker thread meanwhile."""
+    if len(blocks) < 2:
+        for p, cells in blocks:
+            yield p, cells, rows(cells)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        nxt = pool.submit(rows, blocks[0][1])
+        for k, (p, cells) in enumerate(blocks):
+            vals = nxt.result()
+            if k + 1 < len(blocks):
+                nxt = pool.submit(rows, blocks[k + 1][1])
+            yield p, cells, vals
 
 
 def make_encoding(name: str, part: Partition, with_flag: bool) -> Encoding:

@@ -13,12 +13,36 @@ of defender cells at a time; no Python loop runs per game. Each game gets its
 pure maximin and minimax values, its security moves (maximin rows, ties kept
 with a relative tolerance of 1e-9), and a saddle-point flag; the mixed value
 (linear programming) is computed for single games on request.
+
+Security moves alone (what the specification needs) take a faster path,
+:func:`security_rows`: a float32 first pass, then an exact float64 re-check of
+the near-ties. It returns exactly the bits of the float64 computation:
+
+- payoffs are computed in float32 with relative error at most ``eps`` (bounded
+  from the data, :func:`_f32_margin`); min and max are exact, so every float32
+  row minimum ``m32_r`` and maximin ``M32`` is within ``eps`` of its float64
+  value (up to the float64 rounding, far below);
+- a row with ``m32_r < M32 (1 - delta)``, ``delta >= 8 eps + 1e-6``, is below
+  the float64 threshold ``M (1 - 1e-9)``: not a security move; the float64
+  maximin row is never dropped, so a pair with one row left has exactly that
+  security move;
+- ``0`` and ``inf`` are exact in both passes (the target, a capture), so a
+  maximin of 0 or inf decides the ties exactly (``m_r <= M`` for every row);
+- every other pair with two or more rows left (a near-tie) is recomputed in
+  float64 by the formulas of the float64 table, element for element.
+
+Large tables are not stored: :class:`GameTable` computes a block of defender
+rows on request, so the specification builds its security relations block by
+block (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`) in bounded memory.
 """
 
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property, partial
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +50,21 @@ import numpy as np
 from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
 
-__all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT"]
+__all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT",
+           "STORE_LIMIT", "security_rows"]
 
 #: Relative tolerance under which two row minima are a tie (both security moves).
 TIE_RTOL = 1e-9
 #: Largest number of pairs written to a CSV decision table.
 CSV_LIMIT = 2_000_000
 _BLOCK_ENTRIES = 4_000_000
+#: Pairs per block of the float32 pass (about 40 bytes each at its peak).
+_FAST_ENTRIES = 1 << 21
+#: Above this margin the float32 pass would re-check too much: float64 only.
+_MAX_DELTA = 1e-2
+#: Largest number of pairs whose security masks a :class:`GameTable` stores (2 bytes each);
+#: larger tables compute blocks of rows on request.
+STORE_LIMIT = 1 << 24
 #: ``build_games`` keeps the games' values by default up to this many pairs.
 VALUES_LIMIT = 100_000
 
@@ -106,6 +138,335 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     return maximin, minimax, bits
 
 
+def _pay(cx: np.ndarray, cy: np.ndarray, num: np.ndarray, target: int, dp: np.ndarray, ap: np.ndarray) -> np.ndarray:
+    """Eq. (7) elementwise, ``L(ap[i], dp[i])``, by the float64 operations of :func:`payoff`.
+
+    ``cx, cy`` are the centres' coordinates, ``num[a] = hypot(x_a - x_t)`` as :func:`payoff` computes it.
+    """
+    dp, ap = np.broadcast_arrays(dp, ap)
+    same = dp == ap
+    den = np.hypot(cx[ap] - cx[dp], cy[ap] - cy[dp])
+    den[same] = 1.0
+    pay = num[ap] / den
+    pay[ap == target] = 0.0
+    pay[same] = np.inf
+    return pay
+
+
+def _exact_bits(fp: _Fast, d: np.ndarray, a: np.ndarray, cand: np.ndarray) -> np.ndarray:
+    """Security bits of the pairs ``(d[i], a[i])`` in float64, as :func:`_block` computes them.
+
+    ``cand[i, r]``: row r may be a security move (the others are below the maximin);
+    only those rows are computed.
+    """
+    rows, cols = fp.moves[d], fp.moves[a]  # (M, K)
+    cv = cols >= 0
+    i, r = np.nonzero(cand)
+    pay = _pay(fp.cx, fp.cy, fp.num, fp.target, rows[i, r][:, None], np.where(cv[i], cols[i], 0))
+    rmin = np.full(cand.shape, -np.inf)
+    rmin[i, r] = np.where(cv[i], pay, np.inf).min(axis=1)
+    maximin = rmin.max(axis=1)
+    thr = maximin.copy()
+    fin = np.isfinite(maximin)
+    thr[fin] -= TIE_RTOL * np.abs(maximin[fin])
+    keep = (rmin >= thr[:, None]) & cand
+    return (keep.astype(np.uint16) << np.arange(fp.moves.shape[1], dtype=np.uint16)).sum(axis=1, dtype=np.uint16)
+
+
+@dataclass(frozen=True, eq=False)
+class _Fast:
+    """What the float32 pass needs: centred float32 centres, distances to the target, the margin."""
+
+    centres: np.ndarray  # float64, as given (for the exact re-check)
+    cx: np.ndarray
+    cy: np.ndarray
+    num: np.ndarray  # float64 distances to the target, as payoff() computes them
+    c32: np.ndarray  # (N, 2) float32, centred
+    num32: np.ndarray  # (N,) float32 distance of every cell to the target
+    moves: np.ndarray
+    target: int
+    delta: float  # relative margin of the float32 pass (>= 1: float64 only)
+    cache: threading.local = field(default_factory=threading.local, repr=False)  # per-thread rows
+    grid: _GridKernel | None = None  # the gather-free pass on grids (set by _fast)
+
+
+_U32 = float(np.finfo(np.float32).eps) / 2  # unit roundoff of float32
+
+
+def _f32_margin(centres: np.ndarray, c32: np.ndarray) -> float:
+    """``delta`` of the module docstring: 8 times a bound on the float32 relative error, plus 1e-6.
+
+    With coordinates off by at most ``E`` after rounding to float32 and distinct
+    centres at least ``dmin`` apart, a float32 distance is off by at most
+    ``2 sqrt(2) E / dmin + 3 u`` relatively (``u`` = 2^-24), a payoff (a ratio
+    of two distances) by twice that plus ``u``.
+    """
+    err = float(np.abs(c32.astype(np.float64) - centres).max(initial=0.0))
+    scale = 0.0
+    if err > 0:
+        from scipy.spatial import cKDTree  # only for inexact coordinates (polygon arenas)
+
+        dist, _ = cKDTree(centres).query(centres, k=2)
+        dmin = float(dist[:, 1].min()) if len(centres) > 1 else 1.0
+        if dmin <= 0:
+            return 1.0
+        scale = 2 * np.sqrt(2) * err / dmin
+    eps = 2 * (scale + 3 * _U32) + _U32
+    return 8 * eps + 1e-6
+
+
+def _fast(ab: Abstraction) -> _Fast:
+    part = ab.partition
+    centres = np.asarray(part.centres, dtype=np.float64)
+    centred = centres - centres.mean(axis=0) if len(centres) else centres
+    # exact coordinates (grids) stay uncentred: integers are exact in float32, differences too
+    base = centres if np.array_equal(centres.astype(np.float32).astype(np.float64), centres) else centred
+    c32 = base.astype(np.float32)
+    d = c32 - c32[ab.target]
+    num32 = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    num = np.hypot(*(centres - centres[ab.target]).T)
+    cx, cy = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
+    fp = _Fast(centres, cx, cy, num, c32, num32, np.asarray(ab.game_moves), ab.target, _f32_margin(base, c32))
+    object.__setattr__(fp, "grid", _grid_kernel(fp, ab))
+    return fp
+
+
+def _rmin32(fp: _Fast, need: np.ndarray) -> np.ndarray:
+    """``R[j, a] = min_c L32(need_j, g_c(a))`` (float32), plus a last row of -inf (no move)."""
+    n, k = fp.moves.shape
+    c = fp.c32
+    pay = np.empty((n + 1, need.size), dtype=np.float32)  # pay[a', j]; row n: no move (+inf)
+    dx = c[:, 0, None] - c[need, 0][None, :]
+    dy = c[:, 1, None] - c[need, 1][None, :]
+    np.multiply(dx, dx, out=dx)
+    dx += dy * dy
+    del dy
+    np.sqrt(dx, out=dx)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(fp.num32[:, None], dx, out=pay[:n])
+    del dx
+    pay[fp.target, :] = 0.0
+    pay[need, np.arange(need.size)] = np.inf
+    pay[n] = np.inf
+    cols = np.where(fp.moves >= 0, fp.moves, n)
+    rmin = pay[cols[:, 0]]
+    tmp = np.empty_like(rmin)
+    for slot in range(1, k):
+        np.take(pay, cols[:, slot], axis=0, out=tmp)
+        np.minimum(rmin, tmp, out=rmin)
+    del pay, tmp
+    out = np.empty((need.size + 1, n), dtype=np.float32)
+    out[:-1] = rmin.T
+    out[-1] = -np.inf
+    return out
+
+
+def _rmin_cached(fp: _Fast, need: np.ndarray) -> np.ndarray:
+    """:func:`_rmin32` rows, reusing those of this thread's previous block.
+
+    Consecutive blocks of defender rows share most of their destinations (a
+    block of ``B`` cells of a grid of width ``W`` moves to about ``B + 2 W``
+    cells): each row is computed once, not up to three times.
+    """
+    prev = getattr(fp.cache, "rows", None)
+    out = np.empty((need.size + 1, fp.moves.shape[0]), dtype=np.float32)
+    out[-1] = -np.inf
+    have = np.zeros(need.size, dtype=bool)
+    if prev is not None:
+        keys, vals = prev
+        at = np.minimum(np.searchsorted(keys, need), keys.size - 1)
+        have = keys[at] == need
+        out[:-1][have] = vals[at[have]]
+    if not have.all():
+        out[:-1][~have] = _rmin32(fp, need[~have])[:-1]
+    fp.cache.rows = (need, out[:-1])
+    return out
+
+
+def _fast_bits(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
+    """Security bits ``(len(d_idx), N)`` by the float32 pass and the exact re-check (module docstring)."""
+    n, k = fp.moves.shape
+    rows = fp.moves[d_idx]
+    rv = rows >= 0
+    need = np.unique(rows[rv])
+    pos = np.zeros(n, dtype=np.int64)
+    pos[need] = np.arange(need.size)
+    rmin = _rmin_cached(fp, need)
+    at = np.where(rv, pos[np.where(rv, rows, 0)], need.size)  # rows of rmin; need.size: no move
+    vals = [rmin[at[:, r]] for r in range(k)]
+    del rmin
+    best = vals[0].copy()
+    for v in vals[1:]:
+        np.maximum(best, v, out=best)
+    thr = best * np.float32(1 - fp.delta)
+    plain = ~((best > 0) & (best < np.inf))  # 0, inf, -inf: exact ties
+    thr[plain] = best[plain]
+    bits = np.zeros(best.shape, dtype=np.uint16)
+    for r, v in enumerate(vals):
+        bits |= (v >= thr).astype(np.uint16) << np.uint16(r)
+    bits &= (rv.astype(np.uint16) << np.arange(k, dtype=np.uint16)).sum(axis=1, dtype=np.uint16)[:, None]
+    redo = (bits & (bits - np.uint16(1))).astype(bool) & ~plain  # two or more rows left
+    i, a = np.nonzero(redo)
+    if i.size:
+        b = bits[i, a]
+        cand = ((b[:, None] >> np.arange(k, dtype=np.uint16)) & 1).astype(bool)
+        bits[i, a] = _exact_bits(fp, d_idx[i], a, cand)
+    return bits
+
+
+@dataclass(frozen=True, eq=False)
+class _GridKernel:
+    """The float32 pass on a grid whose centres are ``(column, -row)``: no gathers.
+
+    With squared payoffs ``L^2 = |a' - t|^2 / |a' - d'|^2`` (the same order, so
+    the same maximin rows and a margin ``(1 - delta)^2``), the payoffs of one
+    defender destination ``d'`` against every attacker cell are one product of
+    two images, the squared distances to the target (padded with +inf off the
+    grid and on obstacles) and a window of the table ``1 / (dr^2 + dc^2)``; the
+    attacker's row minimum is then a minimum of shifted windows, one per move
+    offset. Integer coordinates make every squared distance exact in float32,
+    so each payoff is within 2 ulp.
+    """
+
+    fp: _Fast
+    h: int
+    w: int
+    img: np.ndarray  # (N,) image index (row-major h x w) of every cell
+    cell_of_img: np.ndarray  # (h*w,) cell of every image index, -1 on obstacles
+    num2: np.ndarray  # (h+2, w+2) float32
+    inv2: np.ndarray  # (2h+3, 2w+3) float32, centred at (h+1, w+1)
+    offsets: tuple[tuple[int, int], ...]  # the attacker's game moves
+    cache: threading.local = field(default_factory=threading.local, repr=False)
+
+    def rmin_row(self, d: int) -> np.ndarray:
+        """``min_c L^2(d', g_c(a))`` over every image cell ``a`` (flat, float32), for ``d' = d``."""
+        h, w = self.h, self.w
+        r0, c0 = divmod(int(self.img[d]), w)
+        with np.errstate(invalid="ignore"):  # 0 * inf where d' is the target: the capture below
+            pay = self.num2 * self.inv2[h - r0 : 2 * h + 2 - r0, w - c0 : 2 * w + 2 - c0]
+        pay[r0 + 1, c0 + 1] = np.inf  # capture
+        (dr, dc), *rest = self.offsets
+        out = pay[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w].copy()
+        for dr, dc in rest:
+            np.minimum(out, pay[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w], out=out)
+        return out.reshape(-1)
+
+    def rows(self, need: np.ndarray) -> dict[int, np.ndarray]:
+        """Row minima of the cells ``need``, reusing this thread's previous block's rows."""
+        prev: dict[int, np.ndarray] = getattr(self.cache, "rows", {})
+        got = {d: prev[d] if d in prev else self.rmin_row(d) for d in need.tolist()}
+        self.cache.rows = got
+        return got
+
+
+def _grid_kernel(fp: _Fast, ab: Abstraction) -> _GridKernel | None:
+    """The grid kernel when it applies: centres ``(column, -row)``, and every cell's game
+    moves exactly its free neighbours at a fixed set of offsets."""
+    part = ab.partition
+    if part.grid is None or part.rowcol is None or part.size == 0:
+        return None
+    h, w = part.grid
+    rc = part.rowcol.astype(np.int64) - 1
+    if not np.array_equal(part.centres, np.stack([rc[:, 1] + 1, -(rc[:, 0] + 1)], axis=1).astype(float)):
+        return None
+    moves = fp.moves
+    valid = moves >= 0
+    dest = np.where(valid, moves, 0)
+    offs = {(int(a), int(b)) for a, b in (rc[dest] - rc[:, None, :])[valid].tolist()}
+    img = rc[:, 0] * w + rc[:, 1]
+    cell_of_img = np.full(h * w, -1, dtype=np.int64)
+    cell_of_img[img] = np.arange(part.size)
+    want = np.zeros(valid.sum(axis=1).shape, dtype=np.int64)
+    for dr, dc in offs:  # every free neighbour at an offset must be a move of the cell
+        r, c = rc[:, 0] + dr, rc[:, 1] + dc
+        inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+        want += inside & (cell_of_img[np.where(inside, r * w + c, 0)] >= 0)
+    if not offs or not np.array_equal(want, valid.sum(axis=1)):
+        return None
+    t = rc[ab.target]
+    num2 = np.full((h + 2, w + 2), np.inf, dtype=np.float32)
+    num2[rc[:, 0] + 1, rc[:, 1] + 1] = ((rc - t) ** 2).sum(axis=1)
+    rr = np.arange(-(h + 1), h + 2)[:, None]
+    cc = np.arange(-(w + 1), w + 2)[None, :]
+    with np.errstate(divide="ignore"):
+        inv2 = (1.0 / (rr * rr + cc * cc).astype(np.float32)).astype(np.float32)
+    return _GridKernel(fp, h, w, img, cell_of_img, num2, inv2, tuple(sorted(offs)))
+
+
+def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
+    """Security bits ``(len(d_idx), N)`` by the grid kernel and the exact re-check."""
+    fp = gk.fp
+    k = fp.moves.shape[1]
+    rows = fp.moves[d_idx]
+    cache = gk.rows(np.unique(rows[rows >= 0]))
+    c2 = np.float32((1 - fp.delta) ** 2)
+    out = np.zeros((d_idx.size, fp.moves.shape[0]), dtype=np.uint16)
+    redo_i: list[np.ndarray] = []
+    redo_a: list[np.ndarray] = []
+    size = gk.h * gk.w
+    dtype = np.uint8 if k <= 8 else np.uint16
+    best, thr, hit = (np.empty(size, dtype=np.float32) for _ in range(3))
+    hit = np.empty(size, dtype=bool)
+    bits, spare = np.empty(size, dtype=dtype), np.empty(size, dtype=dtype)
+    one = dtype(1)
+    identity = gk.img.size == size and bool((gk.img == np.arange(size)).all())
+    for i, mv in enumerate(rows.tolist()):
+        slots = [(r, cache[x]) for r, x in enumerate(mv) if x >= 0]
+        if not slots:
+            continue
+        best[:] = slots[0][1]
+        for _, v in slots[1:]:
+            np.maximum(best, v, out=best)
+        np.multiply(best, c2, out=thr)
+        bits[:] = 0
+        for r, v in slots:
+            np.greater_equal(v, thr, out=hit)
+            np.left_shift(hit.view(np.uint8), r, out=spare, dtype=dtype) if r else np.copyto(spare, hit)
+            np.bitwise_or(bits, spare, out=bits)
+        np.subtract(bits, one, out=spare)
+        np.bitwise_and(spare, bits, out=spare)
+        many = np.flatnonzero(spare)
+        if many.size:
+            b = best[many]
+            many = many[(b > 0) & (b < np.inf) & (gk.cell_of_img[many] >= 0)]
+            redo_i.append(np.full(many.size, i))
+            redo_a.append(gk.cell_of_img[many])
+        out[i] = bits if identity else bits[gk.img]
+    if redo_i:
+        ri, ra = np.concatenate(redo_i), np.concatenate(redo_a)
+        if ri.size:
+            b = out[ri, ra]
+            cand = ((b[:, None] >> np.arange(k, dtype=np.uint16)) & 1).astype(bool)
+            out[ri, ra] = _exact_bits(fp, d_idx[ri], ra, cand)
+    return out
+
+
+def _exact_rows(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
+    """Security bits of whole rows in float64 (the margin is too wide for the float32 pass)."""
+    return _block(fp.centres, fp.moves, fp.target, d_idx, with_minimax=False)[2]
+
+
+def security_rows(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
+    """Security bits ``[i, a]`` of the pairs ``(d_idx[i], a)``, 0 at terminal pairs."""
+    d_idx = np.asarray(d_idx, dtype=np.int64)
+    n = fp.moves.shape[0]
+    if d_idx.size == 0:
+        return np.zeros((0, n), dtype=np.uint16)
+    out = np.empty((d_idx.size, n), dtype=np.uint16)
+    step = max(1, _FAST_ENTRIES // max(1, n))
+    if fp.delta >= _MAX_DELTA:
+        kernel: Callable[[np.ndarray], np.ndarray] = partial(_exact_rows, fp)
+    elif fp.grid is not None:
+        kernel = partial(_grid_bits, fp.grid)
+    else:
+        kernel = partial(_fast_bits, fp)
+    for lo in range(0, d_idx.size, step):
+        out[lo : lo + step] = kernel(d_idx[lo : lo + step])
+    out[:, fp.target] = 0
+    out[np.arange(d_idx.size), d_idx] = 0
+    return out
+
+
 @dataclass(frozen=True)
 class Game:
     """One matrix game; rows and columns are named by destination cells."""
@@ -177,9 +538,10 @@ class GameTable:
 
     Attributes
     ----------
-    security
-        ``(N, N)`` bit masks indexed ``[d, a]``: bit r set when
-        ``abstraction.game_moves[d, r]`` is a security move; 0 for terminal pairs.
+    stored
+        ``(N, N)`` bit masks indexed ``[d, a]`` (see :attr:`security`) when the
+        table is stored (up to ``STORE_LIMIT`` pairs, or with values), else ``None``:
+        :meth:`security_rows` then computes blocks of rows on request.
     maximin, minimax
         ``(N, N)`` float32 values (NaN for terminal pairs), or ``None`` when the
         table was built without them.
@@ -188,10 +550,36 @@ class GameTable:
     """
 
     abstraction: Abstraction
-    security: np.ndarray
+    stored: np.ndarray | None
     maximin: np.ndarray | None
     minimax: np.ndarray | None
     n_games: int
+
+    @cached_property
+    def _kernel(self) -> _Fast:
+        return _fast(self.abstraction)
+
+    @cached_property
+    def security(self) -> np.ndarray:
+        """``(N, N)`` bit masks indexed ``[d, a]``: bit r set when
+        ``abstraction.game_moves[d, r]`` is a security move; 0 for terminal pairs.
+
+        For a table that is not stored this computes (and keeps) all ``N^2``
+        masks, 2 bytes each: large callers use :meth:`security_rows` instead.
+        """
+        if self.stored is not None:
+            return self.stored
+        return self.security_rows(np.arange(self.abstraction.partition.size))
+
+    def security_rows(self, d_idx: np.ndarray) -> np.ndarray:
+        """The bit masks ``[i, a]`` of the defender cells ``d_idx`` against every attacker cell.
+
+        Rows of the stored table, or computed by :func:`security_rows` (memory
+        of the rows asked for); safe to call from a worker thread.
+        """
+        if self.stored is not None:
+            return self.stored[np.asarray(d_idx, dtype=np.int64)]
+        return security_rows(self._kernel, d_idx)
 
     def is_terminal(self, d: int, a: int) -> bool:
         """Is (d, a) a pair without a game (captured, or the attacker on the target)?"""
@@ -199,7 +587,7 @@ class GameTable:
 
     def security_cells(self, d: int, a: int) -> list[int]:
         """Destination cells of the defender's security moves at pair (d, a)."""
-        bits = int(self.security[d, a])
+        bits = int(self.security_rows(np.array([d]))[0, a])
         return [int(c) for r, c in enumerate(self.abstraction.game_moves[d]) if c >= 0 and bits >> r & 1]
 
     def game(self, defender: str, attacker: str, mixed: bool = False) -> Game:
@@ -222,11 +610,14 @@ class GameTable:
         with tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["defender", "attacker", "security_moves", "maximin", "minimax", "saddle_point"])
+            gm = self.abstraction.game_moves
             for d in range(n):
+                row = self.security_rows(np.array([d]))[0]
                 for a in range(n):
                     if self.is_terminal(d, a):
                         continue
-                    moves = "|".join(part.names[c] for c in self.security_cells(d, a))
+                    bits = int(row[a])
+                    moves = "|".join(part.names[c] for r, c in enumerate(gm[d]) if c >= 0 and bits >> r & 1)
                     vals = ["", "", ""]
                     if self.maximin is not None and self.minimax is not None:
                         lo, hi = float(self.maximin[d, a]), float(self.minimax[d, a])
@@ -289,36 +680,52 @@ def count_note(ab: Abstraction) -> str:
     return text
 
 
-def build_games(abstraction: Abstraction, keep_values: bool | None = None) -> GameTable:
+def build_games(abstraction: Abstraction, keep_values: bool | None = None, store: bool | None = None) -> GameTable:
     """Solve the matrix game of every non-terminal pair, vectorized by blocks.
 
     ``keep_values`` (default: up to ``VALUES_LIMIT`` pairs) keeps the maximin
-    and minimax arrays, which only the CSV table shows (they double the time);
-    the security masks are always kept.
+    and minimax arrays, which only the CSV table shows (they double the time,
+    and the float64 path computes them). Without them the security masks come
+    from the float32 pass with exact re-checks (module docstring): computed
+    now and stored when ``store`` (default: up to ``STORE_LIMIT`` pairs), else
+    computed block by block when asked for (:meth:`GameTable.security_rows`).
     """
+    part = abstraction.partition
+    n = part.size
+    if keep_values is None:
+        keep_values = n * n <= VALUES_LIMIT
+    if store is None:
+        store = keep_values or n * n <= STORE_LIMIT
+    count = n * n - 2 * n + 1 if n else 0
+    if keep_values:
+        return _valued_table(abstraction)
+    table = GameTable(abstraction, None, None, None, n_games=count)
+    if store:
+        return GameTable(abstraction, table.security_rows(np.arange(n)), None, None, n_games=count)
+    return table
+
+
+def _valued_table(abstraction: Abstraction) -> GameTable:
+    """The table with its float64 maximin and minimax values (the reference computation)."""
     part = abstraction.partition
     n, t = part.size, abstraction.target
     moves = abstraction.game_moves
     k = moves.shape[1]
-    if keep_values is None:
-        keep_values = n * n <= VALUES_LIMIT
     security = np.zeros((n, n), dtype=np.uint16)
-    maximin = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
-    minimax = np.full((n, n), np.nan, dtype=np.float32) if keep_values else None
+    maximin = np.full((n, n), np.nan, dtype=np.float32)
+    minimax = np.full((n, n), np.nan, dtype=np.float32)
     step = max(1, _BLOCK_ENTRIES // max(1, n * k))
     a_all = np.arange(n)
     for lo in range(0, n, step):
         d_idx = np.arange(lo, min(n, lo + step))
-        mx, mn, bits = _block(part.centres, moves, t, d_idx, with_minimax=keep_values)
+        mx, mn, bits = _block(part.centres, moves, t, d_idx, with_minimax=True)
         security[lo : lo + len(d_idx)] = bits
-        if maximin is not None and minimax is not None and mn is not None:
-            maximin[lo : lo + len(d_idx)] = mx
-            minimax[lo : lo + len(d_idx)] = mn
+        maximin[lo : lo + len(d_idx)] = mx
+        minimax[lo : lo + len(d_idx)] = mn
     terminal = np.zeros((n, n), dtype=bool)
     terminal[a_all, a_all] = True
     terminal[:, t] = True
     security[terminal] = 0
-    if maximin is not None and minimax is not None:
-        maximin[terminal] = np.nan
-        minimax[terminal] = np.nan
+    maximin[terminal] = np.nan
+    minimax[terminal] = np.nan
     return GameTable(abstraction, security, maximin, minimax, n_games=int(n * n - terminal.sum()))

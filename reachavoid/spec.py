@@ -86,12 +86,10 @@ class GR1Spec:
 
 
 def _security(enc: Encoding, ab: Abstraction, games: GameTable) -> tuple:
-    """Sec_r(d, a) for every row r of the games, from the decision table's bit masks."""
-    out = []
-    for r in range(ab.game_moves.shape[1]):
-        mask = (games.security >> r & 1).astype(bool)
-        out.append(enc.pairs(mask) if mask.any() else enc.bdd.false)
-    return tuple(out)
+    """Sec_r(d, a) for every row r of the games, from the decision table's bit masks,
+    a block of defender rows at a time (a table that is not stored computes each block
+    in a worker thread while the previous one becomes BDDs)."""
+    return tuple(enc.pairs_blockwise(games.security_rows, bits=ab.game_moves.shape[1]))
 
 
 def _game_relation(enc: Encoding, ab: Abstraction, security: tuple) -> Any:

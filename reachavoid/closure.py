@@ -92,23 +92,26 @@ class _Ops:
         self.products = 0
         self.moves = _Moves(spec) if spec.scenario.defender_moves == "game" else None
 
-    def cpre(self, x: Any) -> Any:
+    def cpre(self, x: Any, care: Any = None) -> Any:
+        """``CPre(x)``; with ``care``, only ``care /\\ CPre(x)``."""
         if self.moves is not None:
-            out, n = self.moves.cpre(x)
+            out, n = self.moves.cpre(x, care)
             self.products += n
             return out
         reply = cudd.and_exists(self.sys_eff, self.spec.prime(x), self.sys_p)
         self.products += 2
-        return self.spec.typed & ~cudd.and_exists(self.spec.env_trans, ~reply, self.env_p)
+        out = self.spec.typed & ~cudd.and_exists(self.spec.env_trans, ~reply, self.env_p)
+        return out if care is None else care & out
 
     def cpre_fails(self, ring: Any, x: Any) -> Any:
         """States of ``ring`` outside ``CPre(x)``: an attacker move no defender reply answers in x."""
-        # (restricting the relations to the ring first makes the products 100x slower, measured)
-        return ring & ~self.cpre(x)
+        # (restricting the relations to the ring first makes the products 100x slower, measured;
+        # the game-guided moves restrict their guards instead, see _Moves.cpre)
+        return ring & ~self.cpre(x, care=ring)
 
     def apre_fails(self, ring: Any, x: Any) -> Any:
         """States of ``ring`` outside ``APre(x)``: every attacker move has a defender reply out of x."""
-        return ring & self.cpre(self.spec.typed & ~x)
+        return self.cpre(self.spec.typed & ~x, care=ring)
 
 
 class _Moves:
@@ -123,6 +126,9 @@ class _Moves:
     - otherwise ``/\\_c (no slot c at a \\/ \\/_r Sec_r /\\ X_s(g_c(a), f_r(d)))``,
 
     with the capture flag of the next state set per slot pair (swap capture).
+    Without the flag (same-cell capture) the defender's replies are taken from
+    the spec's ``SysTrans`` itself instead of the security relations
+    (:meth:`_cpre_trans`), which then depends on (a, d, d') only.
     """
 
     def __init__(self, spec: GR1Spec) -> None:
@@ -150,10 +156,39 @@ class _Moves:
         """States where the move pair (g, f) ends in a capture: a set over (a, d)."""
         return cudd.and_exists(g & f, self.cross, self.a_p + self.d_p)
 
-    def cpre(self, x: Any) -> tuple[Any, int]:
+    def _cpre_trans(self, xs: Any, care: Any) -> tuple[Any, int]:
+        """Without the capture flag: the defender's reply through the spec's own ``SysTrans``.
+
+        ``SysTrans`` then relates (a, d, d') only, so per attacker slot c
+        ``\\E d'. SysTrans /\\ X_s(g_c(a), d')`` is two relational products.
+        """
+        bdd = self.enc.bdd
+        sys_trans = self.spec.sys_trans
+        x_d = bdd.let(self.d_ren, xs)  # X_s(a, d')
+        x_ad = bdd.let(self.a_ren, x_d)  # X_s(a', d')
+        within = (lambda u: u) if care is None else (lambda u: u & care)
+        out = within(self.stop) & xs
+        pre = within(self.live)
+        n = 0
+        for g, valid in zip(self.att, self.valid):
+            landed = cudd.and_exists(g, x_ad, self.a_p)
+            pre &= ~valid | cudd.and_exists(sys_trans & pre, landed, self.d_p)
+            n += 2
+        out |= pre
+        on_target = within(self.on_target)
+        if on_target != bdd.false:  # the attacker stays (paper): any reply SysTrans allows
+            out |= on_target & cudd.and_exists(sys_trans & on_target, x_d, self.d_p)
+            n += 1
+        return out & self.spec.typed, n
+
+    def cpre(self, x: Any, care: Any = None) -> tuple[Any, int]:
+        """``(CPre(x), products)``; with ``care``, ``care /\\ CPre(x)``: every guard is first
+        restricted to the states still in question (``care`` and the attacker slots so far)."""
         bdd = self.enc.bdd
         xs = x & self.spec.safe
-        parts = [bdd.let({"k": False}, xs), bdd.let({"k": True}, xs)] if self.swap else [xs]
+        if not self.swap:
+            return self._cpre_trans(xs, care)
+        parts = [bdd.let({"k": False}, xs), bdd.let({"k": True}, xs)]
         n = 0
         shifted_d: dict[tuple[str, int], list] = {}
 
@@ -176,21 +211,24 @@ class _Moves:
             f = (self.game if kind == "game" else self.free)[r]
             return bdd.ite(self._caught(g, f), got[1], got[0])
 
-        out = self.stop & xs
-        pre = self.live
+        within = (lambda u: u) if care is None else (lambda u: u & care)
+        out = within(self.stop) & xs
+        pre = within(self.live)
         for g, valid in zip(self.att, self.valid):
             answer = bdd.false
             for r, sec in enumerate(self.sec):
-                if sec != bdd.false:
-                    answer |= sec & landed(g, "game", r)
+                guard = sec if care is None else sec & pre
+                if guard != bdd.false:
+                    answer |= guard & landed(g, "game", r)
             pre &= ~valid | answer
         out |= pre
-        if self.on_target != bdd.false:
+        on_target = within(self.on_target)
+        if on_target != bdd.false:
             stay = self.enc.stay("a")
             some = bdd.false
             for j in range(len(self.free)):
                 some |= landed(stay, "free", j)
-            out |= self.on_target & some
+            out |= on_target & some
         return out & self.spec.typed, n
 
 

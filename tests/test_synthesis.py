@@ -138,8 +138,16 @@ def test_cpre_forms_agree(seed: int) -> None:
     sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
     res = synthesize(sc)
     game = _Game.of(res.spec)
+    care = res.spec.typed & ~res.winning if res.winning != res.spec.typed else res.spec.typed
     for z in (*res.strategy.layers, res.spec.typed & res.spec.safe, res.spec.typed):
-        assert game.cpre_relational(z) == game.cpre_shifted(z)
+        want = game.cpre_relational(z)
+        assert want == game.cpre_shifted(z)
+        for u in (z, care):  # the forms restricted to a care set
+            assert game.cpre_shifted(z, care=u) == u & want
+            assert game.cpre(z, care=u) == u & want
+        if game.game_moves is not None:
+            assert game.cpre_moves(z) == want
+            assert game.cpre_moves(z, care=z) == z & want
 
 
 def test_counter_rank_bisection_matches_first_ring() -> None:

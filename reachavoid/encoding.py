@@ -18,6 +18,7 @@ the type invariants are explicit BDDs that the spec conjoins.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -375,21 +376,58 @@ class OneHotEncoding(Encoding):
         return hits[0]
 
 
+#: Worker threads computing the blocks of :meth:`Encoding.pairs_blockwise` (numpy releases the GIL).
+PAIRS_WORKERS = 2
+
+
 def _prefetched(rows: Callable[[np.ndarray], np.ndarray], blocks: list) -> Iterator[tuple]:
-    """``(key, cells, rows(cells))`` per block, the next block computed in a worker thread meanwhile."""
-    if len(blocks) < 2:
+    """``(key, cells, rows(cells))`` for every block, in the order they are ready.
+
+    Up to ``PAIRS_WORKERS`` threads each walk a contiguous run of the blocks (so
+    that consecutive calls of one thread see neighbouring cells) and hand each
+    result over a queue of one slot per worker: at most two blocks per worker
+    are alive at a time.
+    """
+    workers = max(1, min(PAIRS_WORKERS, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1))
+    if len(blocks) < 2 or workers < 1:
         for p, cells in blocks:
             yield p, cells, rows(cells)
         return
-    from concurrent.futures import ThreadPoolExecutor
+    import queue
+    import threading
 
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        nxt = pool.submit(rows, blocks[0][1])
-        for k, (p, cells) in enumerate(blocks):
-            vals = nxt.result()
-            if k + 1 < len(blocks):
-                nxt = pool.submit(rows, blocks[k + 1][1])
-            yield p, cells, vals
+    runs = [r for r in np.array_split(np.arange(len(blocks)), min(workers, len(blocks))) if r.size]
+    out: queue.Queue = queue.Queue(maxsize=len(runs))
+    stop = threading.Event()
+
+    def work(run: np.ndarray) -> None:
+        try:
+            for k in run.tolist():
+                if stop.is_set():
+                    return
+                p, cells = blocks[k]
+                out.put((p, cells, rows(cells)))
+        except BaseException as exc:  # handed to the consumer, which re-raises it
+            out.put(exc)
+
+    threads = [threading.Thread(target=work, args=(r,), daemon=True) for r in runs]
+    for t in threads:
+        t.start()
+    try:
+        for _ in range(len(blocks)):
+            got = out.get()
+            if isinstance(got, BaseException):
+                raise got
+            yield got
+    finally:
+        stop.set()
+        while any(t.is_alive() for t in threads):  # unblock workers waiting on a full queue
+            try:
+                out.get(timeout=0.05)
+            except queue.Empty:
+                pass
+        for t in threads:
+            t.join()
 
 
 def make_encoding(name: str, part: Partition, with_flag: bool) -> Encoding:

@@ -405,27 +405,26 @@ def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
     redo_a: list[np.ndarray] = []
     size = gk.h * gk.w
     dtype = np.uint8 if k <= 8 else np.uint16
-    best, thr, hit = (np.empty(size, dtype=np.float32) for _ in range(3))
+    best, thr = np.empty(size, dtype=np.float32), np.empty(size, dtype=np.float32)
     hit = np.empty(size, dtype=bool)
     bits, spare = np.empty(size, dtype=dtype), np.empty(size, dtype=dtype)
-    one = dtype(1)
     identity = gk.img.size == size and bool((gk.img == np.arange(size)).all())
     for i, mv in enumerate(rows.tolist()):
         slots = [(r, cache[x]) for r, x in enumerate(mv) if x >= 0]
         if not slots:
             continue
-        best[:] = slots[0][1]
+        np.copyto(best, slots[0][1])
         for _, v in slots[1:]:
             np.maximum(best, v, out=best)
         np.multiply(best, c2, out=thr)
         bits[:] = 0
-        for r, v in slots:
+        for r, v in slots:  # bit r: row r within the margin of the maximin
             np.greater_equal(v, thr, out=hit)
-            np.left_shift(hit.view(np.uint8), r, out=spare, dtype=dtype) if r else np.copyto(spare, hit)
+            np.left_shift(hit, r, out=spare, dtype=dtype)
             np.bitwise_or(bits, spare, out=bits)
-        np.subtract(bits, one, out=spare)
+        np.subtract(bits, dtype(1), out=spare)
         np.bitwise_and(spare, bits, out=spare)
-        many = np.flatnonzero(spare)
+        many = np.flatnonzero(spare)  # two rows or more
         if many.size:
             b = best[many]
             many = many[(b > 0) & (b < np.inf) & (gk.cell_of_img[many] >= 0)]

@@ -10,10 +10,12 @@ fitted on grids measured here (peak RSS of the whole process, 2 cores):
 - the truth tables the encoding builds BDDs from: ``2**w`` entries per player
   table (``w`` bits per player) at ``TABLE_BYTES`` bytes each;
 - for the game-guided defender (``defender_moves="game"``): the games table,
-  ``GAME_PAIR_BYTES`` per (defender, attacker) pair, and the security
-  relations' truth table over both players, ``2**(2 w)`` entries at
-  ``PAIR_TABLE_BYTES`` each (:func:`reachavoid.encoding.IntegerEncoding.pairs`);
-  for the one-hot encoding the relations grow with the pairs instead;
+  ``GAME_PAIR_BYTES`` per (defender, attacker) pair where it is stored (up to
+  ``STORED_PAIRS`` pairs, :data:`reachavoid.games.STORE_LIMIT`), and the blocks
+  of defender rows in flight while the security relations are built
+  (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`: at most two per worker
+  thread, each one float32 pass and one truth table), ``GAME_BLOCK_BYTES`` in
+  all, whatever the size;
 - the explicit check (up to 10**6 pairs): ``CHECK_PAIR_BYTES`` per pair.
 
 The limit is the smallest of the memory the machine has available
@@ -39,7 +41,8 @@ BASE = 160e6
 PER_CELL = 700.0
 TABLE_BYTES = 40.0
 GAME_PAIR_BYTES = 14.0
-PAIR_TABLE_BYTES = 20.0
+STORED_PAIRS = 1 << 24
+GAME_BLOCK_BYTES = 300e6
 CHECK_PAIR_BYTES = 80.0
 CHECK_PAIRS = 1_000_000
 
@@ -83,9 +86,9 @@ def estimate(scenario) -> MemoryEstimate:
     parts = [("start-up", BASE), ("cells", PER_CELL * n), ("truth tables", TABLE_BYTES * 2.0**w)]
     pairs = float(n) * n
     if scenario.defender_moves == "game":
-        parts.append(("games table", GAME_PAIR_BYTES * pairs))
-        if scenario.encoding == "integer":
-            parts.append(("security relations", PAIR_TABLE_BYTES * 2.0 ** (2 * w)))
+        if pairs <= STORED_PAIRS:
+            parts.append(("games table", GAME_PAIR_BYTES * pairs))
+        parts.append(("game blocks", GAME_BLOCK_BYTES))
     if pairs <= CHECK_PAIRS:
         parts.append(("explicit check", CHECK_PAIR_BYTES * pairs))
     return MemoryEstimate(n, tuple(parts))

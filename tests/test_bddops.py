@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import gc
+
 import dd.cudd as cudd
 import numpy as np
 import pytest
@@ -92,3 +94,83 @@ def test_evaluate_cache_across_managers_negations_and_reordering() -> None:
                 bdd.reorder({v: k for k, v in enumerate(reversed(names))})
                 assert (evaluate(bdd, u, cols) == want).all()
             del u
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_table_builder_many_tables_any_dtype(seed: int) -> None:
+    """One builder, several tables over 6..12 variables (words, constants, nonzero integers)."""
+    from reachavoid.bddops import TableBuilder
+
+    rng = np.random.default_rng(100 + seed)
+    bdd = cudd.BDD()
+    names = [f"x{i}" for i in range(12)]
+    bdd.declare(*names)
+    n = int(rng.integers(6, 13))
+    axes = [str(v) for v in rng.permutation(names)[:n]]
+    builder = TableBuilder(bdd, axes)
+    m = 200
+    cols = {v: rng.random(m) < 0.5 for v in names}
+    idx = tuple(np.array([cols[v] for v in axes]).astype(int))
+    tables = [
+        rng.random((2,) * n) < 0.5,
+        np.zeros((2,) * n, dtype=bool),
+        np.ones((2,) * n, dtype=bool),
+        np.broadcast_to(rng.random((2,) * 3 + (1,) * (n - 3)) < 0.5, (2,) * n).copy(),  # constant words
+        (rng.integers(0, 3, (2,) * n) * 4).astype(np.uint8),  # nonzero is true
+    ]
+    for table in tables:
+        u = builder.build(builder.level_order(table))
+        assert np.array_equal(evaluate(bdd, u, cols), table[idx] != 0)
+        assert u == from_table(bdd, axes, table != 0)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("block_bits", [3, 6, 22])
+def test_pairs_blockwise_from_a_callable(block_bits: int, workers: int, monkeypatch) -> None:
+    """Bit-packed relations from a callable, block by block, in any completion order."""
+    from reachavoid import GridArena, Scenario, encoding
+    from reachavoid.partition import build_partition
+
+    monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", block_bits)
+    monkeypatch.setattr(encoding, "PAIRS_WORKERS", workers)
+    rng = np.random.default_rng(block_bits + 10 * workers)
+    sc = Scenario(arena=GridArena(5, 7, obstacles=("P22", "P34")), target="P11", attacker="P12", defender="P13")
+    enc = encoding.IntegerEncoding(build_partition(sc), with_flag=False)
+    n = enc.part.size
+    table = rng.integers(0, 1 << 9, (n, n)).astype(np.uint16)
+    table[3] = 0
+    seen: list[int] = []
+
+    def rows(d: np.ndarray) -> np.ndarray:
+        seen.extend(d.tolist())
+        return table[d]
+
+    got = enc.pairs_blockwise(rows, bits=9)
+    assert sorted(seen) == list(range(n))  # every defender row asked for exactly once
+    d, a = np.divmod(np.arange(n * n), n)
+    cols = {**enc.columns("d", d), **enc.columns("a", a)}
+    for j, u in enumerate(got):
+        assert np.array_equal(evaluate(enc.bdd, u, cols), ((table >> j) & 1).astype(bool).reshape(-1))
+    assert enc.pairs_blockwise(lambda d: table[d] > 300) == enc.pairs(table > 300)
+
+
+def test_pairs_blockwise_errors_reach_the_caller(monkeypatch) -> None:
+    from reachavoid import GridArena, Scenario, encoding
+    from reachavoid.partition import build_partition
+
+    monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", 4)
+    sc = Scenario(arena=GridArena(4, 4), target="P11", attacker="P12", defender="P13")
+    enc = encoding.IntegerEncoding(build_partition(sc), with_flag=False)
+
+    def bad(d: np.ndarray) -> np.ndarray:
+        if 9 in d.tolist():
+            raise RuntimeError("block failed")
+        return np.zeros((d.size, 16), dtype=bool)
+
+    with pytest.raises(RuntimeError, match="block failed"):
+        enc.pairs_blockwise(bad)
+    with pytest.raises(ValueError, match="shape"):
+        enc.pairs_blockwise(lambda d: np.zeros((d.size, 3), dtype=bool))
+    with pytest.raises(ValueError, match="shape"):
+        enc.pairs(np.zeros((3, 3), dtype=bool))
+    gc.collect()  # the tracebacks' frames hold BDD nodes: free them before the manager

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from oracle import grid_arena, matrix_game
 from scenarios import random_bricks
 
-from reachavoid import GridArena, Scenario, load_spec
+from reachavoid import Arena, GridArena, Scenario, load_spec
 from reachavoid.abstraction import build_abstraction
 from reachavoid.games import build_games, mixed_value
 
@@ -162,3 +162,109 @@ def test_security_moves_match_oracle(seed: int) -> None:
             og = matrix_game(arena, t, d, a, neighbours=nb, game_stay=gs)
             mine = {part.names[x] for x in table.security_cells(part.cell(onames[d]), part.cell(onames[a]))}
             assert mine == {onames[x] for x in og.security}, (onames[d], onames[a])
+
+
+# -- the fast security masks (float32 pass, exact re-check) against the float64 table
+
+
+def _same_masks(sc: Scenario, rng: random.Random) -> None:
+    """Every path of the fast masks equals the float64 table bit for bit."""
+    from reachavoid import games as G
+
+    ab = build_abstraction(sc)
+    want = G.build_games(ab, keep_values=True).security  # the float64 reference (with values)
+    stored = G.build_games(ab, keep_values=False, store=True)
+    assert np.array_equal(stored.security, want)
+    lazy = G.build_games(ab, keep_values=False, store=False)
+    assert lazy.stored is None
+    n = ab.partition.size
+    rows = np.array(rng.sample(range(n), min(n, 7)), dtype=np.int64)
+    assert np.array_equal(lazy.security_rows(rows), want[rows])
+    fp = lazy._kernel
+    assert fp.delta < G._MAX_DELTA  # the float32 pass runs (no silent float64 fallback here)
+    every = np.arange(n)
+    general = G._fast_bits(fp, every)  # the gather path, also on grids
+    general[:, ab.target] = 0
+    general[every, every] = 0
+    assert np.array_equal(general, want)
+    if fp.grid is not None:
+        assert np.array_equal(G.security_rows(fp, every), want)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@given(
+    rows=st.integers(1, 9),
+    cols=st.integers(2, 9),
+    neighbours=st.sampled_from([4, 8]),
+    game_stay=st.booleans(),
+    holes=st.floats(0.0, 0.3),
+    seed=st.integers(0, 10_000),
+)
+def test_fast_masks_equal_float64_on_grids(rows, cols, neighbours, game_stay, holes, seed) -> None:
+    rng = random.Random(seed)
+    names = [f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+    obstacles = tuple(x for x in names[2:] if rng.random() < holes)
+    free = [x for x in names if x not in obstacles]
+    sc = Scenario(
+        arena=GridArena(rows, cols, obstacles), target=rng.choice(free), attacker=free[0], defender=free[1],
+        neighbours=neighbours, stay=True, game_stay=game_stay,
+    )
+    _same_masks(sc, rng)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@given(seed=st.integers(0, 10_000), shift=st.sampled_from([0.0, 0.1, 1234.5678]), scale=st.sampled_from([1.0, 0.37]))
+def test_fast_masks_equal_float64_on_polygon_arenas(seed, shift, scale) -> None:
+    """Rows of rectangles with inexact float coordinates (T-junctions: not a grid), shifted
+    far from the origin: the float32 margin comes from the data (``_f32_margin``)."""
+    rng = random.Random(seed)
+    polygons = {}
+    y = shift
+    for r in range(rng.randint(2, 4)):
+        h = scale * rng.uniform(0.6, 1.4)
+        xs = sorted({shift + scale * rng.uniform(0.2, 3.8) for _ in range(rng.randint(1, 3))})
+        xs = [shift, *xs, shift + 4 * scale]
+        for c, (x0, x1) in enumerate(zip(xs, xs[1:])):
+            polygons[f"R{r}_{c}"] = [(x0, y), (x1, y), (x1, y + h), (x0, y + h)]
+        y += h
+    names = list(polygons)
+    sc = Scenario(
+        arena=Arena.from_polygons(polygons), target=rng.choice(names), attacker=names[0], defender=names[1],
+        neighbours=rng.choice([4, 8]), stay=True, game_stay=rng.random() < 0.5,
+    )
+    _same_masks(sc, rng)
+
+
+def test_fast_masks_exact_ties_on_a_symmetric_grid() -> None:
+    """A square grid with the target in the centre: many games tie exactly (symmetry), so the
+    re-check decides them; the bits still equal the float64 table's."""
+    from reachavoid import games as G
+
+    sc = Scenario(arena=GridArena(9, 9), target="P55", attacker="P11", defender="P99", neighbours=8, game_stay=True)
+    ab = build_abstraction(sc)
+    want = G.build_games(ab, keep_values=True).security
+    many = want & (want - 1)
+    assert (many != 0).sum() > 100  # pairs with several security moves exist
+    assert np.array_equal(G.build_games(ab, keep_values=False, store=True).security, want)
+
+
+def test_float32_margin_grows_with_inexact_coordinates() -> None:
+    from reachavoid.games import _f32_margin
+
+    exact = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    assert _f32_margin(exact, exact.astype(np.float32)) < 1e-5
+    far = exact * 1e-3 + 1e4  # 1 mm apart, 10 km from the origin: float32 cannot tell them apart well
+    assert _f32_margin(far, far.astype(np.float32)) > 1e-2  # -> the float64 path
+
+
+def test_security_rows_float64_path_when_float32_cannot_decide() -> None:
+    """With the margin at 1 the float32 pass is skipped: rows come from the float64 blocks."""
+    from dataclasses import replace
+
+    from reachavoid import games as G
+
+    sc = Scenario(arena=GridArena(4, 5), target="P23", attacker="P11", defender="P45", neighbours=8)
+    ab = build_abstraction(sc)
+    want = G.build_games(ab, keep_values=True).security
+    fp = replace(G._fast(ab), delta=1.0)
+    assert np.array_equal(G.security_rows(fp, np.arange(ab.partition.size)), want)

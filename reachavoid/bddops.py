@@ -7,12 +7,13 @@ checks evaluate a BDD on millions of assignments at numpy speed.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["require_cudd", "from_table", "TableBuilder", "evaluate", "int_table_bits", "gc_paused"]
+__all__ = ["require_cudd", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -265,3 +266,59 @@ def _evaluate_few(bdd, u, columns: Mapping[str, np.ndarray], m: int) -> np.ndarr
         r = bdd.let({v: bool(c[i]) for v, c in cols.items()}, u)
         out[i] = r == bdd.true
     return out
+
+
+def dump_json(bdd, path, roots: Mapping[str, object]) -> None:
+    """Write ``roots`` to ``path`` in dd's JSON format (``bdd.dump(path, roots, filetype="json")``).
+
+    The same file, byte for byte, as ``dd._copy.dump_json`` writes (post-order,
+    low before high, a node numbered by its regular pointer and written once),
+    with the visited nodes kept in a dict instead of dd's on-disk ``shelve``
+    (which took 1 s for the 80,000 nodes of a 64x64 strategy) and an explicit
+    stack instead of recursion.
+    """
+    true, false = bdd.true, bdd.false
+
+    def token(u):
+        if u == true:
+            return '"T"'
+        if u == false:
+            return '"F"'
+        return None
+
+    def signed(u) -> int:
+        k = int(~u if u.negated else u)
+        return -k if u.negated else k
+
+    done: set[int] = set()
+    lines: list[str] = []
+
+    def dump(root) -> None:
+        if token(root) is not None or int(~root if root.negated else root) in done:
+            return
+        stack: list[list] = [[root, None, None]]
+        while stack:
+            frame = stack[-1]
+            u = frame[0]
+            for slot, child in ((1, u.low), (2, u.high)):
+                if frame[slot] is None:
+                    t = token(child)
+                    if t is None and int(~child if child.negated else child) not in done:
+                        stack.append([child, None, None])
+                        break
+                    frame[slot] = t if t is not None else signed(child)
+            else:
+                k = int(~u if u.negated else u)
+                lines.append(f',\n"{k}": [{u.level}, {frame[1]}, {frame[2]}]')
+                done.add(k)
+                stack.pop()
+                if stack:
+                    parent = stack[-1]
+                    parent[1 if parent[1] is None else 2] = signed(u)
+
+    level = {var: bdd.level_of_var(var) for var in bdd.vars}
+    head = '{' + f'\n"level_of_var": {json.dumps(level)},\n"roots": {json.dumps({k: signed(u) for k, u in roots.items()})}'
+    for u in roots.values():
+        dump(u)
+    with open(path, "w") as fh:
+        fh.write(head + "".join(lines) + "\n}\n")

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from reachavoid.bddops import dump_json
 from reachavoid.errors import SpecError, VerificationError
 
 __all__ = ["FORMAT", "TABLE_LIMIT", "QueryError", "SavedStrategy", "save_strategy", "load_strategy"]
@@ -131,7 +132,7 @@ def save_strategy(res, out: Path, stem: str = "strategy") -> list[Path]:
     bdd_path = out / f"{stem}.bdd.json"
     roots = {"sys_eff": strat.sys_eff, "env_trans": spec.env_trans, "winning": res.winning}
     roots.update({f"layer_{i}": u for i, u in enumerate(strat.layers)})
-    _atomic(bdd_path, lambda tmp: spec.encoding.bdd.dump(str(tmp), roots, filetype="json"))
+    _atomic(bdd_path, lambda tmp: dump_json(spec.encoding.bdd, tmp, roots))  # dd's format, no shelve
     meta: dict[str, Any] = {
         "format": FORMAT,
         "scenario": res.scenario.name,

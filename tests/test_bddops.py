@@ -174,3 +174,25 @@ def test_pairs_blockwise_errors_reach_the_caller(monkeypatch) -> None:
     with pytest.raises(ValueError, match="shape"):
         enc.pairs(np.zeros((3, 3), dtype=bool))
     gc.collect()  # the tracebacks' frames hold BDD nodes: free them before the manager
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dump_json_is_dd_s_file_byte_for_byte(seed: int, tmp_path) -> None:
+    """Random BDDs, negated roots, shared nodes, constants: the same file as dd writes, and it loads."""
+    from reachavoid.bddops import dump_json
+
+    rng = np.random.default_rng(seed)
+    bdd = cudd.BDD()
+    names = [f"x{i}" for i in range(9)]
+    bdd.declare(*names)
+    us = [from_table(bdd, [str(v) for v in rng.permutation(names)[:7]], rng.random((2,) * 7) < 0.4) for _ in range(4)]
+    roots = {"a": us[0], "b": ~us[1], "c": us[0] & us[2], "d": us[3] | ~us[0], "t": bdd.true, "f": bdd.false}
+    dump_json(bdd, tmp_path / "mine.json", roots)
+    bdd.dump(str(tmp_path / "dd.json"), roots, filetype="json")
+    assert (tmp_path / "mine.json").read_text() == (tmp_path / "dd.json").read_text()
+    del roots["t"], roots["f"]  # (dd's loader fails on constant roots, in its own files too)
+    dump_json(bdd, tmp_path / "mine.json", roots)
+    other = cudd.BDD()
+    other.declare(*names)
+    back = other.load(str(tmp_path / "mine.json"))
+    assert all(back[k] == bdd.copy(u, other) for k, u in roots.items())

@@ -234,11 +234,13 @@ class IntegerEncoding(Encoding):
         out = [self.bdd.false] * count
         for p, cells, vals in _prefetched(rows, blocks):
             vals = np.asarray(vals)
+            if bits is None and vals.dtype != np.bool_:
+                vals = vals != 0
             if vals.shape != (cells.size, self.part.size):
                 raise ValueError(f"rows() returned shape {vals.shape}, expected {(cells.size, self.part.size)}")
             if not vals.any():
                 continue
-            flat = builder.level_order(self._block_table(cells, low, vals).reshape((2,) * (low + w)))
+            flat = builder.level_order(self._block_table(cells, low, vals, count).reshape((2,) * (low + w)))
             cube = self.bdd.true
             for i in range(low, w):  # the block's defender high bits
                 v = self.bdd.var(d_bits[i])
@@ -249,10 +251,11 @@ class IntegerEncoding(Encoding):
                     out[j] |= u & cube
         return out[0] if bits is None else tuple(out)
 
-    def _block_table(self, cells: np.ndarray, low: int, vals: np.ndarray) -> np.ndarray:
+    def _block_table(self, cells: np.ndarray, low: int, vals: np.ndarray, count: int) -> np.ndarray:
         """``vals[i, a]`` placed at ``[slot(cells[i]) mod 2**low, slot(a)]`` of a
-        ``(2**low, 2**w)`` table (0 on slots that are no cell); the smallest dtype that holds it."""
-        dtype = np.bool_ if vals.dtype == np.bool_ else (np.uint8 if vals.max() < 256 else vals.dtype)
+        ``(2**low, 2**w)`` table (0 on slots that are no cell); uint8 when ``count <= 8``
+        relations fit (a smaller table to transpose)."""
+        dtype = np.bool_ if vals.dtype == np.bool_ else (np.uint8 if count <= 8 else vals.dtype)
         rows = self.slot[cells] & ((1 << low) - 1)
         full = self.slot.size == 1 << self.width and bool((self.slot == np.arange(self.slot.size)).all())
         if full and rows.size == 1 << low and bool((rows == np.arange(rows.size)).all()):

@@ -64,7 +64,7 @@ _FAST_ENTRIES = 1 << 21
 _MAX_DELTA = 1e-2
 #: Largest number of pairs whose security masks a :class:`GameTable` stores (2 bytes each);
 #: larger tables compute blocks of rows on request.
-STORE_LIMIT = 1 << 24
+STORE_LIMIT = 1 << 20
 #: ``build_games`` keeps the games' values by default up to this many pairs.
 VALUES_LIMIT = 100_000
 

@@ -152,6 +152,9 @@ def test_pairs_blockwise_from_a_callable(block_bits: int, workers: int, monkeypa
     for j, u in enumerate(got):
         assert np.array_equal(evaluate(enc.bdd, u, cols), ((table >> j) & 1).astype(bool).reshape(-1))
     assert enc.pairs_blockwise(lambda d: table[d] > 300) == enc.pairs(table > 300)
+    low = table & 0xFF  # nine relations, the ninth empty: values that fit a byte
+    assert enc.pairs_blockwise(lambda d: low[d], bits=9) == (*got[:8], enc.bdd.false)
+    assert enc.pairs_blockwise(lambda d: low[d] * 256) == enc.pairs(low > 0)  # nonzero is true
 
 
 def test_pairs_blockwise_errors_reach_the_caller(monkeypatch) -> None:

@@ -150,6 +150,28 @@ def test_cpre_forms_agree(seed: int) -> None:
             assert game.cpre_moves(z, care=z) == z & want
 
 
+@pytest.mark.parametrize("seed", range(1, 120, 4))
+def test_frontier_steps_give_the_plain_iterates(seed: int) -> None:
+    """The frontier-restricted fixpoint steps return exactly Z and CPre(Z), and Y or (Base and CPre(Y))."""
+    from reachavoid.synthesis import _Game
+
+    rng = random.Random(seed)
+    sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
+    spec = synthesize(sc).spec
+    game = _Game.of(spec)
+    base = spec.typed & spec.safe
+    for safety in (True, False):
+        step = game.stepper(safety)
+        z = base if safety else base & spec.goal
+        for _ in range(60):
+            want = z & game.cpre(z) if safety else z | (base & game.cpre(z))
+            got = step(z)
+            assert got == want
+            if got == z:
+                break
+            z = got
+
+
 def test_counter_rank_bisection_matches_first_ring() -> None:
     """CounterStrategy._rank (bisection over ring unions) equals the first ring holding each state."""
     from reachavoid.bddops import evaluate

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from reachavoid.bddops import dump_json
 from reachavoid.errors import SpecError, VerificationError
 
 __all__ = ["FORMAT", "TABLE_LIMIT", "QueryError", "SavedStrategy", "save_strategy", "load_strategy"]
@@ -95,24 +96,14 @@ def _atomic(path: Path, write) -> None:
             tmp.unlink()
 
 
-def _dump_json(path: Path, roots: dict[str, Any]) -> None:
-    """dd's JSON dump of ``roots``: what ``BDD.dump(..., filetype="json")`` writes.
-
-    ``BDD.dump`` and ``BDD.load`` keep their visited nodes in an on-disk
-    ``shelve`` database in the folder ``__shelve__`` of the *working
-    directory*: two commands run at once from one folder collide on it
-    (``File exists: '__shelve__'``), and it is slow (2.9 s for the 84,000
-    nodes of a 64x64 grid with random obstacles). dd's own writer and reader
-    take any mapping for that; here they get an in-memory dict (4x faster).
-    """
-    from dd import _copy
-
-    with open(path, "w") as fd:
-        _copy._dump_json(roots, fd, {})
-
-
 def _load_json(path: Path, bdd) -> dict[str, Any]:
-    """dd's JSON load (``BDD.load``) with an in-memory cache (see :func:`_dump_json`)."""
+    """dd's JSON load (``BDD.load``) with an in-memory cache instead of its ``shelve`` folder.
+
+    ``BDD.load`` keeps the nodes it has read in a ``shelve`` database in the
+    folder ``__shelve__`` of the *working directory*: two commands run at once
+    from one folder collide on it (``File exists: '__shelve__'``). dd's own
+    reader takes any mapping for that; here it gets a dict.
+    """
     from dd import _copy
 
     with open(path) as fd:
@@ -158,7 +149,7 @@ def save_strategy(res, out: Path, stem: str = "strategy") -> list[Path]:
     bdd_path = out / f"{stem}.bdd.json"
     roots = {"sys_eff": strat.sys_eff, "env_trans": spec.env_trans, "winning": res.winning}
     roots.update({f"layer_{i}": u for i, u in enumerate(strat.layers)})
-    _atomic(bdd_path, lambda tmp: _dump_json(tmp, roots))
+    _atomic(bdd_path, lambda tmp: dump_json(spec.encoding.bdd, tmp, roots))  # dd's format, no shelve
     meta: dict[str, Any] = {
         "format": FORMAT,
         "scenario": res.scenario.name,

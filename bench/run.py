@@ -62,7 +62,7 @@ PLAN_QUICK = {
 OPEN_SIZES = (4, 8, 16, 32, 64, 128, 256)
 OBST_SIZES = (16, 32, 64, 128)
 OBJECTIVES = ("reach-avoid", "paper", "capture")
-TIMEOUT = 180.0
+TIMEOUT = 300.0
 #: Issue 12's goals, whole process, seconds (worst placement).
 GOAL = {("open", "free", 64): 0.8, ("open", "free", 128): 1.5, ("open", "free", 256): 4.0,
         ("open", "game", 64): 2.0, ("open", "game", 128): 12.0, ("open", "game", 256): 60.0,

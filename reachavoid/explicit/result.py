@@ -33,7 +33,8 @@ __all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitRes
 def bdd_of(spec: GR1Spec, mask: np.ndarray) -> Any:
     """The BDD of a ``(planes, N, N)`` boolean set of states ``[k, a, d]``."""
     enc = spec.encoding
-    parts = [enc.pairs(np.ascontiguousarray(mask[k].T)) for k in range(mask.shape[0])]
+    parts = [enc.pairs_blockwise(lambda d, x=mask[k]: np.ascontiguousarray(x[:, d].T))  # rows [d, a]
+             for k in range(mask.shape[0])]
     if len(parts) == 1:
         return parts[0]
     return enc.bdd.ite(enc.flag(), parts[1], parts[0])

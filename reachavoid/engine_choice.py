@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from reachavoid.abstraction import Abstraction
 from reachavoid.spec import GR1Spec
 
 __all__ = ["Choice", "choose", "explicit_bytes", "require_explicit_memory", "C_EXPLICIT", "C_GATHER", "C_BDD"]
@@ -52,16 +53,16 @@ class Choice:
                 "explicit_s_per_iteration": self.explicit_s, "bdd_s_per_iteration": self.bdd_s}
 
 
-def _positions(spec: GR1Spec) -> int:
-    part = spec.abstraction.partition
+def _positions(ab: Abstraction) -> int:
+    part = ab.partition
     return part.grid[0] * part.grid[1] if part.grid is not None else part.size
 
 
-def explicit_bytes(spec: GR1Spec) -> int:
+def explicit_bytes(ab: Abstraction) -> int:
     """Peak memory of the explicit engine, about: a dozen packed sets and the int16 ranks."""
-    planes = 2 if spec.encoding.with_flag else 1
-    size = _positions(spec)
-    n = spec.abstraction.partition.size
+    planes = 2 if ab.scenario.capture == "swap" else 1
+    size = _positions(ab)
+    n = ab.partition.size
     return planes * (12 * size * ((size + 63) // 64) * 8 + 2 * n * n) + 4 * size * ((size + 63) // 64) * 8
 
 
@@ -75,7 +76,7 @@ def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     if memory_limit is None:
         memory_limit = available_memory()
     planes = 2 if spec.encoding.with_flag else 1
-    size = _positions(spec)
+    size = _positions(spec.abstraction)
     moves = spec.abstraction.moves.shape[1]
     guided = spec.scenario.defender_moves == "game"
     factor = spec.abstraction.game_moves.shape[1] if guided else 1
@@ -83,7 +84,7 @@ def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     t_explicit = per_pair * planes * size * size * moves * factor
     env = len(spec.env_trans)
     t_bdd = C_BDD * env * env * factor
-    need = explicit_bytes(spec)
+    need = explicit_bytes(spec.abstraction)
     if need > memory_limit:
         return Choice("fixpoint", f"the explicit engine would need about {need / 2**20:.0f} MB "
                       f"(limit {memory_limit / 2**20:.0f} MB)", t_explicit, t_bdd)
@@ -93,14 +94,14 @@ def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     return Choice(engine, reason, t_explicit, t_bdd)
 
 
-def require_explicit_memory(spec: GR1Spec, memory_limit: int | None = None) -> None:
+def require_explicit_memory(ab: Abstraction, memory_limit: int | None = None) -> None:
     """Refuse (:class:`reachavoid.resources.ResourceLimitError`) an explicit solve that will not fit."""
     from reachavoid.resources import ResourceLimitError, available_memory
 
     limit = available_memory() if memory_limit is None else memory_limit
-    need = explicit_bytes(spec)
+    need = explicit_bytes(ab)
     if need > limit:
         raise ResourceLimitError(
-            f"the explicit engine needs about {need / 2**20:.0f} MB for {spec.abstraction.partition.size} cells, "
+            f"the explicit engine needs about {need / 2**20:.0f} MB for {ab.partition.size} cells, "
             f"more than the {limit / 2**20:.0f} MB limit; use --engine fixpoint (BDDs) or auto",
             source="<command line>", field="--engine")

@@ -167,6 +167,7 @@ def apply(scenario: Scenario, changes: tuple[tuple[str, Any], ...] | dict[str, A
 def nearest_readings(
     scenario: Scenario,
     solve: Callable[[Scenario], SynthesisResult] = synthesize,
+    verdict: Callable[[Scenario], tuple[bool, int]] | None = None,
 ) -> NearestReadings:
     """Search the readings under which the defender wins (module docstring).
 
@@ -176,6 +177,9 @@ def nearest_readings(
         The scenario as written (normally unrealizable).
     solve
         How a reading is solved (default :func:`~reachavoid.synthesis.synthesize`).
+    verdict
+        If given, ``(realizable, winning pairs)`` of a reading: used for the
+        search, and ``solve`` only for the nearest reading.
 
     Returns
     -------
@@ -188,10 +192,15 @@ def nearest_readings(
     for changes in readings(scenario):
         if any(set(m.changes) <= set(changes) for m in minimal):
             continue
-        res = solve(apply(scenario, changes))
-        reading = Reading(changes, res.realizable, res.winning_count())
+        if verdict is None:
+            res = solve(apply(scenario, changes))
+            reading = Reading(changes, res.realizable, res.winning_count())
+            best = best or (res if res.realizable else None)
+        else:
+            reading = Reading(changes, *verdict(apply(scenario, changes)))
         solved.append(reading)
-        if res.realizable:
+        if reading.realizable:
             minimal.append(reading)
-            best = best or res
+    if verdict is not None and minimal:
+        best = solve(apply(scenario, minimal[0].changes))
     return NearestReadings(tuple(minimal), tuple(solved), best)

@@ -26,8 +26,9 @@ from reachavoid.counter_automaton import (
     enumerate_counter_automaton,
 )
 from reachavoid.errors import SizeLimitError
+from reachavoid.explicit import verdict as explicit_verdict
 from reachavoid.nearest import NEAREST_LIMIT, NearestReadings, nearest_readings
-from reachavoid.synthesis import SynthesisResult
+from reachavoid.synthesis import SynthesisResult, synthesize
 from reachavoid.verify import CheckReport, check
 
 __all__ = ["Story", "tell", "DRAW_STATES"]
@@ -110,7 +111,8 @@ def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | Non
     require_memory(res.scenario.with_options(defender_moves="game"), max_memory,
                    source="--nearest (the game-guided readings)")
     t = time.perf_counter()
-    near = nearest_readings(res.scenario)
+    near = nearest_readings(res.scenario, lambda sc: synthesize(sc, engine="auto", memory_limit=max_memory),
+                            lambda sc: explicit_verdict(sc, max_memory))
     times["nearest"] = time.perf_counter() - t
     parts["nearest"] = near
     if near.result is None:

@@ -182,3 +182,17 @@ def test_cli_engines_write_the_same_strategy(tmp_path: Path, capsys) -> None:
             if ex.is_winning(a, d) and a != d:
                 for an in ex.attacker_moves(a, d):
                     assert ex.next(a, d, an) == fx.next(a, d, an)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_nearest_search_by_explicit_verdicts_equals_the_search_by_synthesis(seed: int) -> None:
+    from reachavoid.explicit import verdict
+    from reachavoid.nearest import nearest_readings
+
+    sc = _case(7 * seed)[0] if seed else load_spec("specs/example1.py")
+    slow = nearest_readings(sc)
+    fast = nearest_readings(sc, verdict=verdict)
+    assert fast.solved == slow.solved and fast.minimal == slow.minimal
+    assert (fast.result is None) == (slow.result is None)
+    if fast.result is not None:  # (two managers: compare the sets, not the BDD nodes)
+        assert np.array_equal(fast.result.winning_mask(), slow.result.winning_mask())

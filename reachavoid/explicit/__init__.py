@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from reachavoid.abstraction import Abstraction, build_abstraction
 from reachavoid.engine_choice import require_explicit_memory
 from reachavoid.explicit.fixpoint import Progress, Solved, solve_model
 from reachavoid.explicit.model import build_model
@@ -25,15 +26,17 @@ from reachavoid.explicit.result import (
     ExplicitStrategy,
     Ranks,
     bdd_of,
+    count_winning,
 )
+from reachavoid.games import build_games
+from reachavoid.scenario import Scenario
 from reachavoid.spec import GR1Spec
 
-__all__ = ["solve_explicit"]
+__all__ = ["solve_explicit", "verdict"]
 
 
-def _witness(spec: GR1Spec, win: np.ndarray) -> dict[int, int]:
+def _witness(ab: Abstraction, win: np.ndarray) -> dict[int, int]:
     """For each attacker start, the first defender start from which the defender wins (-1: none)."""
-    ab = spec.abstraction
     starts_d = np.array(ab.initial("defender"), dtype=np.int64)
     out = {}
     for a0 in ab.initial("attacker"):
@@ -50,14 +53,14 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
     Refused (:class:`reachavoid.resources.ResourceLimitError`) when its sets
     would not fit ``memory_limit`` (default: the available memory).
     """
-    require_explicit_memory(spec, memory_limit)
+    require_explicit_memory(spec.abstraction, memory_limit)
     t0 = time.perf_counter()
     model = build_model(spec.abstraction, spec.games)
     solved: Solved = solve_model(model, progress)
     safety = spec.scenario.objective == "reach-avoid"
     win = solved.rank < 0 if safety else solved.rank >= 0
     t1 = time.perf_counter()
-    witness = _witness(spec, win)
+    witness = _witness(spec.abstraction, win)
     realizable = all(d >= 0 for d in witness.values())
     t2 = time.perf_counter()
     winning = bdd_of(spec, win)
@@ -73,3 +76,18 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
         timings={"solve": t1 - t0, "initial": t2 - t1, "winning_bdd": time.perf_counter() - t2},
         attacker=attacker, win=win,  # type: ignore[arg-type]
     )
+
+
+def verdict(scenario: Scenario, memory_limit: int | None = None) -> tuple[bool, int]:
+    """``(realizable, winning pairs)`` of a scenario by the explicit fixpoint alone.
+
+    No specification, no BDD and no strategy object are built: what a search
+    over many readings of one scenario needs (:mod:`reachavoid.nearest`).
+    """
+    ab = build_abstraction(scenario)
+    require_explicit_memory(ab, memory_limit)
+    games = build_games(ab, keep_values=False) if scenario.defender_moves == "game" else None
+    solved = solve_model(build_model(ab, games))
+    win = solved.rank < 0 if scenario.objective == "reach-avoid" else solved.rank >= 0
+    realizable = all(d >= 0 for d in _witness(ab, win).values())
+    return realizable, count_winning(win)

@@ -27,17 +27,28 @@ from reachavoid.synthesis import (  # noqa: F401  (the inherited fields' annotat
     SynthesisResult,
 )
 
-__all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of"]
+__all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of", "count_winning"]
 
 
 def bdd_of(spec: GR1Spec, mask: np.ndarray) -> Any:
     """The BDD of a ``(planes, N, N)`` boolean set of states ``[k, a, d]``."""
     enc = spec.encoding
-    parts = [enc.pairs_blockwise(lambda d, x=mask[k]: np.ascontiguousarray(x[:, d].T))  # rows [d, a]
-             for k in range(mask.shape[0])]
+
+    def rows_of(plane: np.ndarray):
+        return lambda d: np.ascontiguousarray(plane[:, d].T)  # rows [d, a] of the plane [a, d]
+
+    parts = [enc.pairs_blockwise(rows_of(mask[k])) for k in range(mask.shape[0])]
     if len(parts) == 1:
         return parts[0]
     return enc.bdd.ite(enc.flag(), parts[1], parts[0])
+
+
+def count_winning(win: np.ndarray) -> int:
+    """Winning pairs ``(a, d)`` of a ``(planes, N, N)`` set, with ``k = (a == d)`` under swap capture."""
+    if win.shape[0] == 1:
+        return int(win[0].sum())
+    diag = np.einsum("ii->i", win[1]).sum()
+    return int(win[0].sum() - np.einsum("ii->i", win[0]).sum() + diag)
 
 
 class Round:
@@ -271,11 +282,7 @@ class ExplicitResult(SynthesisResult):
         return self.win[k.astype(np.int64) if self.win.shape[0] == 2 else 0, a, d]
 
     def winning_count(self) -> int:
-        n = self.win.shape[1]
-        if self.win.shape[0] == 1:
-            return int(self.win[0].sum())
-        eye = np.eye(n, dtype=bool)
-        return int((self.win[0] & ~eye).sum() + (self.win[1] & eye).sum())
+        return count_winning(self.win)
 
     def bdd_nodes(self) -> dict[str, int]:
         out = {"env_trans": len(self.spec.env_trans), "sys_trans": len(self.spec.sys_trans),

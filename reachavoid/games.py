@@ -31,6 +31,14 @@ the near-ties. It returns exactly the bits of the float64 computation:
 - every other pair with two or more rows left (a near-tie) is recomputed in
   float64 by the formulas of the float64 table, element for element.
 
+The float64 values themselves are within ``1e-16 R / dmin`` of the exact ones
+(``R`` the coordinates' magnitude, ``dmin`` the least distance between
+centres); the float32 pass runs only where ``delta < 1e-2``, which needs
+``R / dmin`` below about ``10^4``, so that error stays below ``1e-12``, far
+under ``delta``. Otherwise the float64 table is computed (``_MAX_DELTA``).
+On grids (centres ``(column, -row)``) the pass works on squared payoffs, whose
+ratios of exact integers are within 2 ulp (:class:`_GridKernel`).
+
 Large tables are not stored: :class:`GameTable` computes a block of defender
 rows on request, so the specification builds its security relations block by
 block (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`) in bounded memory.

@@ -421,15 +421,18 @@ def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
         slots = [(r, cache[x]) for r, x in enumerate(mv) if x >= 0]
         if not slots:
             continue
-        np.copyto(best, slots[0][1])
-        for _, v in slots[1:]:
+        if len(slots) > 1:
+            np.maximum(slots[0][1], slots[1][1], out=best)
+        else:
+            np.copyto(best, slots[0][1])
+        for _, v in slots[2:]:
             np.maximum(best, v, out=best)
         np.multiply(best, c2, out=thr)
-        bits[:] = 0
-        for r, v in slots:  # bit r: row r within the margin of the maximin
+        for j, (r, v) in enumerate(slots):  # bit r: row r within the margin of the maximin
             np.greater_equal(v, thr, out=hit)
-            np.left_shift(hit, r, out=spare, dtype=dtype)
-            np.bitwise_or(bits, spare, out=bits)
+            np.left_shift(hit, r, out=bits if j == 0 else spare, dtype=dtype)
+            if j:
+                np.bitwise_or(bits, spare, out=bits)
         np.subtract(bits, dtype(1), out=spare)
         np.bitwise_and(spare, bits, out=spare)
         many = np.flatnonzero(spare)  # two rows or more

@@ -104,11 +104,15 @@ def test_max_memory_option(tmp_path: Path, capsys) -> None:
 
 
 def test_memory_error_is_one_line(tmp_path: Path) -> None:
-    """The estimate overridden (--max-memory 1000G) under a 3 GB `ulimit -v`: numpy's MemoryError."""
+    """The estimate overridden (--max-memory 1000G) under a 2 GB `ulimit -v`: numpy's MemoryError.
+
+    (A 200x200 game-guided grid no longer runs out: its games and security relations
+    are built in blocks, about 0.5 GB in all; the partition of 4096x4096 cells does.)
+    """
     p = tmp_path / "big.py"
-    p.write_text(GRID.format(n=200, dm="game"))
+    p.write_text(GRID.format(n=4096, dm="free"))
     run = _run(["synth", str(p), "--max-memory", "1000G", "--out", str(tmp_path / "o")],
-               address_space=3 * 2**30)
+               address_space=2 * 2**30)
     _one_line_error(run, "out of memory")
 
 

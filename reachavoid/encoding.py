@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
+from contextlib import closing
 from typing import Any
 
 import numpy as np
@@ -232,24 +233,30 @@ class IntegerEncoding(Encoding):
         blocks = [(int(block_of[order[s]]), order[s:e]) for s, e in zip(starts, np.r_[starts[1:], order.size])]
         count = 1 if bits is None else bits
         out = [self.bdd.false] * count
-        for p, cells, vals in _prefetched(rows, blocks):
-            vals = np.asarray(vals)
-            if bits is None and vals.dtype != np.bool_:
-                vals = vals != 0
-            if vals.shape != (cells.size, self.part.size):
-                raise ValueError(f"rows() returned shape {vals.shape}, expected {(cells.size, self.part.size)}")
-            if not vals.any():
-                continue
-            flat = builder.level_order(self._block_table(cells, low, vals, count).reshape((2,) * (low + w)))
-            cube = self.bdd.true
-            for i in range(low, w):  # the block's defender high bits
-                v = self.bdd.var(d_bits[i])
-                cube &= v if (p >> (i - low)) & 1 else ~v
-            for j in range(count):
-                u = builder.build(flat if bits is None else flat & flat.dtype.type(1 << j))
-                if u != self.bdd.false:
-                    out[j] |= u & cube
+        with closing(_prefetched(rows, blocks)) as ready:  # closed (workers stopped) on any error
+            for p, cells, vals in ready:
+                self._add_block(out, builder, p, cells, np.asarray(vals), low, bits)
         return out[0] if bits is None else tuple(out)
+
+    def _add_block(self, out: list, builder: TableBuilder, p: int, cells: np.ndarray, vals: np.ndarray,
+                   low: int, bits: int | None) -> None:
+        """OR one block's relations (defender high bits ``p``) into ``out``."""
+        w = self.width
+        if bits is None and vals.dtype != np.bool_:
+            vals = vals != 0
+        if vals.shape != (cells.size, self.part.size):
+            raise ValueError(f"rows() returned shape {vals.shape}, expected {(cells.size, self.part.size)}")
+        if not vals.any():
+            return
+        flat = builder.level_order(self._block_table(cells, low, vals, len(out)).reshape((2,) * (low + w)))
+        cube = self.bdd.true
+        for i in range(low, w):  # the block's defender high bits
+            v = self.bdd.var(self.bits["d"][i])
+            cube &= v if (p >> (i - low)) & 1 else ~v
+        for j in range(len(out)):
+            u = builder.build(flat if bits is None else flat & flat.dtype.type(1 << j))
+            if u != self.bdd.false:
+                out[j] |= u & cube
 
     def _block_table(self, cells: np.ndarray, low: int, vals: np.ndarray, count: int) -> np.ndarray:
         """``vals[i, a]`` placed at ``[slot(cells[i]) mod 2**low, slot(a)]`` of a
@@ -383,7 +390,7 @@ class OneHotEncoding(Encoding):
 PAIRS_WORKERS = 2
 
 
-def _prefetched(rows: Callable[[np.ndarray], np.ndarray], blocks: list) -> Iterator[tuple]:
+def _prefetched(rows: Callable[[np.ndarray], np.ndarray], blocks: list) -> Generator[tuple, None, None]:
     """``(key, cells, rows(cells))`` for every block, in the order they are ready.
 
     Up to ``PAIRS_WORKERS`` threads each walk a contiguous run of the blocks (so

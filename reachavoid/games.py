@@ -167,12 +167,16 @@ def _exact_bits(fp: _Fast, d: np.ndarray, a: np.ndarray, cand: np.ndarray) -> np
     ``cand[i, r]``: row r may be a security move (the others are below the maximin);
     only those rows are computed.
     """
-    rows, cols = fp.moves[d], fp.moves[a]  # (M, K)
-    cv = cols >= 0
+    n = fp.moves.shape[0]
     i, r = np.nonzero(cand)
-    pay = _pay(fp.cx, fp.cy, fp.num, fp.target, rows[i, r][:, None], np.where(cv[i], cols[i], 0))
+    # a row minimum depends on (d', a) only: neighbouring defenders share them
+    keys, inv = np.unique(fp.moves[d[i], r].astype(np.int64) * n + a[i], return_inverse=True)
+    dk, ak = np.divmod(keys, n)
+    cols = fp.moves[ak]
+    cv = cols >= 0
+    pay = _pay(fp.cx, fp.cy, fp.num, fp.target, dk[:, None], np.where(cv, cols, 0))
     rmin = np.full(cand.shape, -np.inf)
-    rmin[i, r] = np.where(cv[i], pay, np.inf).min(axis=1)
+    rmin[i, r] = np.where(cv, pay, np.inf).min(axis=1)[inv.reshape(-1)]
     maximin = rmin.max(axis=1)
     thr = maximin.copy()
     fin = np.isfinite(maximin)

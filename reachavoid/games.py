@@ -73,7 +73,7 @@ _MAX_DELTA = 1e-2
 #: Largest number of pairs whose security masks a :class:`GameTable` stores (2 bytes each);
 #: larger tables compute blocks of rows on request.
 STORE_LIMIT = 1 << 20
-#: ``build_games`` keeps the games' values by default up to this many pairs.
+#: ``build_games`` keeps the games' values by default up to this many games (non-terminal pairs).
 VALUES_LIMIT = 100_000
 
 
@@ -697,7 +697,7 @@ def count_note(ab: Abstraction) -> str:
 def build_games(abstraction: Abstraction, keep_values: bool | None = None, store: bool | None = None) -> GameTable:
     """Solve the matrix game of every non-terminal pair, vectorized by blocks.
 
-    ``keep_values`` (default: up to ``VALUES_LIMIT`` pairs) keeps the maximin
+    ``keep_values`` (default: up to ``VALUES_LIMIT`` games) keeps the maximin
     and minimax arrays, which only the CSV table shows (they double the time,
     and the float64 path computes them). Without them the security masks come
     from the float32 pass with exact re-checks (module docstring): computed
@@ -706,11 +706,11 @@ def build_games(abstraction: Abstraction, keep_values: bool | None = None, store
     """
     part = abstraction.partition
     n = part.size
-    if keep_values is None:
-        keep_values = n * n <= VALUES_LIMIT
+    count = n * n - 2 * n + 1 if n else 0
+    if keep_values is None:  # (by games, as report.py's games.csv limit counts them)
+        keep_values = count <= VALUES_LIMIT
     if store is None:
         store = keep_values or n * n <= STORE_LIMIT
-    count = n * n - 2 * n + 1 if n else 0
     if keep_values:
         return _valued_table(abstraction)
     table = GameTable(abstraction, None, None, None, n_games=count)

@@ -78,8 +78,11 @@ class _Ops:
     products through ``EnvTrans`` and ``SysEff`` for a free defender; for the
     game-guided one, whose replies depend on the attacker's current cell, the
     set over (a, d, a') of the relational form is 3x slower than the solve, so
-    it is computed per move (:meth:`_cpre_moves`), from the abstraction's move
-    arrays and the security relations, which gives the same set.
+    it is computed per attacker move slot (:class:`_Moves`), from the
+    abstraction's move arrays and the spec's ``SysTrans`` (same-cell capture) or
+    the security relations (swap capture), which gives the same set. The check
+    asks only for the states of the ring at hand (``care``): a ring is a thin
+    set, and each guard is restricted to it before the products.
     """
 
     def __init__(self, spec: GR1Spec) -> None:

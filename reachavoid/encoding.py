@@ -87,16 +87,19 @@ class Encoding:
             ``2**PAIRS_BLOCK_BITS / N`` cells) and returns an array of shape
             ``(len(d), N)`` indexed ``[i, a]``: Boolean (the relation holds at
             ``(d[i], a)``) when ``bits`` is None, else unsigned integers whose
-            bit j is relation j. It may be called from one worker thread while
-            the previous block is turned into BDDs (it must not touch the BDD
-            manager).
+            bit j is relation j (nonzero is true without ``bits``). With more
+            than one block it is called from up to ``PAIRS_WORKERS`` worker
+            threads at once, each walking a contiguous run of blocks, while the
+            calling thread turns finished blocks into BDDs: it must be
+            thread-safe and must not touch the BDD manager.
         bits
             None for one relation, else the number of relations packed as bits.
 
         Returns
         -------
         One BDD (``bits`` None) or a tuple of ``bits`` BDDs. Peak extra memory:
-        two blocks (the one being converted and the one being computed).
+        about two blocks per worker (the ones being computed and queued) and
+        the one being converted.
         """
         raise NotImplementedError
 

@@ -68,6 +68,8 @@ CSV_LIMIT = 2_000_000
 _BLOCK_ENTRIES = 4_000_000
 #: Pairs per block of the float32 pass (about 40 bytes each at its peak).
 _FAST_ENTRIES = 1 << 21
+#: Rows of the grid kernel's row minima kept per thread between blocks.
+_ROW_CACHE_BYTES = 256 << 20
 #: Above this margin the float32 pass would re-check too much: float64 only.
 _MAX_DELTA = 1e-2
 #: Largest number of pairs whose security masks a :class:`GameTable` stores (2 bytes each);
@@ -364,9 +366,22 @@ class _GridKernel:
         return out.reshape(-1)
 
     def rows(self, need: np.ndarray) -> dict[int, np.ndarray]:
-        """Row minima of the cells ``need``, reusing this thread's previous block's rows."""
+        """Row minima of the cells ``need``, reusing this thread's earlier rows.
+
+        Blocks come in row-major order (a strip of one grid row at a time), and
+        a strip needs the rows of the grid rows above and below it: rows are
+        kept from the lowest grid row of ``need`` on (about three grid rows),
+        up to ``_ROW_CACHE_BYTES`` per thread, so each is computed about once.
+        """
         prev: dict[int, np.ndarray] = getattr(self.cache, "rows", {})
         got = {d: prev[d] if d in prev else self.rmin_row(d) for d in need.tolist()}
+        lo = int(self.img[need].min()) // self.w if need.size else 0
+        cap = max(need.size, _ROW_CACHE_BYTES // (4 * self.h * self.w))
+        for d, row in prev.items():
+            if len(got) >= cap:
+                break
+            if d not in got and int(self.img[d]) // self.w >= lo:
+                got[d] = row
         self.cache.rows = got
         return got
 
@@ -439,7 +454,7 @@ def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
                 np.bitwise_or(bits, spare, out=bits)
         np.subtract(bits, dtype(1), out=spare)
         np.bitwise_and(spare, bits, out=spare)
-        many = np.flatnonzero(spare)  # two rows or more
+        many = np.flatnonzero(spare != 0)  # two rows or more (nonzero on bool: 10x faster than on uint8)
         if many.size:
             b = best[many]
             many = many[(b > 0) & (b < np.inf) & (gk.cell_of_img[many] >= 0)]

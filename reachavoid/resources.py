@@ -15,7 +15,9 @@ fitted on grids measured here (peak RSS of the whole process, 2 cores):
   of defender rows in flight while the security relations are built
   (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`: at most two per worker
   thread, each one float32 pass and one truth table), ``GAME_BLOCK_BYTES`` in
-  all, whatever the size;
+  all, whatever the size, and on grids the rows of row minima each worker keeps
+  between blocks (about three grid rows of ``4 n`` bytes each, at most
+  ``ROW_CACHE_BYTES``);
 - the explicit check (up to 10**6 pairs): ``CHECK_PAIR_BYTES`` per pair.
 
 The limit is the smallest of the memory the machine has available
@@ -43,6 +45,8 @@ TABLE_BYTES = 40.0
 GAME_PAIR_BYTES = 14.0
 STORED_PAIRS = 1 << 20
 GAME_BLOCK_BYTES = 300e6
+ROW_CACHE_BYTES = 256 * 2**20  # reachavoid.games._ROW_CACHE_BYTES
+GAME_WORKERS = 2  # reachavoid.encoding.PAIRS_WORKERS
 CHECK_PAIR_BYTES = 80.0
 CHECK_PAIRS = 1_000_000
 
@@ -76,7 +80,7 @@ def _cells(scenario) -> tuple[int, int | None]:
 
 def estimate(scenario) -> MemoryEstimate:
     """The memory model for a scenario (module docstring)."""
-    n, _ = _cells(scenario)
+    n, side = _cells(scenario)
     n = max(n, 1)
     arena = scenario.arena
     if hasattr(arena, "rows") and scenario.encoding == "integer":
@@ -89,6 +93,8 @@ def estimate(scenario) -> MemoryEstimate:
         if pairs <= STORED_PAIRS:
             parts.append(("games table", GAME_PAIR_BYTES * pairs))
         parts.append(("game blocks", GAME_BLOCK_BYTES))
+        if side is not None:
+            parts.append(("game row cache", GAME_WORKERS * min(ROW_CACHE_BYTES, 4.0 * side * 4 * n)))
     if pairs <= CHECK_PAIRS:
         parts.append(("explicit check", CHECK_PAIR_BYTES * pairs))
     return MemoryEstimate(n, tuple(parts))

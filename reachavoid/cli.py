@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from reachavoid.errors import ReachAvoidError, SpecError
+from reachavoid.errors import ReachAvoidError, SizeLimitError, SpecError
 from reachavoid.scenario import OPTIONS, Scenario, load_spec
 
 __all__ = ["main"]
@@ -95,11 +95,16 @@ def _print_json(obj: Any) -> None:
 
 def _cmd_games(args: argparse.Namespace) -> int:
     from reachavoid.abstraction import build_abstraction
-    from reachavoid.games import build_games, count_note, game_at
+    from reachavoid.games import build_games, count_note, game_at, require_csv_size
 
     sc = _scenario(args)
     ab = build_abstraction(sc)  # the whole table only for --table; one game needs one matrix
     if args.table:
+        try:
+            require_csv_size(ab)  # before computing a table that will not be written
+        except SizeLimitError as exc:
+            raise SpecError(f"{exc}; ask for one game with --defender and --attacker",
+                            source="<command line>", field="--table") from None
         table = build_games(ab, keep_values=True)
         out = Path(args.table)
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -59,7 +59,7 @@ from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
 
 __all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT",
-           "STORE_LIMIT", "security_rows"]
+           "STORE_LIMIT", "security_rows", "require_csv_size"]
 
 #: Relative tolerance under which two row minima are a tie (both security moves).
 TIE_RTOL = 1e-9
@@ -631,8 +631,7 @@ class GameTable:
         """Write the decision table (the generated eq. (17)); returns the number of rows."""
         part = self.abstraction.partition
         n = part.size
-        if self.n_games > CSV_LIMIT:
-            raise SizeLimitError(f"{self.n_games} pairs: the CSV table is written up to {CSV_LIMIT}")
+        require_csv_size(self.abstraction)
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp")
         rows = 0
@@ -683,6 +682,12 @@ def game_at(ab: Abstraction, defender: str, attacker: str, mixed: bool = False) 
         saddle_point=bool(maximin == minimax),
         mixed_value=mixed_value(matrix) if mixed and rows and cols else None,
     )
+
+
+def require_csv_size(ab: Abstraction) -> None:
+    """Refuse (:class:`SizeLimitError`) a CSV decision table of more than ``CSV_LIMIT`` games."""
+    if n_games(ab) > CSV_LIMIT:
+        raise SizeLimitError(f"{n_games(ab)} pairs: the CSV table is written up to {CSV_LIMIT}")
 
 
 def n_games(ab: Abstraction) -> int:

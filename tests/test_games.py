@@ -268,3 +268,19 @@ def test_security_rows_float64_path_when_float32_cannot_decide() -> None:
     want = G.build_games(ab, keep_values=True).security
     fp = replace(G._fast(ab), delta=1.0)
     assert np.array_equal(G.security_rows(fp, np.arange(ab.partition.size)), want)
+
+
+def test_games_table_too_large_is_refused_before_computing(tmp_path, capsys) -> None:
+    """`reachavoid games --table` over CSV_LIMIT games: one line, exit 2, no table computed or written."""
+    from reachavoid.cli import main
+
+    spec = tmp_path / "big.py"
+    spec.write_text(
+        "from reachavoid import GridArena, Scenario\n"
+        "scenario = Scenario(arena=GridArena(40, 40), target='P1_1', attacker='P2_2', defender='P3_3')\n"
+    )
+    out = tmp_path / "t.csv"
+    assert main(["games", str(spec), "--table", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--table" in err[0] and "2000000" in err[0]
+    assert not out.exists()

@@ -31,6 +31,14 @@ the near-ties. It returns exactly the bits of the float64 computation:
 - every other pair with two or more rows left (a near-tie) is recomputed in
   float64 by the formulas of the float64 table, element for element.
 
+The float64 values themselves are within ``1e-16 R / dmin`` of the exact ones
+(``R`` the coordinates' magnitude, ``dmin`` the least distance between
+centres); the float32 pass runs only where ``delta < 1e-2``, which needs
+``R / dmin`` below about ``10^4``, so that error stays below ``1e-12``, far
+under ``delta``. Otherwise the float64 table is computed (``_MAX_DELTA``).
+On grids (centres ``(column, -row)``) the pass works on squared payoffs, whose
+ratios of exact integers are within 2 ulp (:class:`_GridKernel`).
+
 Large tables are not stored: :class:`GameTable` computes a block of defender
 rows on request, so the specification builds its security relations block by
 block (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`) in bounded memory.
@@ -51,7 +59,7 @@ from reachavoid.abstraction import Abstraction
 from reachavoid.errors import SizeLimitError
 
 __all__ = ["Game", "GameTable", "build_games", "game_at", "count_note", "n_games", "TIE_RTOL", "CSV_LIMIT", "VALUES_LIMIT",
-           "STORE_LIMIT", "security_rows"]
+           "STORE_LIMIT", "security_rows", "require_csv_size"]
 
 #: Relative tolerance under which two row minima are a tie (both security moves).
 TIE_RTOL = 1e-9
@@ -60,12 +68,14 @@ CSV_LIMIT = 2_000_000
 _BLOCK_ENTRIES = 4_000_000
 #: Pairs per block of the float32 pass (about 40 bytes each at its peak).
 _FAST_ENTRIES = 1 << 21
+#: Rows of the grid kernel's row minima kept per thread between blocks.
+_ROW_CACHE_BYTES = 256 << 20
 #: Above this margin the float32 pass would re-check too much: float64 only.
 _MAX_DELTA = 1e-2
 #: Largest number of pairs whose security masks a :class:`GameTable` stores (2 bytes each);
 #: larger tables compute blocks of rows on request.
 STORE_LIMIT = 1 << 20
-#: ``build_games`` keeps the games' values by default up to this many pairs.
+#: ``build_games`` keeps the games' values by default up to this many games (non-terminal pairs).
 VALUES_LIMIT = 100_000
 
 
@@ -159,12 +169,16 @@ def _exact_bits(fp: _Fast, d: np.ndarray, a: np.ndarray, cand: np.ndarray) -> np
     ``cand[i, r]``: row r may be a security move (the others are below the maximin);
     only those rows are computed.
     """
-    rows, cols = fp.moves[d], fp.moves[a]  # (M, K)
-    cv = cols >= 0
+    n = fp.moves.shape[0]
     i, r = np.nonzero(cand)
-    pay = _pay(fp.cx, fp.cy, fp.num, fp.target, rows[i, r][:, None], np.where(cv[i], cols[i], 0))
+    # a row minimum depends on (d', a) only: neighbouring defenders share them
+    keys, inv = np.unique(fp.moves[d[i], r].astype(np.int64) * n + a[i], return_inverse=True)
+    dk, ak = np.divmod(keys, n)
+    cols = fp.moves[ak]
+    cv = cols >= 0
+    pay = _pay(fp.cx, fp.cy, fp.num, fp.target, dk[:, None], np.where(cv, cols, 0))
     rmin = np.full(cand.shape, -np.inf)
-    rmin[i, r] = np.where(cv[i], pay, np.inf).min(axis=1)
+    rmin[i, r] = np.where(cv, pay, np.inf).min(axis=1)[inv.reshape(-1)]
     maximin = rmin.max(axis=1)
     thr = maximin.copy()
     fin = np.isfinite(maximin)
@@ -352,9 +366,22 @@ class _GridKernel:
         return out.reshape(-1)
 
     def rows(self, need: np.ndarray) -> dict[int, np.ndarray]:
-        """Row minima of the cells ``need``, reusing this thread's previous block's rows."""
+        """Row minima of the cells ``need``, reusing this thread's earlier rows.
+
+        Blocks come in row-major order (a strip of one grid row at a time), and
+        a strip needs the rows of the grid rows above and below it: rows are
+        kept from the lowest grid row of ``need`` on (about three grid rows),
+        up to ``_ROW_CACHE_BYTES`` per thread, so each is computed about once.
+        """
         prev: dict[int, np.ndarray] = getattr(self.cache, "rows", {})
         got = {d: prev[d] if d in prev else self.rmin_row(d) for d in need.tolist()}
+        lo = int(self.img[need].min()) // self.w if need.size else 0
+        cap = max(need.size, _ROW_CACHE_BYTES // (4 * self.h * self.w))
+        for d, row in prev.items():
+            if len(got) >= cap:
+                break
+            if d not in got and int(self.img[d]) // self.w >= lo:
+                got[d] = row
         self.cache.rows = got
         return got
 
@@ -413,18 +440,21 @@ def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
         slots = [(r, cache[x]) for r, x in enumerate(mv) if x >= 0]
         if not slots:
             continue
-        np.copyto(best, slots[0][1])
-        for _, v in slots[1:]:
+        if len(slots) > 1:
+            np.maximum(slots[0][1], slots[1][1], out=best)
+        else:
+            np.copyto(best, slots[0][1])
+        for _, v in slots[2:]:
             np.maximum(best, v, out=best)
         np.multiply(best, c2, out=thr)
-        bits[:] = 0
-        for r, v in slots:  # bit r: row r within the margin of the maximin
+        for j, (r, v) in enumerate(slots):  # bit r: row r within the margin of the maximin
             np.greater_equal(v, thr, out=hit)
-            np.left_shift(hit, r, out=spare, dtype=dtype)
-            np.bitwise_or(bits, spare, out=bits)
+            np.left_shift(hit, r, out=bits if j == 0 else spare, dtype=dtype)
+            if j:
+                np.bitwise_or(bits, spare, out=bits)
         np.subtract(bits, dtype(1), out=spare)
         np.bitwise_and(spare, bits, out=spare)
-        many = np.flatnonzero(spare)  # two rows or more
+        many = np.flatnonzero(spare != 0)  # two rows or more (nonzero on bool: 10x faster than on uint8)
         if many.size:
             b = best[many]
             many = many[(b > 0) & (b < np.inf) & (gk.cell_of_img[many] >= 0)]
@@ -601,8 +631,7 @@ class GameTable:
         """Write the decision table (the generated eq. (17)); returns the number of rows."""
         part = self.abstraction.partition
         n = part.size
-        if self.n_games > CSV_LIMIT:
-            raise SizeLimitError(f"{self.n_games} pairs: the CSV table is written up to {CSV_LIMIT}")
+        require_csv_size(self.abstraction)
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp")
         rows = 0
@@ -655,6 +684,12 @@ def game_at(ab: Abstraction, defender: str, attacker: str, mixed: bool = False) 
     )
 
 
+def require_csv_size(ab: Abstraction) -> None:
+    """Refuse (:class:`SizeLimitError`) a CSV decision table of more than ``CSV_LIMIT`` games."""
+    if n_games(ab) > CSV_LIMIT:
+        raise SizeLimitError(f"{n_games(ab)} pairs: the CSV table is written up to {CSV_LIMIT}")
+
+
 def n_games(ab: Abstraction) -> int:
     """Number of non-terminal pairs: N^2 minus the N captured and the N on-target pairs, plus (t, t)."""
     n = ab.partition.size
@@ -682,7 +717,7 @@ def count_note(ab: Abstraction) -> str:
 def build_games(abstraction: Abstraction, keep_values: bool | None = None, store: bool | None = None) -> GameTable:
     """Solve the matrix game of every non-terminal pair, vectorized by blocks.
 
-    ``keep_values`` (default: up to ``VALUES_LIMIT`` pairs) keeps the maximin
+    ``keep_values`` (default: up to ``VALUES_LIMIT`` games) keeps the maximin
     and minimax arrays, which only the CSV table shows (they double the time,
     and the float64 path computes them). Without them the security masks come
     from the float32 pass with exact re-checks (module docstring): computed
@@ -691,11 +726,11 @@ def build_games(abstraction: Abstraction, keep_values: bool | None = None, store
     """
     part = abstraction.partition
     n = part.size
-    if keep_values is None:
-        keep_values = n * n <= VALUES_LIMIT
+    count = n * n - 2 * n + 1 if n else 0
+    if keep_values is None:  # (by games, as report.py's games.csv limit counts them)
+        keep_values = count <= VALUES_LIMIT
     if store is None:
         store = keep_values or n * n <= STORE_LIMIT
-    count = n * n - 2 * n + 1 if n else 0
     if keep_values:
         return _valued_table(abstraction)
     table = GameTable(abstraction, None, None, None, n_games=count)

@@ -114,6 +114,10 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     rows = moves[d_idx]  # (nd, K)
     rv = rows >= 0
     need = np.unique(rows[rv])
+    if need.size == 0:  # no defender of the block has a move: no rows, no security moves
+        none = np.full((len(d_idx), n), -np.inf)
+        minimax = np.where((moves >= 0).any(axis=1)[None, :], -np.inf, np.inf) * np.ones((len(d_idx), 1))
+        return none, (minimax if with_minimax else None), np.zeros((len(d_idx), n), dtype=np.uint16)
     pos = np.zeros(n, dtype=np.int64)
     pos[need] = np.arange(need.size)
     lrows = payoff(centres, target, need, np.arange(n))  # (n_need, N)

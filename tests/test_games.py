@@ -284,3 +284,24 @@ def test_games_table_too_large_is_refused_before_computing(tmp_path, capsys) -> 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--table" in err[0] and "2000000" in err[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("objective", ["reach-avoid", "paper", "capture"])
+def test_no_cell_with_a_move_has_no_security_moves(objective: str) -> None:
+    """Two cells touching at a corner only, 4 neighbours, no stay: no game has a row (found by a crash)."""
+    from oracle import grid_arena, solve
+
+    from reachavoid import GridArena, Scenario
+    from reachavoid.synthesis import synthesize
+
+    sc = Scenario(arena=GridArena(2, 2, obstacles=("P12", "P21")), target="P22", attacker="P11",
+                  defender=("P11", "P22"), neighbours=4, stay=False, defender_moves="game", objective=objective)
+    for keep in (True, False):
+        games = build_games(build_abstraction(sc), keep_values=keep)
+        assert not games.security.any()
+    res = synthesize(sc)
+    arena, names = grid_arena(2, 2, ["P12", "P21"])
+    idx = {n: i for i, n in enumerate(names)}
+    want = solve(arena, idx["P22"], [idx["P11"]], [idx["P11"], idx["P22"]], neighbours=4, stay=False,
+                 capture="same-cell", objective=objective, defender_moves="game")
+    assert res.realizable == want.realizable and res.winning_count() == len(want.winning)

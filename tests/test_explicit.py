@@ -196,3 +196,16 @@ def test_nearest_search_by_explicit_verdicts_equals_the_search_by_synthesis(seed
     assert (fast.result is None) == (slow.result is None)
     if fast.result is not None:  # (two managers: compare the sets, not the BDD nodes)
         assert np.array_equal(fast.result.winning_mask(), slow.result.winning_mask())
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_sparse_and_dense_sets_give_one_bdd(seed: int) -> None:
+    from reachavoid.explicit.result import bdd_of, bdd_of_states
+
+    sc = _case(seed)[0]
+    spec = synthesize(sc).spec
+    n = spec.abstraction.partition.size
+    planes = 2 if spec.encoding.with_flag else 1
+    rng = np.random.default_rng(seed)
+    mask = rng.random((planes, n, n)) < rng.choice([0.01, 0.2, 0.9])
+    assert bdd_of_states(spec, mask.shape, np.flatnonzero(mask)) == bdd_of(spec, mask)

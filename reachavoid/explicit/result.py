@@ -32,15 +32,44 @@ __all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitRes
 
 def bdd_of(spec: GR1Spec, mask: np.ndarray) -> Any:
     """The BDD of a ``(planes, N, N)`` boolean set of states ``[k, a, d]``."""
-    enc = spec.encoding
-
     def rows_of(plane: np.ndarray):
         return lambda d: np.ascontiguousarray(plane[:, d].T)  # rows [d, a] of the plane [a, d]
 
-    parts = [enc.pairs_blockwise(rows_of(mask[k])) for k in range(mask.shape[0])]
+    return _join(spec, [spec.encoding.pairs_blockwise(rows_of(mask[k])) for k in range(mask.shape[0])])
+
+
+def bdd_of_states(spec: GR1Spec, shape: tuple, flat: np.ndarray) -> Any:
+    """The BDD of the states at the flat indices ``flat`` of a ``(planes, N, N)`` array.
+
+    For a sparse set: each block of defender rows is filled from the states
+    in it (sorted by defender cell once), so no ``N^2`` array is scanned.
+    """
+    planes, n, _ = shape
+    k, a, d = np.unravel_index(np.asarray(flat, dtype=np.int64), shape)
+    parts = []
+    for plane in range(planes):
+        sel = k == plane
+        order = np.argsort(d[sel], kind="stable")
+        ds, as_ = d[sel][order], a[sel][order]
+        starts = np.searchsorted(ds, np.arange(n + 1))
+
+        def rows(block: np.ndarray, ds=ds, as_=as_, starts=starts) -> np.ndarray:
+            out = np.zeros((len(block), n), dtype=bool)
+            lo, hi = starts[block], starts[block + 1]
+            length = hi - lo
+            at = np.repeat(np.arange(len(block)), length)
+            idx = np.repeat(lo - np.cumsum(np.r_[0, length[:-1]]), length) + np.arange(int(length.sum()))
+            out[at, as_[idx]] = True
+            return out
+
+        parts.append(spec.encoding.pairs_blockwise(rows))
+    return _join(spec, parts)
+
+
+def _join(spec: GR1Spec, parts: list) -> Any:
     if len(parts) == 1:
         return parts[0]
-    return enc.bdd.ite(enc.flag(), parts[1], parts[0])
+    return spec.encoding.bdd.ite(spec.encoding.flag(), parts[1], parts[0])
 
 
 def count_winning(win: np.ndarray) -> int:
@@ -243,8 +272,16 @@ class _Planes:
         self.bdd = spec.encoding.bdd
         self.has = has  # the BDD of the states of rank >= 0
         rank = ranks.array
-        self.bits = [] if rank is None else [
-            bdd_of(spec, (rank >= 0) & ((rank >> b) & 1).astype(bool)) for b in range(ranks.top.bit_length())]
+        self.bits: list = []
+        if rank is None:
+            return
+        width = ranks.top.bit_length()
+        if np.count_nonzero(rank >= 0) > rank.size // 16:  # dense: one pass over the array per bit
+            self.bits = [bdd_of(spec, (rank >= 0) & ((rank >> b) & 1).astype(bool)) for b in range(width)]
+            return
+        flat = np.flatnonzero(rank >= 0)  # sparse: the ranked states only
+        values = rank.reshape(-1)[flat]
+        self.bits = [bdd_of_states(spec, rank.shape, flat[(values >> b) & 1 == 1]) for b in range(width)]
 
     def at_most(self, values) -> tuple:
         out = []

@@ -40,7 +40,7 @@ BASELINES = ("ours-bdd", "ours-explicit", "omega", "explicit", "tulip", "gr1py")
 FORCED = {"ours-bdd": "fixpoint", "ours-explicit": "explicit"}
 # (engine, kind, defender moves) -> largest n in the full and the quick plan
 PLAN_FULL = {
-    ("reachavoid", "open", "free"): 256, ("reachavoid", "open", "game"): 64,
+    ("reachavoid", "open", "free"): 256, ("reachavoid", "open", "game"): 256,
     ("reachavoid", "obst", "free"): 128, ("reachavoid", "obst", "game"): 64,
     ("ours-bdd", "obst", "free"): 64, ("ours-bdd", "obst", "game"): 32,
     ("ours-explicit", "open", "free"): 64, ("ours-explicit", "open", "game"): 32,

@@ -643,10 +643,11 @@ class GameTable:
             w = csv.writer(fh)
             w.writerow(["defender", "attacker", "security_moves", "maximin", "minimax", "saddle_point"])
             gm = self.abstraction.game_moves
+            t = self.abstraction.target
             for d in range(n):
                 row = self.security_rows(np.array([d]))[0]
                 for a in range(n):
-                    if self.is_terminal(d, a):
+                    if a == d or a == t:  # terminal: no game (is_terminal, without the name lookup)
                         continue
                     bits = int(row[a])
                     moves = "|".join(part.names[c] for r, c in enumerate(gm[d]) if c >= 0 and bits >> r & 1)

@@ -41,10 +41,10 @@ class _Files:
             self.written.append(path)
 
 
-def _draw(files: _Files, key: str, out: Path, stem: str, dot: str, figures: bool) -> None:
-    if not figures:
-        files.note(f"{key}_png", None, "figures were not asked for (--no-figures)")
-        return
+_NO_FIGURES = "figures were not asked for (--no-figures)"
+
+
+def _draw(files: _Files, key: str, out: Path, stem: str, dot: str) -> None:
     from reachavoid import viz
 
     p = out / f"{stem}.dot"
@@ -75,11 +75,13 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
         files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
     if res.realizable:
         return {"files": files.entries}, files.written
-    if story.counter is not None:
+    if story.counter is not None and not figures:
+        files.note("counter_png", None, _NO_FIGURES)
+    elif story.counter is not None:
         from reachavoid.viz.counter import counter_automaton_dot  # matplotlib: only to draw
 
         dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
-        _draw(files, "counter", out, "strategy_counter", dot, figures)
+        _draw(files, "counter", out, "strategy_counter", dot)
     else:
         files.note("counter_png", None, story.counter_skip or "no counterstrategy")
     near = story.nearest
@@ -91,12 +93,14 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
         files.note("nearest_png", None, "the defender wins under no reading of the matrix table")
     else:
         reading = describe(near.nearest.changes)
-        if story.nearest_automaton is not None:
+        if story.nearest_automaton is not None and not figures:
+            files.note("nearest_png", None, _NO_FIGURES)
+        elif story.nearest_automaton is not None:
             from reachavoid.viz.automaton import automaton_dot
 
             dot = automaton_dot(story.nearest_automaton,
                                 title=f"{name} under {reading}: defender automaton (Fig. 3)")
-            _draw(files, "nearest", out, "strategy_nearest", dot, figures)
+            _draw(files, "nearest", out, "strategy_nearest", dot)
         else:
             files.note("nearest_png", None, story.nearest_automaton_skip or "not enumerated")
         for p in save_strategy(near.result, out, "strategy_nearest"):

@@ -87,11 +87,14 @@ def spec_text(spec: GR1Spec) -> str:
     put("(15) phi_i^d = " + f" {OR} ".join(f"({_one_hot(D, k)})" for k in starts_d))
     if sc.defender_moves == "game" and spec.games is not None:
         rows = []
+        t, gm = spec.abstraction.target, spec.abstraction.game_moves
         for d in range(n):
             groups: dict[tuple[int, ...], list[int]] = defaultdict(list)
+            row = spec.games.security_rows(np.array([d]))[0].tolist()  # one row, not one query per pair
+            cells = [(r, int(c)) for r, c in enumerate(gm[d]) if c >= 0]
             for a in range(n):
-                if not spec.games.is_terminal(d, a):
-                    groups[tuple(spec.games.security_cells(d, a))].append(a)
+                if a != d and a != t:  # a game is played (games.is_terminal)
+                    groups[tuple(c for r, c in cells if row[a] >> r & 1)].append(a)
             for moves, atts in groups.items():
                 lhs = f"({D[d]} {AND} {_disj([A[a] for a in atts])})"
                 rhs = _disj([NEXT + D[x] for x in moves]) if moves else "False"

@@ -300,13 +300,17 @@ def check_ranked(res: SynthesisResult) -> CheckReport:
     The explicit engine keeps W and the ranks as arrays, so the certificate is
     checked in one pass over them instead of through BDDs of the layers.
     """
+    from reachavoid.explicit.result import ExplicitCounter, ExplicitResult, ExplicitStrategy
     from reachavoid.rankcheck import check_ranks
 
-    reach = res.scenario.objective != "reach-avoid"
     strat, att = res.strategy, res.attacker
-    rep = check_ranks(res.spec.abstraction, res.spec.games, res.win,  # type: ignore[attr-defined]
-                      strategy_rank=strat.ranks.array if reach and strat is not None else None,  # type: ignore[attr-defined]
-                      attacker_rank=att.ranks.array if not reach and att is not None else None,  # type: ignore[attr-defined]
+    if not (isinstance(res, ExplicitResult) and isinstance(strat, ExplicitStrategy)
+            and isinstance(att, ExplicitCounter)):
+        raise ValueError("the rank check needs a result of the explicit engine")
+    reach = res.scenario.objective != "reach-avoid"
+    rep = check_ranks(res.spec.abstraction, res.spec.games, res.win,
+                      strategy_rank=strat.ranks.array if reach else None,
+                      attacker_rank=att.ranks.array if not reach else None,
                       witness=res.witness)
     return CheckReport("rank", rep.states, rep.transitions, rep.strategy_checked, rep.counter_checked)
 

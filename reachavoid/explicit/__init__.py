@@ -71,10 +71,10 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
         strategy = ExplicitStrategy(spec, Ranks(solved.rank), solved.iterations, winning)
         attacker = ExplicitCounter(spec, Ranks(None, ~win), 1, False, winning)
     return ExplicitResult(
-        spec=spec, engine="explicit", realizable=realizable, winning=winning, strategy=strategy,  # type: ignore[arg-type]
-        counter=None if realizable else attacker, witness=witness, iterations=solved.iterations,  # type: ignore[arg-type]
+        spec=spec, engine="explicit", realizable=realizable, winning=winning, strategy=strategy,
+        counter=None if realizable else attacker, witness=witness, iterations=solved.iterations,
         timings={"solve": t1 - t0, "initial": t2 - t1, "winning_bdd": time.perf_counter() - t2},
-        attacker=attacker, win=win,  # type: ignore[arg-type]
+        attacker=attacker, win=win,
     )
 
 

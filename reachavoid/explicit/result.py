@@ -18,14 +18,14 @@ from typing import Any
 import numpy as np
 
 from reachavoid.preference import preferred
-from reachavoid.spec import GR1Spec
-from reachavoid.synthesis import (  # noqa: F401  (the inherited fields' annotations, for pdoc)
+from reachavoid.result import (  # noqa: F401  (inherited annotations, for pdoc)
     AttackerQueries,
-    CounterStrategy,
+    AttackerStrategy,
     DefenderQueries,
-    Strategy,
+    DefenderStrategy,
     SynthesisResult,
 )
+from reachavoid.spec import GR1Spec
 
 __all__ = ["Round", "Ranks", "ExplicitStrategy", "ExplicitCounter", "ExplicitResult", "bdd_of", "count_winning"]
 

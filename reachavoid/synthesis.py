@@ -53,6 +53,15 @@ ENGINES = ("fixpoint", "explicit", "omega")
 Progress = Callable[[str, int, int, float], None]
 
 
+def _bit_names(aut, names: list[str]) -> list[str]:
+    """The BDD bits of omega variables: an integer's bit names, a Boolean's own name."""
+    out: list[str] = []
+    for v in names:
+        info = aut.vars[v]
+        out += list(info["bitnames"]) if info["type"] == "int" else [v]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class _Shift:
     """One pair of move slots: attacker slot c, defender slot r (static per spec).
@@ -106,11 +115,7 @@ class _Game:
         sc = spec.scenario
 
         def bits(names: list[str]) -> list[str]:
-            out: list[str] = []
-            for v in names:
-                info = aut.vars[v]
-                out += list(info["bitnames"]) if info["type"] == "int" else [v]
-            return out
+            return _bit_names(aut, names)
 
         state = bits(aut.varlist["env"]) + bits(aut.varlist["sys"])
         primed = [b + "'" for b in state]

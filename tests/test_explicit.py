@@ -209,3 +209,24 @@ def test_sparse_and_dense_sets_give_one_bdd(seed: int) -> None:
     rng = np.random.default_rng(seed)
     mask = rng.random((planes, n, n)) < rng.choice([0.01, 0.2, 0.9])
     assert bdd_of_states(spec, mask.shape, np.flatnonzero(mask)) == bdd_of(spec, mask)
+
+
+@pytest.mark.parametrize("shape", [(1, 70), (3, 64), (3, 65), (5, 1)])
+@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("capture", CAPTURES)
+def test_word_boundaries_and_thin_grids(shape, objective: str, capture: str) -> None:
+    """Rows of 64, 65 and 70 cells (a move crosses a 64-bit word, or is a whole word) and 1-wide grids."""
+    from reachavoid import GridArena, Scenario
+
+    rows, cols = shape
+    names = [f"P{i}_{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+    obstacles = tuple(names[3::17])
+    free = [x for x in names if x not in obstacles]
+    for moves, neighbours in (("free", 8), ("game", 4)):
+        sc = Scenario(arena=GridArena(rows, cols, obstacles=obstacles), target=free[-1], attacker=free[0],
+                      defender=set(free[1:3]), objective=objective, capture=capture, defender_moves=moves,
+                      neighbours=neighbours)
+        res = synthesize(sc)
+        ex = solve_explicit(res.spec)
+        assert ex.winning == res.winning and ex.realizable == res.realizable
+        assert ex.strategy.layers == res.strategy.layers and ex.attacker.rings == res.attacker.rings

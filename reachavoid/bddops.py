@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["require_cudd", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
+__all__ = ["require_cudd", "bit_names", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -45,6 +45,15 @@ def gc_paused(bdd) -> Iterator[None]:
         yield
     finally:
         bdd.configure(garbage_collection=was)
+
+
+def bit_names(aut, names: Sequence[str]) -> list[str]:
+    """The BDD bits of an omega automaton's variables: an integer's bit names, a Boolean's own name."""
+    out: list[str] = []
+    for v in names:
+        info = aut.vars[v]
+        out += list(info["bitnames"]) if info["type"] == "int" else [v]
+    return out
 
 
 def int_table_bits(bitnames: Sequence[str]) -> list[str]:

@@ -39,7 +39,7 @@ from typing import Any
 import dd.cudd as cudd
 import numpy as np
 
-from reachavoid.bddops import evaluate, gc_paused
+from reachavoid.bddops import bit_names, evaluate, gc_paused
 from reachavoid.errors import VerificationError
 from reachavoid.spec import GR1Spec
 
@@ -89,8 +89,8 @@ class _Ops:
         aut = spec.aut
         self.spec = spec
         self.bdd = aut.bdd
-        self.env_p = [v + "'" for v in _bits(aut, aut.varlist["env"])]
-        self.sys_p = [v + "'" for v in _bits(aut, aut.varlist["sys"])]
+        self.env_p = [v + "'" for v in bit_names(aut, aut.varlist["env"])]
+        self.sys_p = [v + "'" for v in bit_names(aut, aut.varlist["sys"])]
         self.sys_eff = spec.sys_trans & spec.prime(spec.safe)
         self.products = 0
         self.moves = _Moves(spec) if spec.scenario.defender_moves == "game" else None
@@ -148,8 +148,8 @@ class _Moves:
         self.game = [enc.func("d", ab.game_moves[:, r]) for r in range(ab.game_moves.shape[1])]
         self.free = [enc.func("d", ab.moves[:, j]) for j in range(ab.moves.shape[1])]
         self.sec = list(spec.security)
-        self.a_ren = {b: b + "'" for b in _bits(spec.aut, enc.vars_of("a"))}
-        self.d_ren = {b: b + "'" for b in _bits(spec.aut, enc.vars_of("d"))}
+        self.a_ren = {b: b + "'" for b in bit_names(spec.aut, enc.vars_of("a"))}
+        self.d_ren = {b: b + "'" for b in bit_names(spec.aut, enc.vars_of("d"))}
         self.a_p, self.d_p = list(self.a_ren.values()), list(self.d_ren.values())
         self.swap = enc.with_flag
         if self.swap:  # k' of a move: the two land in one cell or exchange cells
@@ -233,14 +233,6 @@ class _Moves:
                 some |= landed(stay, "free", j)
             out |= on_target & some
         return out & self.spec.typed, n
-
-
-def _bits(aut, names: list[str]) -> list[str]:
-    out: list[str] = []
-    for v in names:
-        info = aut.vars[v]
-        out += list(info["bitnames"]) if info["type"] == "int" else [v]
-    return out
 
 
 def _refute(spec: GR1Spec, bad: Any, what: str) -> None:
@@ -364,7 +356,7 @@ def _check(spec: GR1Spec, win: Any, witness: dict[int, int], layers: tuple | Non
     if rings is not None and targets is not None:
         _attacker_side(ops, win, rings, targets, safety_only=objective == "reach-avoid")
     aut = spec.aut
-    care = _bits(aut, aut.varlist["env"] + aut.varlist["sys"])
+    care = bit_names(aut, aut.varlist["env"] + aut.varlist["sys"])
     moves = aut.bdd.count(spec.typed & spec.env_trans, nvars=len(care) + len(ops.env_p))
     return ClosureReport(
         states=int(aut.bdd.count(spec.typed, nvars=len(care))),

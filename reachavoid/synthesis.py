@@ -31,7 +31,7 @@ import dd.cudd as cudd
 import numpy as np
 
 from reachavoid.abstraction import build_abstraction
-from reachavoid.bddops import evaluate, gc_paused
+from reachavoid.bddops import bit_names, evaluate, gc_paused
 from reachavoid.games import build_games
 from reachavoid.preference import preferred
 from reachavoid.result import ENUMERATION_LIMIT, AttackerQueries, DefenderQueries, SynthesisResult
@@ -51,15 +51,6 @@ __all__ = [
 ENGINES = ("fixpoint", "explicit", "omega")
 
 Progress = Callable[[str, int, int, float], None]
-
-
-def _bit_names(aut, names: list[str]) -> list[str]:
-    """The BDD bits of omega variables: an integer's bit names, a Boolean's own name."""
-    out: list[str] = []
-    for v in names:
-        info = aut.vars[v]
-        out += list(info["bitnames"]) if info["type"] == "int" else [v]
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,7 +106,7 @@ class _Game:
         sc = spec.scenario
 
         def bits(names: list[str]) -> list[str]:
-            return _bit_names(aut, names)
+            return bit_names(aut, names)
 
         state = bits(aut.varlist["env"]) + bits(aut.varlist["sys"])
         primed = [b + "'" for b in state]

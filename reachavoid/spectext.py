@@ -44,6 +44,26 @@ def _mutex(props: list[str]) -> str:
     return "[" + f"\n   {OR} ".join(rows) + "]"
 
 
+def _game_rows(spec: GR1Spec, A: list[str], D: list[str]) -> list[str]:
+    """Eq. (17): per defender cell, the attackers' cells grouped by the security moves they leave."""
+    ab, games = spec.abstraction, spec.games
+    assert games is not None
+    n, t, gm = ab.partition.size, ab.target, ab.game_moves
+    rows = []
+    for d in range(n):
+        groups: dict[tuple[int, ...], list[int]] = defaultdict(list)
+        row = games.security_rows(np.array([d]))[0].tolist()  # one row, not one query per pair
+        cells = [(r, int(c)) for r, c in enumerate(gm[d]) if c >= 0]
+        for a in range(n):
+            if a != d and a != t:  # a game is played (games.is_terminal)
+                groups[tuple(c for r, c in cells if row[a] >> r & 1)].append(a)
+        for moves, atts in groups.items():
+            lhs = f"({D[d]} {AND} {_disj([A[a] for a in atts])})"
+            rhs = _disj([NEXT + D[x] for x in moves]) if moves else "False"
+            rows.append(f"({lhs} {IMPLIES} {rhs})")
+    return rows
+
+
 def spec_text(spec: GR1Spec) -> str:
     """Every piece of eq. (6) in the paper's notation, numbered as in the paper."""
     ab = spec.abstraction
@@ -86,19 +106,7 @@ def spec_text(spec: GR1Spec) -> str:
     starts_d = ab.initial("defender")
     put("(15) phi_i^d = " + f" {OR} ".join(f"({_one_hot(D, k)})" for k in starts_d))
     if sc.defender_moves == "game" and spec.games is not None:
-        rows = []
-        t, gm = spec.abstraction.target, spec.abstraction.game_moves
-        for d in range(n):
-            groups: dict[tuple[int, ...], list[int]] = defaultdict(list)
-            row = spec.games.security_rows(np.array([d]))[0].tolist()  # one row, not one query per pair
-            cells = [(r, int(c)) for r, c in enumerate(gm[d]) if c >= 0]
-            for a in range(n):
-                if a != d and a != t:  # a game is played (games.is_terminal)
-                    groups[tuple(c for r, c in cells if row[a] >> r & 1)].append(a)
-            for moves, atts in groups.items():
-                lhs = f"({D[d]} {AND} {_disj([A[a] for a in atts])})"
-                rhs = _disj([NEXT + D[x] for x in moves]) if moves else "False"
-                rows.append(f"({lhs} {IMPLIES} {rhs})")
+        rows = _game_rows(spec, A, D)
         put("(17) phi_t,p^d = [" + f"\n   {AND} ".join(rows) + "]")
         put(f"     (generated from the {spec.games.n_games} matrix games; with the attacker on the")
         put("      target the defender has its ordinary moves, as (17) leaves them unconstrained)")

@@ -22,8 +22,6 @@ import numpy as np
 
 __all__ = ["Move", "words", "pack", "unpack", "pull_columns", "pull_rows", "count"]
 
-_ONE = np.uint64(1)
-_ALL = np.uint64(0xFFFF_FFFF_FFFF_FFFF)
 
 
 def words(n: int) -> int:
@@ -109,17 +107,18 @@ def pull_columns(x: np.ndarray, move: Move, n: int) -> np.ndarray:
     return y
 
 
-def pull_rows(x: np.ndarray, move: Move) -> np.ndarray:
-    """``Y[..., a, :] = X[..., move(a), :]`` where the move is defined at ``a``, else 0."""
-    if move.shift is not None:
-        s = move.shift
-        n = x.shape[-2]
-        y = np.zeros_like(x)
-        if s >= 0:
-            y[..., : n - s, :] = x[..., s:, :]
-        else:
-            y[..., -s:, :] = x[..., : n + s, :]
+def pull_rows(x: np.ndarray, move: Move, r0: int = 0, r1: int | None = None,
+              fill: int = 0) -> np.ndarray:
+    """Rows ``r0 .. r1`` (default all) of ``Y[..., a, :] = X[..., move(a), :]``, ``fill`` where the move is undefined."""
+    n = x.shape[-2]
+    r1 = n if r1 is None else r1
+    if move.shift is None:
+        y = x[..., np.maximum(move.dest[r0:r1], 0), :]
     else:
-        y = x[..., np.maximum(move.dest, 0), :]
-    y[..., ~move.rows, :] = 0
+        s = move.shift
+        y = np.full(x.shape[:-2] + (r1 - r0, x.shape[-1]), np.uint64(fill), dtype=x.dtype)
+        lo, hi = max(r0, -s), min(r1, n - s)
+        if hi > lo:
+            y[..., lo - r0:hi - r0, :] = x[..., lo + s:hi + s, :]
+    y[..., ~move.rows[r0:r1], :] = fill
     return y

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachavoid.explicit.bits import count, pull_columns
+from reachavoid.explicit.bits import count, pull_columns, pull_rows
 from reachavoid.explicit.model import Model
 
 __all__ = ["Solved", "solve_model"]
@@ -72,23 +72,8 @@ def _step(m: Model) -> int:
     return max(8, _BLOCK_WORDS // m.typed.shape[-1])
 
 
-def _rows_of(src: np.ndarray, move, r0: int, r1: int, fill: np.uint64) -> np.ndarray:
-    """Rows ``r0 .. r1`` of ``pull_rows(src, move)``, with ``fill`` where the move is undefined."""
-    n = src.shape[0]
-    if move.shift is None:
-        part = src[np.maximum(move.dest[r0:r1], 0)]
-    else:
-        s = move.shift
-        part = np.full((r1 - r0,) + src.shape[1:], fill)
-        lo, hi = max(r0, -s), min(r1, n - s)
-        if hi > lo:
-            part[lo - r0:hi - r0] = src[lo + s:hi + s]
-    part[~move.rows[r0:r1]] = fill
-    return part
-
-
 def _and_rows(pre: np.ndarray, src: np.ndarray, move, r0: int) -> None:
-    """``pre &= rows r0.. of pull_rows(src, move)`` in place, on the rows where the move is defined."""
+    """``pre &= pull_rows(src, move, r0, r1)`` in place, on the rows where the move is defined."""
     r1 = r0 + pre.shape[0]
     if move.shift is None:
         np.bitwise_and(pre, src[np.maximum(move.dest[r0:r1], 0)], out=pre, where=move.rows[r0:r1, None])
@@ -167,7 +152,7 @@ class CPre:
             if m.guided:
                 some = np.zeros_like(pre)
                 for sh, sec in zip(self.shifted, m.security):
-                    some |= _rows_of(sh, g, r0, r1, np.uint64(0)) & sec[r0:r1]
+                    some |= pull_rows(sh, g, r0, r1) & sec[r0:r1]
                 some[~g.rows[r0:r1]] = _ALL
                 pre &= some
             else:
@@ -178,11 +163,6 @@ class CPre:
         block |= m.stop[:, b] & self.xs[:, b]
         if m.objective == "paper":
             block |= m.target_row[:, b] & reply[b]
-
-
-def cpre(m: Model, x: np.ndarray) -> np.ndarray:
-    """The controllable predecessor of a packed state set ``x`` (typed states), a fresh array."""
-    return CPre(m)(x).copy()
 
 
 def _bit(x: np.ndarray, k, pa, pd) -> np.ndarray:

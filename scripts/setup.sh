@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Create .venv and install reachavoid with its real dependencies.
+# Create .venv and install reachavoid from the lock: every package, direct and
+# transitive, tools included, at the exact version and hash of requirements/lock.txt.
 # TuLiP 1.4.0 is an sdist whose build imports pkg_resources, so it is built
-# without isolation against setuptools<81; it is installed without its
-# `omega<0.4.0` pin because we use omega 0.4.0 (see README, "omega version").
+# without isolation against the locked setuptools<81, and installed without its
+# `omega<0.4.0` pin because we use omega 0.4.0 (requirements/tulip.txt).
+# `make upgrade` refreshes the lock (requirements/*.in -> lock.txt) and runs the suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -13,15 +15,17 @@ if ! command -v dot >/dev/null 2>&1; then
 fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 VPIP=".venv/bin/python -m pip"
-$VPIP install -q --upgrade pip 'setuptools<81' wheel
-$VPIP install -q 'dd==0.6.0' 'omega==0.4.0' 'polytope>=0.2.5' 'cvxpy>=1.5' numpy scipy \
-    networkx matplotlib graphviz pillow shapely
-$VPIP install -q --no-build-isolation --no-deps 'tulip==1.4.0'
-$VPIP install -q pytest pytest-xdist hypothesis ruff mypy gr1py nbclient nbformat nbconvert ipykernel pdoc
-# The [sweep] extra: Dask, its dashboard (bokeh), Parquet (pyarrow), for reachavoid sweep.
-$VPIP install -q 'dask>=2024.1' 'distributed>=2024.1' 'pyarrow>=14' 'bokeh>=3.1' psutil
+# this machine's pip configuration may name local indexes that do not exist
+exec 2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
+export PIP_DISABLE_PIP_VERSION_CHECK=1
+$VPIP install -q --require-hashes --no-deps -r requirements/lock.txt
+$VPIP install -q --require-hashes --no-deps --no-build-isolation -r requirements/tulip.txt
 $VPIP install -q --no-build-isolation --no-deps -e .
+# TuLiP's omega<0.4 pin is the one known conflict; any other is an error.
+if ! $VPIP check 2>&1 | grep -v "^tulip 1.4.0 has requirement omega<0.4.0" | grep -v "^$" >&2; then :; else
+    echo "setup: the installed packages do not satisfy each other" >&2; exit 1
+fi
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \
     || { echo "setup: dependency import check failed" >&2; exit 1; }
 touch .venv/.installed
-echo "setup: done (.venv)"
+echo "setup: done (.venv, from requirements/lock.txt)"

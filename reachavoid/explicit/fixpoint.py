@@ -101,8 +101,9 @@ class CPre:
         self.step = _step(m)
         shifts = [g.shift for g in m.att]
         self.halo = None if any(x is None for x in shifts) else max((abs(x) for x in shifts if x is not None), default=0)
-        self.out = np.empty((0,), dtype=np.uint64)
-        self.xs = self.reply = self.out
+        self.out: np.ndarray = np.empty((0,), dtype=np.uint64)
+        self.xs: np.ndarray = self.out
+        self.reply: np.ndarray = self.out
         self.shifted: list[np.ndarray] = []
 
     def _blocks(self) -> list[tuple[int, int]]:

@@ -5,9 +5,9 @@ RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 BENCH_STAMP := .venv/.bench-installed
 
-.PHONY: setup synth matrix games simulate notebooks docs test lint pytest bench bench-quick bench-teams clean
+.PHONY: setup synth matrix games simulate notebooks docs test test-all lint pytest pytest-all fuzz lock upgrade bench bench-quick bench-teams clean
 
-$(STAMP): pyproject.toml scripts/setup.sh
+$(STAMP): pyproject.toml scripts/setup.sh requirements/lock.txt requirements/tulip.txt
 	bash scripts/setup.sh
 
 setup: $(STAMP)
@@ -40,10 +40,36 @@ lint: $(STAMP)
 	$(PY) -m ruff check reachavoid tests specs bench
 	$(PY) -m mypy
 
+# make test: the fast suite (no test marked slow), deterministic, a few minutes on 2 cores.
+# make test-all: the same plus the slow differential and closed-loop tests (what CI runs).
 pytest: $(STAMP)
+	$(PY) -m pytest -q -n 2 -m "not slow"
+
+pytest-all: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
 test: lint pytest
+
+test-all: lint pytest-all
+
+# Every property test with fresh random draws for FUZZ_MINUTES; failures are saved
+# to tests/fuzz_regressions.json and replayed by make test from then on.
+FUZZ_MINUTES ?= 30
+fuzz: $(STAMP)
+	$(PY) scripts/fuzz.py --minutes $(FUZZ_MINUTES)
+
+# The lock: requirements/*.in -> requirements/lock.txt (exact versions and hashes).
+# `make upgrade` moves every package to its newest release, reinstalls and runs the suite.
+UV := $(PY) -m uv
+LOCK_FLAGS := --generate-hashes --python-version 3.11 --python-platform x86_64-manylinux_2_28 \
+	--custom-compile-command "make lock"
+lock: $(STAMP)
+	$(UV) pip compile requirements/dev.in $(LOCK_FLAGS) -o requirements/lock.txt
+
+upgrade: $(STAMP)
+	$(UV) pip compile requirements/dev.in $(LOCK_FLAGS) --upgrade -o requirements/lock.txt
+	bash scripts/setup.sh
+	$(MAKE) test
 
 # The [bench] extra (hj_reachability with jax, the continuous game's numerical baseline)
 # is installed only for the benchmarks, so that setup stays fast.

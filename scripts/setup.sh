@@ -22,8 +22,9 @@ $VPIP install -q --require-hashes --no-deps -r requirements/lock.txt
 $VPIP install -q --require-hashes --no-deps --no-build-isolation -r requirements/tulip.txt
 $VPIP install -q --no-build-isolation --no-deps -e .
 # TuLiP's omega<0.4 pin is the one known conflict; any other is an error.
-if ! $VPIP check 2>&1 | grep -v "^tulip 1.4.0 has requirement omega<0.4.0" | grep -v "^$" >&2; then :; else
-    echo "setup: the installed packages do not satisfy each other" >&2; exit 1
+conflicts=$($VPIP check 2>&1 | grep -v -e "^tulip 1.4.0 has requirement omega<0.4.0" -e "^No broken requirements" || true)
+if [ -n "$conflicts" ]; then
+    echo "setup: the installed packages do not satisfy each other: $conflicts" >&2; exit 1
 fi
 .venv/bin/python -c "import dd.cudd, omega, tulip, polytope, cvxpy" \
     || { echo "setup: dependency import check failed" >&2; exit 1; }

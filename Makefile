@@ -65,16 +65,18 @@ LOCK_FLAGS := --generate-hashes --python-version 3.11 --python-platform x86_64-m
 	--custom-compile-command "make lock"
 lock: $(STAMP)
 	$(UV) pip compile requirements/dev.in $(LOCK_FLAGS) -o requirements/lock.txt
+	$(UV) pip compile requirements/bench.in $(LOCK_FLAGS) -o requirements/bench.txt
 
 upgrade: $(STAMP)
 	$(UV) pip compile requirements/dev.in $(LOCK_FLAGS) --upgrade -o requirements/lock.txt
+	$(UV) pip compile requirements/bench.in $(LOCK_FLAGS) --upgrade -o requirements/bench.txt
 	bash scripts/setup.sh
 	$(MAKE) test
 
 # The [bench] extra (hj_reachability with jax, the continuous game's numerical baseline)
 # is installed only for the benchmarks, so that setup stays fast.
-$(BENCH_STAMP): $(STAMP)
-	$(PY) -m pip install -q 'hj-reachability==0.7.0' 'jax==0.10.2'
+$(BENCH_STAMP): $(STAMP) requirements/bench.txt
+	$(PY) -m pip install -q --require-hashes --no-deps -r requirements/bench.txt
 	touch $(BENCH_STAMP)
 
 bench: $(BENCH_STAMP)

@@ -24,8 +24,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SAVED = ROOT / "tests" / "fuzz_regressions.json"
 FAILED = re.compile(r"^FAILED (\S+?)::(\w+)", re.M)
-EXAMPLE = re.compile(r"Falsifying example: (\w+)\((.*?)\n\)", re.S)
-PASSING = re.compile(r"(\d+) passing examples?")
+EXAMPLE = re.compile(r"(?:Falsifying example|Failing test case): (\w+)\((.*?)\n(?:E)?\s*\)\s*$",
+                     re.S | re.M)
+PASSING = re.compile(r"(\d+) passing(?: examples?)?,")
 
 
 def _round(seed: int, workers: int) -> subprocess.CompletedProcess[str]:
@@ -44,7 +45,8 @@ def _save(output: str) -> list[str]:
     new = []
     for name, args in EXAMPLE.findall(output):
         key = f"{where.get(name, '?')}::{name}"
-        args = " ".join(line.strip() for line in args.strip().splitlines()).rstrip(",")
+        lines = (re.sub(r"^E?\s+", "", line).split("  # ")[0] for line in args.strip().splitlines())
+        args = " ".join(line.strip() for line in lines if line.strip()).rstrip(",")
         if args not in saved.setdefault(key, []):
             saved[key].append(args)
             new.append(f"{key}({args})")

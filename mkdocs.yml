@@ -1,0 +1,39 @@
+site_name: reachavoid
+site_description: Symbolic motion planning for the reach-avoid game
+docs_dir: docs
+site_dir: build/site
+use_directory_urls: false
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - attr_list
+  - admonition
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Writing scenarios: scenarios.md
+  - The grid game: grid-game.md
+  - The robots' game: robots.md
+  - Teams: teams.md
+  - Sweeps: sweeps.md
+  - Driving robots: driving.md
+  - Checks and theorems:
+      - Checks: checks.md
+      - The game, precisely: SEMANTICS.md
+  - Architecture: ARCHITECTURE.md
+  - Resources: RESOURCES.md
+  - Performance: performance.md
+  - API reference: api.md

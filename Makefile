@@ -33,8 +33,11 @@ sweep-example: $(STAMP)
 notebooks: $(STAMP)
 	$(PY) -m reachavoid.notebooks notebooks build/notebooks
 
+# The site (MkDocs, strict: a broken link or anchor fails; no -q, which hides the warnings
+# strict counts) into build/site, then the API reference (pdoc) into build/site/api.
 docs: $(STAMP)
-	$(PY) scripts/build_docs.py build/docs
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict --site-dir build/site
+	$(PY) scripts/build_docs.py build/site/api
 
 lint: $(STAMP)
 	$(PY) -m ruff check reachavoid tests specs bench

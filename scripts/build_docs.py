@@ -1,4 +1,4 @@
-"""Build the API reference from the docstrings with pdoc: ``make docs`` -> build/docs/index.html.
+"""Build the API reference from the docstrings with pdoc: ``make docs`` -> build/site/api/index.html.
 
 Every public module of the package (no leading underscore) is documented; a
 warning (a name in ``__all__`` that does not resolve, a module that fails to
@@ -28,7 +28,7 @@ def public_modules() -> list[str]:
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[1]) if len(argv) > 1 else ROOT / "build" / "docs"
+    out = Path(argv[1]) if len(argv) > 1 else ROOT / "build" / "site" / "api"
     import pdoc
     import pdoc.render
 

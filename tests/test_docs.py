@@ -71,9 +71,6 @@ def blocks(page: Path) -> list[Block]:
     return found
 
 
-ALL = [b for page in PAGES for b in blocks(page)]
-SH = [b for b in ALL if b.lang == "sh"]
-PY = [b for b in ALL if b.lang == "python"]
 
 
 def commands(block: Block) -> list[tuple[str, int]]:
@@ -88,6 +85,11 @@ def commands(block: Block) -> list[tuple[str, int]]:
         m = STATUS.search(line)
         out.append((line, int(m.group(1)) if m else 0))
     return out
+
+
+ALL = [b for page in PAGES for b in blocks(page)]
+SH = [b for b in ALL if b.lang == "sh" and commands(b)]
+PY = [b for b in ALL if b.lang == "python"]
 
 
 def _fake_venv(repo: Path) -> None:

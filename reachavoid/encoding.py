@@ -171,7 +171,7 @@ class IntegerEncoding(Encoding):
         if with_flag:
             order += ["k", "k'"]
         self.bdd.reorder({v: lvl for lvl, v in enumerate(order)})
-        self.bdd.configure(reordering=False)  # the static order beats sifting here (README)
+        self.bdd.configure(reordering=False)  # the static order beats sifting here (docs/performance.md)
 
     def bit_order(self) -> list[int]:
         """Bit positions from the top of the BDD down: most significant first; on a grid the

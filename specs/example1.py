@@ -25,7 +25,7 @@ scenario = Scenario(
 
 # What `make simulate SPEC=example1` reproduces: Fig. 4 (a) and (b), the paper's two
 # attacker paths. The paper's objective with the game-guided defender (17) is
-# unrealizable under our semantics (see README), so the figures use the closest
+# unrealizable under our semantics (see docs/grid-game.md), so the figures use the closest
 # semantics in which the defender wins: the same games, without stay in the
 # transitions either, and the reach-avoid objective.
 figures = [

@@ -54,7 +54,7 @@ def verdict(res: ContinuousResult) -> dict[str, Any]:
         (xa, ya), (xd, yd) = sc.attacker, sc.defender
         game = bool(res.game_wins(xa, ya, xd, yd))
         start = bool(res.start_certificate(xa, ya, xd, yd))
-        how = "certificate at the start (capture or guard)" if start else ("finite game" if game else None)
+        how = "certificate at the start (capture, guard or interception)" if start else ("finite game" if game else None)
         return {"defender_wins": game or start, "certified_by": how}
     return {"defender_wins": _region_verdict(res), "certified_by": "finite game (start regions)"}
 

@@ -18,7 +18,12 @@ soundness theorem (docs/SEMANTICS.md, "The continuous game"):
   checks the move's contract (M1), (M2) and that the robot is in ``d``), a
   ``"guard"`` latches: from then on the defender runs straight to the aim at
   full speed and holds there (the guard lemma's strategy), a ``"captured"``
-  holds still.
+  holds still;
+* an ``"intercept"`` latches too: from then on the interception controller
+  (:class:`reachavoid.continuous.intercept_control.InterceptDefender`, docs/SEMANTICS.md,
+  "Interception (dominance regions)") plays. Besides the start, it latches at any
+  sampling instant of the cell game at which the interception certificate holds at the
+  exact positions (the theorem applies from any instant).
 """
 
 from __future__ import annotations
@@ -84,9 +89,35 @@ class CertifiedDefender:
     cell: int | None = None
     aim: np.ndarray | None = None
     actions: list[str] = field(default_factory=list)
+    intercept: Any = None
 
     def __call__(self, obs: Observation) -> Motion:
+        if self.intercept is None and self.aim is None:
+            self._latch_intercept(obs)
+        if self.intercept is not None:
+            self.actions.append("intercept")
+            return self.intercept(obs)
         return StrategyDefender(self.controller, self.arena, self._decide)(obs)
+
+    def _latch_intercept(self, obs: Observation) -> None:
+        """Switch to the interception controller when its certificate holds at the exact positions."""
+        (xa, ya), (xd, yd) = (float(v) for v in obs.attacker), (float(v) for v in obs.defender)
+        if self.cell is None:  # the start: the action the result chooses
+            try:
+                mode = self.result.defender_action(xa, ya, xd, yd).mode
+            except ValueError:
+                return  # not certified: _decide reports it
+            if mode == "intercept":
+                self._start_intercept()
+            return
+        free = self.result.in_free_space(np.array([xa, xd]), np.array([ya, yd]))
+        if bool(free.all()) and bool(self.result.intercept_certificate(xa, ya, xd, yd)):
+            self._start_intercept()
+
+    def _start_intercept(self) -> None:
+        from reachavoid.continuous.intercept_control import InterceptDefender
+
+        self.intercept = InterceptDefender(self.result.scenario, float(self.result.abstraction.tau))
 
     def _decide(self, obs: Observation) -> CellMove | Guard:
         if self.aim is not None:

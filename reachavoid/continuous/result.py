@@ -6,7 +6,11 @@ defender win when both points lie in the free space and either
 
 * some attacker cell A with x_a in B_A and some defender cell D with x_d in B_D have
   (A, D) in W (the theorem of docs/SEMANTICS.md, "The continuous game"), or
-* the guard lemma holds at the exact points (:func:`certificates.point_guard`).
+* the guard lemma holds at the exact points (:func:`certificates.point_guard`), or
+* the interception certificate holds at the exact points
+  (:func:`dominance.point_intercept`, docs/SEMANTICS.md, "Interception (dominance
+  regions)"); the defender then plays
+  :class:`reachavoid.continuous.intercept_control.InterceptDefender` for good.
 
 The defender then plays :meth:`ContinuousResult.defender_move` each period.
 
@@ -34,6 +38,7 @@ import numpy as np
 from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.abstraction import Abstraction, build_abstraction
 from reachavoid.continuous.certificates import point_guard
+from reachavoid.continuous.dominance import point_intercept
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.continuous.solve import Solution, solve
 
@@ -48,7 +53,8 @@ GUARANTEE = (
     "cells and, for a 'move', goes within the period from its exact position to the nearest "
     "point of the chosen cell's box (a straight segment of length <= v_d*tau in that norm, in free space), "
     "and once the action is 'guard' keeps moving straight to the aim point at full speed and "
-    "stays there. A 0 claims nothing."
+    "stays there, and once the action is 'intercept' plays the parallel approach of "
+    "reachavoid.continuous.intercept_control.InterceptDefender from then on. A 0 claims nothing."
 )
 
 
@@ -57,7 +63,8 @@ class Action:
     """The defender's plan for one period.
 
     ``mode``: ``"move"`` (go to the box ``box`` of cell ``cell`` within tau),
-    ``"guard"`` (go straight to ``aim`` at full speed, stay there, from now on) or
+    ``"guard"`` (go straight to ``aim`` at full speed, stay there, from now on),
+    ``"intercept"`` (the interception controller from now on) or
     ``"captured"`` (capture is certain now: the game is over).
     """
 
@@ -128,12 +135,16 @@ class ContinuousResult:
         return out & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
     def start_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-        """A terminal certificate at the exact points: captured at t = 0, or the guard lemma."""
+        """A terminal certificate at the exact points: captured at t = 0, the guard lemma or interception."""
         xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
         g = self.abstraction.grid
         now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * g.scale
-        ok = now | point_guard(self.scenario, xa, ya, xd, yd)
+        ok = now | point_guard(self.scenario, xa, ya, xd, yd) | self.intercept_certificate(xa, ya, xd, yd)
         return ok & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
+
+    def intercept_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+        """The interception certificate at exact points, with the abstraction's period (free space not checked)."""
+        return point_intercept(self.scenario, self.abstraction.tau, xa, ya, xd, yd)
 
     def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
         """Certified defender wins (vectorized over numpy arrays of coordinates)."""
@@ -191,6 +202,10 @@ class ContinuousResult:
         if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * self.abstraction.grid.scale:
             return Action("captured", -1, None, None)
         if bool(self.start_certificate(xa, ya, xd, yd)):
+            # interception first: its every condition has a positive slack (the guard's capture at
+            # the target's edge is a tie when rho = r)
+            if bool(self.intercept_certificate(xa, ya, xd, yd)):
+                return Action("intercept", -1, None, None)
             return Action("guard", -1, None, self.abstraction.guard.centre)
         for a in self.cells_of(xa, ya, "attacker").ravel():
             for d in self.cells_of(xd, yd, "defender").ravel():

@@ -1,0 +1,154 @@
+"""The interception controller: parallel approach against the attacker delayed by one period.
+
+docs/SEMANTICS.md, "Interception (dominance regions)". With a_k the attacker observed
+at k tau (a_{-1} = a_0), the *virtual attacker* on [k tau, (k+1) tau] is the segment
+from a_{k-1} to a_k at constant velocity u_k = (a_k - a_{k-1}) / tau: known when the
+period starts, speed <= v_a, and within sigma = v_a tau of the real attacker.
+
+The *phantom* defender p(t) = a~(t) - l(t) e keeps the line of sight e fixed (the
+start's unit vector from defender to attacker) and shortens it at the rate
+lambda_k >= 0 with |u_k + lambda_k e| = v_d, until l = r_v (then it keeps l = r_v).
+The real defender is at the projection of the phantom onto the convex domain (a
+1-Lipschitz map, so its speed is <= v_d and its distance to the virtual attacker,
+which lies in the domain, is <= l). Every period is an exact polyline: the phantom's
+legs cut where they cross the lines on which the projection changes its affine piece.
+
+:class:`InterceptDefender` is a defender policy of :mod:`reachavoid.continuous.simulate`;
+it records, per period, the dominance slack of the phantom's state (never below the
+start's, by the nesting of the dominance regions) in ``slacks``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous.control import Motion
+from reachavoid.continuous.dominance import InterceptData, dominance_slack, intercept_data
+from reachavoid.errors import ControlError
+
+__all__ = ["InterceptDefender", "project_convex", "project_path", "closing_rate"]
+
+
+def _ccw(v: np.ndarray) -> np.ndarray:
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    return v if area2 > 0 else v[::-1]
+
+
+def project_convex(p: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """The nearest point of the convex polygon ``vertices`` to ``p`` (itself if inside)."""
+    v = _ccw(np.asarray(vertices, float))
+    w = np.roll(v, -1, axis=0)
+    edge = w - v
+    cross = edge[:, 0] * (p[1] - v[:, 1]) - edge[:, 1] * (p[0] - v[:, 0])
+    if np.all(cross >= 0):
+        return np.asarray(p, float).copy()
+    s = np.clip(np.einsum("ij,ij->i", p - v, edge) / np.einsum("ij,ij->i", edge, edge), 0.0, 1.0)
+    q = v + s[:, None] * edge
+    return q[int(np.argmin(np.hypot(*(q - p).T)))]
+
+
+def _cuts(P: np.ndarray, Q: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Parameters s in (0, 1) where P + s (Q - P) crosses an edge line or a vertex's edge normals."""
+    v = _ccw(np.asarray(vertices, float))
+    w = np.roll(v, -1, axis=0)
+    edge = w - v
+    normal = np.column_stack([edge[:, 1], -edge[:, 0]])
+    lines = [(normal, np.einsum("ij,ij->i", normal, v)),  # the edge lines
+             (edge, np.einsum("ij,ij->i", edge, v)),  # normals at each edge's first vertex
+             (edge, np.einsum("ij,ij->i", edge, w))]  # and at its second
+    out = []
+    for n, b in lines:
+        fp, fq = n @ P, n @ Q
+        den = fq - fp
+        ok = den != 0
+        s = (b[ok] - fp[ok]) / den[ok]
+        out.append(s[(s > 0) & (s < 1)])
+    return np.unique(np.concatenate(out))
+
+
+def project_path(times: np.ndarray, points: np.ndarray, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The projection onto a convex polygon of a polyline, exactly (breakpoints where its piece changes)."""
+    T, X = [float(times[0])], [project_convex(points[0], vertices)]
+    for i in range(len(times) - 1):
+        P, Q = points[i], points[i + 1]
+        for s in np.append(_cuts(P, Q, vertices), 1.0):
+            T.append(float(times[i] + s * (times[i + 1] - times[i])))
+            X.append(project_convex(P + s * (Q - P), vertices))
+    T[-1] = float(times[-1])
+    return np.array(T), np.array(X)
+
+
+def closing_rate(u: np.ndarray, e: np.ndarray, vd: float) -> float:
+    """lambda >= 0 with |u + lambda e| = v_d (|u| <= v_d, |e| = 1): the parallel approach's closing speed."""
+    ue = float(u @ e)
+    return -ue + math.sqrt(max(ue * ue + vd * vd - float(u @ u), 0.0))
+
+
+@dataclass
+class InterceptDefender:
+    """The interception strategy as a defender policy (module docstring).
+
+    Parameters
+    ----------
+    scenario
+        The continuous scenario (domain, target, speeds, capture radius).
+    tau
+        The sampling period (the certificate's).
+    """
+
+    scenario: Any
+    tau: float
+    data: InterceptData = field(init=False)
+    e: np.ndarray | None = None
+    ell: float = math.nan
+    prev: np.ndarray | None = None
+    slacks: list[float] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.data = intercept_data(self.scenario, self.tau)
+        self._domain = np.asarray(self.scenario.domain, float)
+
+    def __call__(self, obs: Any) -> Motion:
+        start = time.perf_counter()
+        a, d = np.asarray(obs.attacker, float), np.asarray(obs.defender, float)
+        if self.e is None:
+            self.ell = float(np.hypot(*(a - d)))
+            if self.ell <= 0:
+                raise ControlError("interception: the robots start at the same point")
+            self.e, self.prev = (a - d) / self.ell, a.copy()
+        assert self.prev is not None
+        va = self.prev  # the virtual attacker at the period's start
+        here = project_convex(va - self.ell * self.e, self._domain)
+        if float(np.hypot(*(here - d))) > 1e-9 * (1.0 + float(np.max(np.abs(self._domain)))):
+            raise ControlError(f"interception: the defender is at {d.tolist()}, not at {here.tolist()}")
+        self.slacks.append(float(dominance_slack(self.scenario, self.tau, va[0], va[1], *(va - self.ell * self.e))))
+        T, P = self._phantom(obs.time, va, a)
+        T, X = project_path(T, P, self._domain)
+        X[0] = d
+        T.setflags(write=False)
+        X.setflags(write=False)
+        self.prev = a.copy()
+        return Motion(T, X, "intercept", "exact", (time.perf_counter() - start) * 1e3)
+
+    def _phantom(self, t0: float, va: np.ndarray, vb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The phantom's breakpoints on the period; updates the line-of-sight length ``ell``."""
+        tau, rv, e = self.tau, self.data.r_virtual, self.e
+        assert e is not None
+        u = (vb - va) / tau
+        lam = closing_rate(u, e, float(self.scenario.defender_speed))
+        times, pts = [t0], [va - self.ell * e]
+        if lam > 0 and self.ell - lam * tau < rv:  # the virtual capture in this period
+            s = max(0.0, (self.ell - rv) / lam)
+            times.append(t0 + s)
+            pts.append(va + s * u - rv * e)
+            self.ell = rv
+        else:
+            self.ell = max(rv, self.ell - lam * tau)
+        times.append(t0 + tau)
+        pts.append(vb - self.ell * e)
+        return np.array(times), np.array(pts)

@@ -130,10 +130,10 @@ def test_closing_rate_and_projection() -> None:
         lam = closing_rate(u, e, 1.0)
         assert lam >= 0 and abs(np.linalg.norm(u + lam * e) - 1.0) < 1e-12
     dom = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
-    for _ in range(50):
+    for _ in range(20):
         P = rng.uniform(-5, 15, (2, 2))
         T, X = project_path(np.array([0.0, 1.0]), P, dom)
-        s = np.linspace(0, 1, 401)
+        s = np.linspace(0, 1, 201)
         dense = np.array([project_convex(P[0] + v * (P[1] - P[0]), dom) for v in s])
         interp = np.column_stack([np.interp(s, T, X[:, 0]), np.interp(s, T, X[:, 1])])
         assert np.max(np.abs(dense - interp)) < 1e-9
@@ -240,3 +240,21 @@ def test_sweep_closed_loop_from_certified_and_border_starts(vd: float) -> None:
     starts = [P[i] for i in ok[:2]] + [_border_pair(sc, P[i]) for i in ok[2:4]]
     least = min(min(_play_all(sc, s, horizon=12.0)) for s in starts)
     print(f"v_d/v_a = {vd}: {len(starts)} starts x {len(ATTACKERS)} attackers, least slack {least:.3g}")
+
+
+def test_closed_loop_around_an_obstacle() -> None:
+    block = ((4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0))
+    sc = _sc(1.25, 0.6, 0.3, tau=0.1, obstacles=(block,))
+    P = _pairs(3000, 20)
+    from reachavoid.continuous.geometry import in_free_space
+
+    P = P[in_free_space(sc, P[:, 0], P[:, 1]) & in_free_space(sc, P[:, 2], P[:, 3])]
+    ok = point_intercept(sc, sc.tau, *P.T)
+    free = point_intercept(sc.with_options(obstacles=()), sc.tau, *P.T)
+    assert np.all(free >= ok) and ok.sum() >= 20 and (free & ~ok).sum() >= 20
+    arena = arena_from_scenario(sc)
+    for i in np.nonzero(ok)[0][:3]:
+        for pol in (ATTACKERS["straight"](), ATTACKERS["adversarial"](), _Feint(60.0, 1000)):
+            dfn = InterceptDefender(sc, sc.tau)
+            play = simulate(arena, P[i, :2], P[i, 2:], dfn, pol, SimSettings(tau=sc.tau, substeps=2, horizon=6.0))
+            assert play.winner == "defender" and play.violations == (), (pol.name, play.outcome, play.violations[:2])

@@ -13,7 +13,7 @@ one period) and the slack mu = 10^-3 v_a tau + 10^-9 L (L the domain's longer si
   dist(A0, T) - sigma - mu >= 0);
 * with obstacles: the convex set K = (A0 n Omega) + [-l0, -r_v] e (every place the
   *phantom* defender of the parallel approach can be) projected onto Omega (where the
-  real defender is) misses the obstacles' interior (:func:`defender_region`, an outer
+  real defender is) misses the obstacles' interior (:func:`defender_regions`, an outer
   bound). Without obstacles this holds always: the real defender is the phantom's
   projection onto the convex domain.
 
@@ -37,11 +37,11 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 
-__all__ = ["InterceptData", "intercept_data", "dominance_slack", "point_intercept", "free_region",
-           "apollonius", "defender_region", "POLYGON_SIDES"]
+__all__ = ["InterceptData", "intercept_data", "dominance_slack", "point_intercept",
+           "apollonius", "free_regions", "defender_regions", "POLYGON_SIDES"]
 
 #: Sides of the polygon circumscribing an Apollonius disk in the free-space test (outer).
-POLYGON_SIDES = 64
+POLYGON_SIDES = 32
 
 
 @dataclass(frozen=True)
@@ -111,7 +111,7 @@ def _target_distance(ap: dict[str, np.ndarray], alpha: float, tgt: geo.TargetSha
 def dominance_slack(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
     """dist(A0, T) - sigma - mu at exact points (-inf where the theorem's speed or l0 conditions fail).
 
-    The free-space condition is not part of it (:func:`free_region`).
+    The free-space condition is not part of it (:func:`free_regions`).
     """
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
     data = intercept_data(sc, tau)
@@ -122,56 +122,73 @@ def dominance_slack(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> 
     return np.where(ap["lh"] > 0, dist - data.sigma - data.margin, -np.inf)
 
 
-def free_region(sc: Any, tau: float, xa: float, ya: float, xd: float, yd: float) -> Any:
-    """The convex set K of the module docstring (a shapely polygon) for one pair, or None if A0 n Omega is empty."""
+def _dominance_polygons(ap: dict[str, np.ndarray], alpha: float, dom: Any) -> np.ndarray:
+    """Outer polygons of A0 (circumscribed 32-gons, or the half-plane cut to a big quad), cut to Omega."""
     import shapely
-    from shapely.geometry import Polygon
 
-    data = intercept_data(sc, tau)
-    ap = {k: float(v) for k, v in apollonius(*(np.array(float(c)) for c in (xa, ya, xd, yd)),
-                                             data.r_virtual, data.alpha).items()}
-    dom = Polygon(sc.domain)
-    if data.alpha < 1:
+    if alpha < 1:
         n = POLYGON_SIDES
         ang = 2 * math.pi * np.arange(n) / n
-        rad = ap["R"] / math.cos(math.pi / n)  # circumscribed: contains the disk
-        region = Polygon(np.column_stack([ap["cx"] + rad * np.cos(ang), ap["cy"] + rad * np.sin(ang)]))
+        rad = (ap["R"] / math.cos(math.pi / n))[:, None]  # circumscribed: contains the disk
+        ring = np.stack([ap["cx"][:, None] + rad * np.cos(ang), ap["cy"][:, None] + rad * np.sin(ang)], -1)
     else:
         x0, y0, x1, y1 = dom.bounds
         big = 4 * (abs(x0) + abs(x1) + abs(y0) + abs(y1) + 1)
         ex, ey, h = ap["ex"], ap["ey"], ap["h"]
         px, py = ex * h, ey * h  # a point of the bisector line; its direction (-ey, ex)
-        region = Polygon([(px - ey * big, py + ex * big), (px + ey * big, py - ex * big),
-                          (px + ey * big + ex * big, py - ex * big + ey * big),
-                          (px - ey * big + ex * big, py + ex * big + ey * big)])
-    part = shapely.intersection(region, dom)
-    if part.is_empty:
-        return None
-    pts = np.asarray(shapely.get_coordinates(part), float)
-    lo, hi = data.r_virtual, ap["l0"]
-    e = np.array([ap["ex"], ap["ey"]])
-    return shapely.multipoints(np.vstack([pts - lo * e, pts - hi * e])).convex_hull
+        ring = np.stack([np.stack([px - ey * big, py + ex * big], -1), np.stack([px + ey * big, py - ex * big], -1),
+                         np.stack([px + (ey + ex) * big, py + (ey - ex) * big], -1),
+                         np.stack([px + (ex - ey) * big, py + (ex + ey) * big], -1)], 1)
+    return shapely.intersection(shapely.polygons(ring), dom)
 
 
-def defender_region(sc: Any, tau: float, xa: float, ya: float, xd: float, yd: float) -> Any:
-    """A convex set holding every position of the real defender, Pi_Omega(K), for one pair (shapely).
+def free_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+    """The convex sets K of the module docstring (shapely polygons; None where A0 n Omega is empty), 1-D."""
+    import shapely
+    from shapely.geometry import Polygon
+
+    xa, ya, xd, yd = (np.atleast_1d(np.asarray(v, float)).ravel() for v in (xa, ya, xd, yd))
+    data = intercept_data(sc, tau)
+    ap = apollonius(xa, ya, xd, yd, data.r_virtual, data.alpha)
+    part = _dominance_polygons(ap, data.alpha, Polygon(sc.domain))
+    pts, idx = shapely.get_coordinates(part, return_index=True)
+    e = np.stack([ap["ex"], ap["ey"]], -1)[idx]
+    both = np.vstack([pts - data.r_virtual * e, pts - ap["l0"][idx, None] * e])
+    which = np.concatenate([idx, idx])
+    order = np.argsort(which, kind="stable")
+    out = np.full(xa.size, None, dtype=object)
+    if which.size:
+        shapely.multipoints(both[order], indices=which[order], out=out)
+    have = np.array([g is not None for g in out], bool)
+    out[have] = shapely.convex_hull(out[have])
+    return out
+
+
+def defender_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+    """Convex sets holding every position of the real defender in the obstacles' domain (None where K is).
 
     Pi_Omega moves a point of K by at most delta = max over K's vertices of dist(., Omega)
-    (a convex function), so Pi_Omega(K) lies in Omega n (K + disk(delta)), which is convex;
-    the buffer is circumscribed (outer). None if K is None.
+    (a convex function), so Pi_Omega(K) lies in K + disk(delta), here K + the octagon
+    circumscribing disk(delta) (the hull of K's vertices shifted to its corners). The
+    obstacles lie in Omega, so cutting to Omega would not change the obstacle test.
     """
     import shapely
     from shapely.geometry import Polygon
 
-    k = free_region(sc, tau, xa, ya, xd, yd)
-    if k is None:
-        return None
-    dom = Polygon(sc.domain)
-    delta = float(np.max(shapely.distance(shapely.points(shapely.get_coordinates(k)), dom)))
-    if delta <= 0:
-        return k
-    q = 16
-    return shapely.intersection(dom, k.buffer(delta / math.cos(math.pi / (4 * q)), quad_segs=q))
+    k = free_regions(sc, tau, xa, ya, xd, yd)
+    ok = np.array([g is not None for g in k], bool)
+    out = k.copy()
+    if not ok.any():
+        return out
+    pts, idx = shapely.get_coordinates(k[ok], return_index=True)
+    delta = np.zeros(int(ok.sum()))
+    np.maximum.at(delta, idx, shapely.distance(shapely.points(pts), Polygon(sc.domain)))
+    ang = 2 * math.pi * np.arange(8) / 8
+    octagon = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / 8)
+    grown = (pts[:, None, :] + delta[idx, None, None] * octagon[None]).reshape(-1, 2)
+    hulls = shapely.multipoints(grown, indices=np.repeat(idx, 8))
+    out[ok] = np.where(delta > 0, shapely.convex_hull(hulls), k[ok])
+    return out
 
 
 def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
@@ -182,11 +199,54 @@ def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray
     if obs is None:
         return np.ones(xa.shape, bool)
     shapely.prepare(obs)
-    out = np.zeros(xa.shape, bool)
-    for i in range(xa.size):
-        k = defender_region(sc, tau, xa.flat[i], ya.flat[i], xd.flat[i], yd.flat[i])
-        out.flat[i] = k is not None and not shapely.relate_pattern(k, obs, "T********")
+    out = ~_boxes_meet_obstacles(sc, tau, xa, ya, xd, yd, obs)
+    todo = np.nonzero(~out.ravel())[0]
+    if todo.size:
+        k = defender_regions(sc, tau, xa.ravel()[todo], ya.ravel()[todo], xd.ravel()[todo], yd.ravel()[todo])
+        have = np.array([g is not None for g in k], bool)
+        clear = np.zeros(todo.size, bool)
+        if have.any():
+            clear[have] = ~shapely.relate_pattern(k[have], obs, "T********")
+        flat = out.ravel().copy()
+        flat[todo] = clear
+        out = flat.reshape(out.shape)
     return out
+
+
+def _boxes_meet_obstacles(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray,
+                          obs: Any) -> np.ndarray:
+    """A vectorized outer test: whether a box around the defender's region meets an obstacle's box.
+
+    The box: bbox(A0's circumscribed polygon) n bbox(Omega), plus the segment's bbox
+    (bbox of a Minkowski sum), grown by the largest distance from its corners to Omega
+    (>= every point's, by convexity) and cut to bbox(Omega). Where it meets no
+    obstacle's bounding box, the region misses the obstacles; elsewhere the exact
+    test decides.
+    """
+    import shapely
+
+    data = intercept_data(sc, tau)
+    ap = apollonius(xa, ya, xd, yd, data.r_virtual, data.alpha)
+    dom = np.asarray(sc.domain, float)
+    dlo, dhi = dom.min(axis=0), dom.max(axis=0)
+    if data.alpha < 1:
+        rad = ap["R"] / math.cos(math.pi / POLYGON_SIDES)
+        lo = np.maximum(np.stack([ap["cx"] - rad, ap["cy"] - rad], -1), dlo)
+        hi = np.minimum(np.stack([ap["cx"] + rad, ap["cy"] + rad], -1), dhi)
+    else:
+        lo, hi = np.broadcast_to(dlo, xa.shape + (2,)), np.broadcast_to(dhi, xa.shape + (2,))
+    e = np.stack([ap["ex"], ap["ey"]], -1)
+    far, near = ap["l0"][..., None] * e, data.r_virtual * e
+    lo, hi = lo - np.maximum(far, near), hi - np.minimum(far, near)
+    corners = np.stack([lo, np.stack([lo[..., 0], hi[..., 1]], -1), hi, np.stack([hi[..., 0], lo[..., 1]], -1)], -2)
+    from shapely.geometry import Polygon
+
+    delta = np.max(shapely.distance(shapely.points(corners), Polygon(sc.domain)), axis=-1)
+    lo, hi = np.maximum(lo - delta[..., None], dlo), np.minimum(hi + delta[..., None], dhi)
+    meet = np.zeros(xa.shape, bool)
+    for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
+        meet |= (lo[..., 0] <= ox1) & (hi[..., 0] >= ox0) & (lo[..., 1] <= oy1) & (hi[..., 1] >= oy0)
+    return meet
 
 
 def point_intercept(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:

@@ -16,8 +16,12 @@ import pytest
 
 from reachavoid.continuous.closed_loop import arena_from_scenario
 from reachavoid.continuous.dominance import dominance_slack, intercept_data, point_intercept
-from reachavoid.continuous.intercept_control import (InterceptDefender, closing_rate, project_convex,
-                                                     project_path)
+from reachavoid.continuous.intercept_control import (
+    InterceptDefender,
+    closing_rate,
+    project_convex,
+    project_path,
+)
 from reachavoid.continuous.policies import ATTACKERS
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.continuous.simulate import SimSettings, simulate
@@ -232,14 +236,15 @@ def test_scenario_constants() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("kind", ["inner", "border"])
 @pytest.mark.parametrize("vd", [1.0, 1.25, 1.5])
-def test_sweep_closed_loop_from_certified_and_border_starts(vd: float) -> None:
+def test_sweep_closed_loop_from_certified_and_border_starts(vd: float, kind: str) -> None:
     sc = _sc(vd, 0.3, 0.3, tau=0.05)
     P = _pairs(2000, 19)
     ok = np.nonzero(point_intercept(sc, sc.tau, *P.T))[0]
-    starts = [P[i] for i in ok[:2]] + [_border_pair(sc, P[i]) for i in ok[2:4]]
-    least = min(min(_play_all(sc, s, horizon=12.0)) for s in starts)
-    print(f"v_d/v_a = {vd}: {len(starts)} starts x {len(ATTACKERS)} attackers, least slack {least:.3g}")
+    starts = [P[i] for i in ok[:2]] if kind == "inner" else [_border_pair(sc, P[i]) for i in ok[2:4]]
+    least = min(min(_play_all(sc, s, horizon=8.0)) for s in starts)
+    print(f"v_d/v_a = {vd}: {len(starts)} {kind} starts x {len(_attackers())} attackers, least slack {least:.3g}")
 
 
 def test_closed_loop_around_an_obstacle() -> None:

@@ -133,7 +133,7 @@ def _dominance_polygons(ap: dict[str, np.ndarray], alpha: float, dom: Any) -> np
         ring = np.stack([ap["cx"][:, None] + rad * np.cos(ang), ap["cy"][:, None] + rad * np.sin(ang)], -1)
     else:
         x0, y0, x1, y1 = dom.bounds
-        big = 4 * (abs(x0) + abs(x1) + abs(y0) + abs(y1) + 1)
+        big = 10 * (abs(x0) + abs(x1) + abs(y0) + abs(y1) + 1)  # beyond every point of Omega from the line
         ex, ey, h = ap["ex"], ap["ey"], ap["h"]
         px, py = ex * h, ey * h  # a point of the bisector line; its direction (-ey, ex)
         ring = np.stack([np.stack([px - ey * big, py + ex * big], -1), np.stack([px + ey * big, py - ex * big], -1),

@@ -263,3 +263,20 @@ def test_closed_loop_around_an_obstacle() -> None:
             dfn = InterceptDefender(sc, sc.tau)
             play = simulate(arena, P[i, :2], P[i, 2:], dfn, pol, SimSettings(tau=sc.tau, substeps=2, horizon=6.0))
             assert play.winner == "defender" and play.violations == (), (pol.name, play.outcome, play.violations[:2])
+
+
+def test_certified_defender_switches_to_interception_during_the_game() -> None:
+    from reachavoid.continuous.closed_loop import CertifiedDefender
+    from reachavoid.continuous.control import DefenderController
+    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.simulate import Observation
+
+    res = solve_continuous(_sc(1.25, 0.3, 0.3, tau=0.1))
+    P = _pairs(400, 21)
+    i = int(np.nonzero(point_intercept(res.scenario, 0.1, *P.T) & res.game_wins(*P.T))[0][0])
+    arena = arena_from_scenario(res.scenario)
+    dfn = CertifiedDefender(res, DefenderController(arena.defender_speed, 0.1, arena=arena), arena)
+    dfn.cell = int(next(d for d in res.cells_of(P[i, 2], P[i, 3], "defender").ravel() if d >= 0))  # mid-game
+    motion = dfn(Observation(7, 0.7, P[i, :2].copy(), P[i, 2:].copy()))
+    assert motion.mode == "intercept" and dfn.actions == ["intercept"] and dfn.intercept is not None
+    assert motion.times[0] == 0.7 and abs(motion.times[-1] - 0.8) < 1e-12

@@ -29,7 +29,7 @@ from reachavoid.continuous.result import solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
 
 CONFIGS = [  # (capture radius, target radius, tau)
-    (0.05, 0.3, 0.05), (0.05, 0.3, 0.025), (0.3, 0.3, 0.05), (0.6, 0.7, 0.05),
+    (0.05, 0.3, 0.05), (0.05, 0.3, 0.049), (0.05, 0.3, 0.025), (0.3, 0.3, 0.05), (0.6, 0.7, 0.05),
 ]
 
 

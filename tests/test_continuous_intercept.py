@@ -280,3 +280,16 @@ def test_certified_defender_switches_to_interception_during_the_game() -> None:
     motion = dfn(Observation(7, 0.7, P[i, :2].copy(), P[i, 2:].copy()))
     assert motion.mode == "intercept" and dfn.actions == ["intercept"] and dfn.intercept is not None
     assert motion.times[0] == 0.7 and abs(motion.times[-1] - 0.8) < 1e-12
+
+
+def test_phantom_leaving_the_domain_is_projected_and_still_wins() -> None:
+    # found by a search over certified pairs: attacker in a corner, defender by the wall,
+    # an attacker zigzagging at 100 degrees off its heading pushes the phantom out of the square
+    sc = _sc(1.0, 0.3, 0.3, tau=0.1)
+    start = _pairs(3000, 8)[31]
+    assert bool(point_intercept(sc, 0.1, *start))
+    dfn = InterceptDefender(sc, 0.1)
+    play = simulate(arena_from_scenario(sc), start[:2], start[2:], dfn, _Feint(100.0, 1000),
+                    SimSettings(tau=0.1, substeps=2, horizon=10.0))
+    assert dfn.projected > 0
+    assert play.winner == "defender" and play.violations == ()

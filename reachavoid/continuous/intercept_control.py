@@ -15,7 +15,8 @@ legs cut where they cross the lines on which the projection changes its affine p
 
 :class:`InterceptDefender` is a defender policy of :mod:`reachavoid.continuous.simulate`;
 it records, per period, the dominance slack of the phantom's state (never below the
-start's, by the nesting of the dominance regions) in ``slacks``.
+start's, by the nesting of the dominance regions) in ``slacks``, and counts in
+``projected`` the periods in which the phantom left the domain.
 """
 
 from __future__ import annotations
@@ -50,6 +51,10 @@ def project_convex(p: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     s = np.clip(np.einsum("ij,ij->i", p - v, edge) / np.einsum("ij,ij->i", edge, edge), 0.0, 1.0)
     q = v + s[:, None] * edge
     return q[int(np.argmin(np.hypot(*(q - p).T)))]
+
+
+def _inside(p: np.ndarray, vertices: np.ndarray) -> bool:
+    return bool(np.array_equal(project_convex(p, vertices), p))
 
 
 def _cuts(P: np.ndarray, Q: np.ndarray, vertices: np.ndarray) -> np.ndarray:
@@ -108,6 +113,7 @@ class InterceptDefender:
     ell: float = math.nan
     prev: np.ndarray | None = None
     slacks: list[float] = field(default_factory=list)
+    projected: int = 0
 
     def __post_init__(self) -> None:
         self.data = intercept_data(self.scenario, self.tau)
@@ -128,6 +134,7 @@ class InterceptDefender:
             raise ControlError(f"interception: the defender is at {d.tolist()}, not at {here.tolist()}")
         self.slacks.append(float(dominance_slack(self.scenario, self.tau, va[0], va[1], *(va - self.ell * self.e))))
         T, P = self._phantom(obs.time, va, a)
+        self.projected += int(any(not _inside(p, self._domain) for p in P))
         T, X = project_path(T, P, self._domain)
         X[0] = d
         T.setflags(write=False)

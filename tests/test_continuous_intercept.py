@@ -102,12 +102,39 @@ def test_small_capture_radius_certifies_most_of_isaacs_region(vd: float) -> None
     assert np.all(_straight_run_bound(sc, P[ok]))
 
 
-@pytest.mark.parametrize("change", [dict(capture_radius=0.05), dict(defender_speed=0.9),
+@pytest.mark.parametrize("change", [dict(capture_radius=0.05, defender_speed=1.0), dict(defender_speed=0.9),
                                     dict(speed_bound="box")])
 def test_limits_claim_nothing(change: dict) -> None:
-    sc = _sc(1.25, 0.3).with_options(**change)  # r = v_a tau exactly; slower defender; box bound
+    # r = v_a tau exactly at equal speeds (a tie); a slower defender; the box bound
+    sc = _sc(1.25, 0.3).with_options(**change)
     P = _pairs(500, 14)
     assert not point_intercept(sc, 0.05, *P.T).any()
+
+
+def test_dash_mode_applies_exactly_when_the_defender_is_faster() -> None:
+    from reachavoid.continuous.dominance import mode_holds
+
+    P = _pairs(2000, 22)
+    for vd, dash in ((1.0, False), (1.25, True), (1.5, True)):
+        sc = _sc(vd, 0.05)  # r = v_a tau: the direct mode's capture would be a tie
+        assert not mode_holds(sc, 0.05, *P.T, "direct").any()
+        assert intercept_data(sc, 0.05, "dash").applicable == dash
+        ok = mode_holds(sc, 0.05, *P.T, "dash")
+        assert (ok.sum() > 500) == dash
+        assert np.all(_straight_run_bound(sc, P[ok]))
+        if dash:  # the dash mode keeps 3 sigma from the target: it is inside the direct mode's region for r' > r
+            bigger = mode_holds(sc.with_options(capture_radius=0.2), 0.05, *P.T, "direct")
+            assert np.all(bigger[ok])
+
+
+@pytest.mark.parametrize("vd", [1.25, 1.5])
+def test_dash_mode_wins_in_closed_loop_when_r_equals_v_a_tau(vd: float) -> None:
+    sc = _sc(vd, 0.1, 0.3, tau=0.1)
+    P = _pairs(400, 23)
+    ok = np.nonzero(point_intercept(sc, sc.tau, *P.T))[0]
+    for start in (P[ok[0]], _border_pair(sc, P[ok[1]])):
+        slacks = _play_all(sc, start, horizon=8.0)
+        print(f"dash mode, v_d/v_a = {vd}: start {np.round(start, 4).tolist()}, least slack {min(slacks):.3g}")
 
 
 def test_obstacle_in_the_defenders_region_is_refused() -> None:
@@ -293,3 +320,14 @@ def test_phantom_leaving_the_domain_is_projected_and_still_wins() -> None:
                     SimSettings(tau=0.1, substeps=2, horizon=10.0))
     assert dfn.projected > 0
     assert play.winner == "defender" and play.violations == ()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("vd", [1.25, 1.5])
+def test_sweep_dash_mode_at_r_equal_v_a_tau(vd: float) -> None:
+    sc = _sc(vd, 0.05, 0.3, tau=0.05)  # the measured configuration: r = v_a tau
+    P = _pairs(400, 23)
+    ok = np.nonzero(point_intercept(sc, sc.tau, *P.T))[0]
+    starts = [P[i] for i in ok[:2]] + [_border_pair(sc, P[i]) for i in ok[2:4]]
+    least = min(min(_play_all(sc, s, horizon=8.0)) for s in starts)
+    print(f"dash mode, v_d/v_a = {vd}: {len(starts)} starts x {len(_attackers())} attackers, least slack {least:.3g}")

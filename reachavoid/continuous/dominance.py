@@ -19,7 +19,14 @@ one period) and the slack mu = 10^-3 v_a tau + 10^-9 L (L the domain's longer si
 
 Then the defender of :mod:`reachavoid.continuous.intercept_control` (parallel approach
 against the attacker's positions delayed by one period) wins: the attacker is captured
-no later than the virtual capture, and never enters T before it.
+no later than the virtual capture, and never enters T before it (the *direct* mode).
+
+The *dash* mode serves a faster defender when r < sigma + mu: r_v = min((r - mu) /
+alpha - sigma, sigma / alpha - sigma - mu) >= 0, the band 3 sigma in place of sigma,
+and the free-space region grown by r_v + sigma; after the virtual capture the defender
+runs, at the next sampling instant, straight to the attacker's observed position,
+which it reaches within the period while the attacker is within alpha (r_v + sigma)
+<= r - mu of it.
 
 Only the Euclidean speed bound is covered (``speed_bound="disk"``) and only
 v_d >= v_a: for v_d < v_a the attacker's dominance region contains a neighbourhood of
@@ -37,35 +44,59 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 
-__all__ = ["InterceptData", "intercept_data", "dominance_slack", "point_intercept",
+__all__ = ["InterceptData", "intercept_data", "dominance_slack", "point_intercept", "mode_holds", "intercept_mode",
+           "MODES",
            "apollonius", "free_regions", "defender_regions", "POLYGON_SIDES"]
 
 #: Sides of the polygon circumscribing an Apollonius disk in the free-space test (outer).
 POLYGON_SIDES = 32
 
 
+#: The two ends of the interception: capture at the virtual capture, or one dash after it.
+MODES = ("direct", "dash")
+
+
 @dataclass(frozen=True)
 class InterceptData:
-    """The scenario's constants of the certificate (module docstring)."""
+    """The scenario's constants of the certificate in one mode (module docstring).
+
+    ``band``: the distance A0 must keep from T beyond the slack mu (sigma in the direct
+    mode, 3 sigma in the dash mode); ``grow``: how far the dash may take the defender
+    beyond its region (0, or r_v + sigma).
+    """
 
     alpha: float
     sigma: float
     margin: float
     r_virtual: float
     applicable: bool
+    mode: str = "direct"
+    band: float = 0.0
+    grow: float = 0.0
 
 
-def intercept_data(sc: Any, tau: float) -> InterceptData:
-    """alpha, sigma = v_a tau, the slack mu and r_v; ``applicable`` when the theorem's speed conditions hold."""
+def intercept_data(sc: Any, tau: float, mode: str = "direct") -> InterceptData:
+    """alpha, sigma = v_a tau, the slack mu and r_v of a mode; ``applicable`` when its conditions on the scenario hold.
+
+    direct: r_v = r - sigma - mu >= 0, v_d >= v_a. dash (v_d > v_a): r_v = min((r - mu) /
+    alpha - sigma, sigma / alpha - sigma - mu) >= 0, so that the dash of length <= r_v +
+    sigma fits in the period with slack and ends within alpha (r_v + sigma) <= r - mu.
+    """
     va, vd = float(sc.attacker_speed), float(sc.defender_speed)
     sigma = va * float(tau)
     xs = [p[0] for p in sc.domain]
     ys = [p[1] for p in sc.domain]
     scale = max(max(xs) - min(xs), max(ys) - min(ys))
     mu = 1e-3 * sigma + geo.EPS * scale
-    rv = float(sc.capture_radius) - sigma - mu
-    ok = va <= vd and rv >= 0 and getattr(sc, "speed_bound", "disk") == "disk"
-    return InterceptData(va / vd, sigma, mu, rv, ok)
+    r, alpha = float(sc.capture_radius), va / vd
+    disk = getattr(sc, "speed_bound", "disk") == "disk"
+    if mode == "direct":
+        rv = r - sigma - mu
+        return InterceptData(alpha, sigma, mu, rv, va <= vd and rv >= 0 and disk, mode, sigma, 0.0)
+    if mode != "dash":
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    rv = min((r - mu) / alpha - sigma, sigma / alpha - sigma - mu) if va < vd else -1.0
+    return InterceptData(alpha, sigma, mu, rv, va < vd and rv >= 0 and disk, mode, 3 * sigma, max(rv, 0) + sigma)
 
 
 def apollonius(xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray, rv: float,
@@ -108,18 +139,18 @@ def _target_distance(ap: dict[str, np.ndarray], alpha: float, tgt: geo.TargetSha
     return np.maximum(ap["h"] - top, 0.0)
 
 
-def dominance_slack(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-    """dist(A0, T) - sigma - mu at exact points (-inf where the theorem's speed or l0 conditions fail).
+def dominance_slack(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any, mode: str = "direct") -> np.ndarray:
+    """dist(A0, T) - band - mu at exact points (-inf where the mode's speed, radius or l0 conditions fail).
 
     The free-space condition is not part of it (:func:`free_regions`).
     """
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
-    data = intercept_data(sc, tau)
+    data = intercept_data(sc, tau, mode)
     if not data.applicable:
         return np.full(xa.shape, -np.inf)
     ap = apollonius(xa, ya, xd, yd, data.r_virtual, data.alpha)
     dist = _target_distance(ap, data.alpha, geo.target_shape(sc), sc)
-    return np.where(ap["lh"] > 0, dist - data.sigma - data.margin, -np.inf)
+    return np.where(ap["lh"] > 0, dist - data.band - data.margin, -np.inf)
 
 
 def _dominance_polygons(ap: dict[str, np.ndarray], alpha: float, dom: Any) -> np.ndarray:
@@ -142,13 +173,13 @@ def _dominance_polygons(ap: dict[str, np.ndarray], alpha: float, dom: Any) -> np
     return shapely.intersection(shapely.polygons(ring), dom)
 
 
-def free_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+def free_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any, mode: str = "direct") -> np.ndarray:
     """The convex sets K of the module docstring (shapely polygons; None where A0 n Omega is empty), 1-D."""
     import shapely
     from shapely.geometry import Polygon
 
     xa, ya, xd, yd = (np.atleast_1d(np.asarray(v, float)).ravel() for v in (xa, ya, xd, yd))
-    data = intercept_data(sc, tau)
+    data = intercept_data(sc, tau, mode)
     ap = apollonius(xa, ya, xd, yd, data.r_virtual, data.alpha)
     part = _dominance_polygons(ap, data.alpha, Polygon(sc.domain))
     pts, idx = shapely.get_coordinates(part, return_index=True)
@@ -164,18 +195,21 @@ def free_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.
     return out
 
 
-def defender_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+def defender_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any, mode: str = "direct") -> np.ndarray:
     """Convex sets holding every position of the real defender in the obstacles' domain (None where K is).
 
     Pi_Omega moves a point of K by at most delta = max over K's vertices of dist(., Omega)
     (a convex function), so Pi_Omega(K) lies in K + disk(delta), here K + the octagon
     circumscribing disk(delta) (the hull of K's vertices shifted to its corners). The
-    obstacles lie in Omega, so cutting to Omega would not change the obstacle test.
+    obstacles lie in Omega, so cutting to Omega would not change the obstacle test. In
+    the dash mode the octagon's radius grows by r_v + sigma: the dash's segment lies
+    within that distance of the defender's position when it starts.
     """
     import shapely
     from shapely.geometry import Polygon
 
-    k = free_regions(sc, tau, xa, ya, xd, yd)
+    k = free_regions(sc, tau, xa, ya, xd, yd, mode)
+    grow = intercept_data(sc, tau, mode).grow
     ok = np.array([g is not None for g in k], bool)
     out = k.copy()
     if not ok.any():
@@ -185,13 +219,15 @@ def defender_regions(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) ->
     np.maximum.at(delta, idx, shapely.distance(shapely.points(pts), Polygon(sc.domain)))
     ang = 2 * math.pi * np.arange(8) / 8
     octagon = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / 8)
+    delta += grow
     grown = (pts[:, None, :] + delta[idx, None, None] * octagon[None]).reshape(-1, 2)
     hulls = shapely.multipoints(grown, indices=np.repeat(idx, 8))
     out[ok] = np.where(delta > 0, shapely.convex_hull(hulls), k[ok])
     return out
 
 
-def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
+def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray,
+             mode: str) -> np.ndarray:
     """The defender's region misses the obstacles' interior, pair by pair (always, without obstacles)."""
     import shapely
 
@@ -199,10 +235,10 @@ def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray
     if obs is None:
         return np.ones(xa.shape, bool)
     shapely.prepare(obs)
-    out = ~_boxes_meet_obstacles(sc, tau, xa, ya, xd, yd, obs)
+    out = ~_boxes_meet_obstacles(sc, tau, xa, ya, xd, yd, obs, mode)
     todo = np.nonzero(~out.ravel())[0]
     if todo.size:
-        k = defender_regions(sc, tau, xa.ravel()[todo], ya.ravel()[todo], xd.ravel()[todo], yd.ravel()[todo])
+        k = defender_regions(sc, tau, xa.ravel()[todo], ya.ravel()[todo], xd.ravel()[todo], yd.ravel()[todo], mode)
         have = np.array([g is not None for g in k], bool)
         clear = np.zeros(todo.size, bool)
         if have.any():
@@ -214,7 +250,7 @@ def _free_ok(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray
 
 
 def _boxes_meet_obstacles(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray,
-                          obs: Any) -> np.ndarray:
+                          obs: Any, mode: str) -> np.ndarray:
     """A vectorized outer test: whether a box around the defender's region meets an obstacle's box.
 
     The box: bbox(A0's circumscribed polygon) n bbox(Omega), plus the segment's bbox
@@ -225,7 +261,7 @@ def _boxes_meet_obstacles(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, x
     """
     import shapely
 
-    data = intercept_data(sc, tau)
+    data = intercept_data(sc, tau, mode)
     ap = apollonius(xa, ya, xd, yd, data.r_virtual, data.alpha)
     dom = np.asarray(sc.domain, float)
     dlo, dhi = dom.min(axis=0), dom.max(axis=0)
@@ -241,7 +277,7 @@ def _boxes_meet_obstacles(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, x
     corners = np.stack([lo, np.stack([lo[..., 0], hi[..., 1]], -1), hi, np.stack([hi[..., 0], lo[..., 1]], -1)], -2)
     from shapely.geometry import Polygon
 
-    delta = np.max(shapely.distance(shapely.points(corners), Polygon(sc.domain)), axis=-1)
+    delta = np.max(shapely.distance(shapely.points(corners), Polygon(sc.domain)), axis=-1) + data.grow
     lo, hi = np.maximum(lo - delta[..., None], dlo), np.minimum(hi + delta[..., None], dhi)
     meet = np.zeros(xa.shape, bool)
     for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
@@ -249,13 +285,26 @@ def _boxes_meet_obstacles(sc: Any, tau: float, xa: np.ndarray, ya: np.ndarray, x
     return meet
 
 
-def point_intercept(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-    """The interception certificate at exact start points (vectorized; module docstring)."""
+def mode_holds(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any, mode: str) -> np.ndarray:
+    """The certificate in one mode at exact points (vectorized)."""
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
-    ok = dominance_slack(sc, tau, xa, ya, xd, yd) >= 0
+    ok = dominance_slack(sc, tau, xa, ya, xd, yd, mode) >= 0
     if ok.any():
         idx = np.nonzero(ok.ravel())[0]
         flat = ok.ravel().copy()
-        flat[idx] = _free_ok(sc, tau, xa.ravel()[idx], ya.ravel()[idx], xd.ravel()[idx], yd.ravel()[idx])
+        flat[idx] = _free_ok(sc, tau, xa.ravel()[idx], ya.ravel()[idx], xd.ravel()[idx], yd.ravel()[idx], mode)
         ok = flat.reshape(ok.shape)
     return ok
+
+
+def point_intercept(sc: Any, tau: float, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+    """The interception certificate at exact start points: the direct or the dash mode (module docstring)."""
+    return mode_holds(sc, tau, xa, ya, xd, yd, "direct") | mode_holds(sc, tau, xa, ya, xd, yd, "dash")
+
+
+def intercept_mode(sc: Any, tau: float, xa: float, ya: float, xd: float, yd: float) -> str | None:
+    """The mode the controller plays from one pair (direct preferred), or None if neither holds."""
+    for mode in MODES:
+        if bool(mode_holds(sc, tau, xa, ya, xd, yd, mode)):
+            return mode
+    return None

@@ -13,6 +13,10 @@ The real defender is at the projection of the phantom onto the convex domain (a
 which lies in the domain, is <= l). Every period is an exact polyline: the phantom's
 legs cut where they cross the lines on which the projection changes its affine piece.
 
+In the dash mode (:mod:`reachavoid.continuous.dominance`), at the first sampling instant
+after the virtual capture the defender runs straight at full speed to the attacker's
+observed position and holds there.
+
 :class:`InterceptDefender` is a defender policy of :mod:`reachavoid.continuous.simulate`;
 it records, per period, the dominance slack of the phantom's state (never below the
 start's, by the nesting of the dominance regions) in ``slacks``, and counts in
@@ -29,7 +33,12 @@ from typing import Any
 import numpy as np
 
 from reachavoid.continuous.control import Motion
-from reachavoid.continuous.dominance import InterceptData, dominance_slack, intercept_data
+from reachavoid.continuous.dominance import (
+    InterceptData,
+    dominance_slack,
+    intercept_data,
+    intercept_mode,
+)
 from reachavoid.errors import ControlError
 
 __all__ = ["InterceptDefender", "project_convex", "project_path", "closing_rate"]
@@ -104,35 +113,40 @@ class InterceptDefender:
         The continuous scenario (domain, target, speeds, capture radius).
     tau
         The sampling period (the certificate's).
+
+    The mode (``"direct"`` or ``"dash"``, :func:`dominance.intercept_mode`) is chosen
+    from the first observation, which must be a certified pair (else ControlError).
+    Called again after the capture the certificate promises (the simulator stops at a
+    capture), it raises ControlError: the certificate would be refuted.
     """
 
     scenario: Any
     tau: float
-    data: InterceptData = field(init=False)
+    data: InterceptData | None = None
     e: np.ndarray | None = None
     ell: float = math.nan
     prev: np.ndarray | None = None
     slacks: list[float] = field(default_factory=list)
     projected: int = 0
+    phase: str = "approach"
 
     def __post_init__(self) -> None:
-        self.data = intercept_data(self.scenario, self.tau)
         self._domain = np.asarray(self.scenario.domain, float)
 
     def __call__(self, obs: Any) -> Motion:
         start = time.perf_counter()
         a, d = np.asarray(obs.attacker, float), np.asarray(obs.defender, float)
-        if self.e is None:
-            self.ell = float(np.hypot(*(a - d)))
-            if self.ell <= 0:
-                raise ControlError("interception: the robots start at the same point")
-            self.e, self.prev = (a - d) / self.ell, a.copy()
-        assert self.prev is not None
+        if self.data is None:
+            self._begin(a, d)
+        assert self.prev is not None and self.e is not None and self.data is not None
+        if self.phase != "approach":
+            return self._dash(obs.time, a, d, start)
         va = self.prev  # the virtual attacker at the period's start
         here = project_convex(va - self.ell * self.e, self._domain)
         if float(np.hypot(*(here - d))) > 1e-9 * (1.0 + float(np.max(np.abs(self._domain)))):
             raise ControlError(f"interception: the defender is at {d.tolist()}, not at {here.tolist()}")
-        self.slacks.append(float(dominance_slack(self.scenario, self.tau, va[0], va[1], *(va - self.ell * self.e))))
+        ph = va - self.ell * self.e
+        self.slacks.append(float(dominance_slack(self.scenario, self.tau, va[0], va[1], ph[0], ph[1], self.data.mode)))
         T, P = self._phantom(obs.time, va, a)
         self.projected += int(any(not _inside(p, self._domain) for p in P))
         T, X = project_path(T, P, self._domain)
@@ -140,12 +154,38 @@ class InterceptDefender:
         T.setflags(write=False)
         X.setflags(write=False)
         self.prev = a.copy()
+        if self.ell <= self.data.r_virtual:  # the virtual capture happened in this period
+            self.phase = "capture due" if self.data.mode == "direct" else "dash"
+        return Motion(T, X, "intercept", "exact", (time.perf_counter() - start) * 1e3)
+
+    def _begin(self, a: np.ndarray, d: np.ndarray) -> None:
+        mode = intercept_mode(self.scenario, self.tau, a[0], a[1], d[0], d[1])
+        if mode is None:
+            raise ControlError(f"interception: the pair {a.tolist()}, {d.tolist()} is not certified")
+        self.data = intercept_data(self.scenario, self.tau, mode)
+        self.ell = float(np.hypot(*(a - d)))
+        self.e, self.prev = (a - d) / self.ell, a.copy()
+
+    def _dash(self, t0: float, a: np.ndarray, d: np.ndarray, start: float) -> Motion:
+        """Straight at full speed to the attacker's observed position, then hold (the dash mode's end)."""
+        if self.phase != "dash":
+            raise ControlError(f"interception refuted: no capture by t = {t0} ({self.phase}, mode "
+                               f"{self.data.mode if self.data else None})")
+        self.phase = "capture due"
+        vd = float(self.scenario.defender_speed)
+        length = float(np.hypot(*(a - d)))
+        if length > vd * self.tau:
+            raise ControlError(f"interception refuted: the dash needs {length} > v_d tau = {vd * self.tau}")
+        T = np.array([t0, t0 + length / vd, t0 + self.tau])
+        X = np.array([d, a, a])
+        T.setflags(write=False)
+        X.setflags(write=False)
         return Motion(T, X, "intercept", "exact", (time.perf_counter() - start) * 1e3)
 
     def _phantom(self, t0: float, va: np.ndarray, vb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The phantom's breakpoints on the period; updates the line-of-sight length ``ell``."""
+        assert self.e is not None and self.data is not None
         tau, rv, e = self.tau, self.data.r_virtual, self.e
-        assert e is not None
         u = (vb - va) / tau
         lam = closing_rate(u, e, float(self.scenario.defender_speed))
         times, pts = [t0], [va - self.ell * e]

@@ -127,7 +127,18 @@ def test_dash_mode_applies_exactly_when_the_defender_is_faster() -> None:
             assert np.all(bigger[ok])
 
 
-@pytest.mark.parametrize("vd", [1.25, 1.5])
+@pytest.mark.parametrize("vd,r,tau", [(10.0, 0.1, 0.05), (20.0, 0.06, 0.1), (3.0, 0.3, 0.3)])
+def test_very_fast_defender_dash_never_exceeds_the_straight_run_bound(vd: float, r: float, tau: float) -> None:
+    from reachavoid.continuous.dominance import mode_holds
+
+    sc = _sc(vd, r, 0.3, tau=tau)
+    assert intercept_data(sc, tau, "dash").r_virtual > r  # the dash reaches beyond the capture radius
+    P = _pairs(3000, 24)
+    ok = mode_holds(sc, tau, *P.T, "dash")
+    assert ok.sum() > 1000 and np.all(_straight_run_bound(sc, P[ok]))
+
+
+@pytest.mark.parametrize("vd", [1.25, 1.5, 4.0])
 def test_dash_mode_wins_in_closed_loop_when_r_equals_v_a_tau(vd: float) -> None:
     sc = _sc(vd, 0.1, 0.3, tau=0.1)
     P = _pairs(400, 23)

@@ -146,7 +146,7 @@ class Abstraction:
         """capture[a, d] for attacker cells ``rows``: every point pair within r."""
         g = self.grid
         out = geo.dmax_box_box_sq(g.boxes[rows, None, :], g.boxes[None, :, :]) \
-            <= (self.scenario.capture_radius - geo.EPS * g.scale) ** 2
+            <= (self.scenario.capture_radius - geo.slack(self.scenario)) ** 2
         return out & g.attacker[rows, None] & g.defender[None, :]
 
     def terminal_rows(self, rows: np.ndarray) -> np.ndarray:
@@ -167,6 +167,7 @@ class Abstraction:
         """
         g = self.grid
         r = self.scenario.capture_radius
+        delta = geo.slack(self.scenario)
         k = int(r / g.h) + 1
         ii, jj = np.divmod(np.arange(g.size), g.nx)
         out_a, out_d = [], []
@@ -177,7 +178,7 @@ class Abstraction:
                 a = np.nonzero(ok)[0]
                 d = ti[a] * g.nx + tj[a]
                 keep = g.defender[d] & (geo.dmax_box_box_sq(g.boxes[a], g.boxes[d])
-                                        <= (r - geo.EPS * g.scale) ** 2)
+                                        <= (r - delta) ** 2)
                 out_a.append(a[keep])
                 out_d.append(d[keep])
         return np.concatenate(out_a), np.concatenate(out_d)
@@ -194,22 +195,28 @@ class Abstraction:
             "attacker_step_cells": sc.attacker_speed * self.tau / g.h,
             "defender_step_cells": sc.defender_speed * self.tau / g.h,
             "guard_centre": list(self.guard.centre), "guard_rho": self.guard.rho,
-            "speed_bound": sc.speed_bound,
+            "speed_bound": sc.speed_bound, "slack": geo.slack(sc), "time_slack": geo.time_slack(sc),
         }
 
 
-def attacker_stencil(h: float, reach: float, scale: float) -> np.ndarray:
-    """Offsets (di, dj) of squares within distance ``reach`` of square (0, 0) (outer)."""
+def attacker_stencil(h: float, reach: float, margin: float) -> np.ndarray:
+    """Offsets (di, dj) of squares within distance ``reach`` (+ ``margin``) of square (0, 0) (outer)."""
     r = int(math.floor(reach / h + 1e-6)) + 1
     d = np.arange(-r, r + 1)
     di, dj = np.meshgrid(d, d, indexing="ij")
     gap = h * np.hypot(np.maximum(np.abs(di) - 1, 0), np.maximum(np.abs(dj) - 1, 0))
-    keep = gap <= reach + geo.EPS * scale
+    keep = gap <= reach + margin
     return np.stack([di[keep], dj[keep]], 1)
 
 
-def defender_moves(grid: Grid, reach: float, obs: Any, norm: str = "disk") -> tuple[np.ndarray, np.ndarray]:
-    """The defender's offsets and, per offset, the cells from which it is legal (``norm``: the speed bound)."""
+def defender_moves(grid: Grid, reach: float, obs: Any, norm: str = "disk",
+                   slack: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The defender's offsets and, per offset, the cells from which it is legal (``norm``: the speed bound).
+
+    A move is legal when its worst vertex is within ``reach - slack`` (default
+    ``EPS * grid.scale``; the abstraction passes the scenario's delta).
+    """
+    slack = geo.EPS * grid.scale if slack is None else slack
     from reachavoid.continuous.boxbound import dmax_to_box_inf
 
     worst = dmax_to_box_inf if norm == "box" else geo.dmax_to_box
@@ -224,7 +231,7 @@ def defender_moves(grid: Grid, reach: float, obs: Any, norm: str = "disk") -> tu
             ok &= grid.defender[tgt]
             src = np.nonzero(ok)[0]
             dist = worst(grid.boxes[src], grid.boxes[tgt[src]])
-            src = src[dist <= reach - geo.EPS * grid.scale]
+            src = src[dist <= reach - slack]
             if obs is not None and src.size:
                 src = src[_hulls_clear_near(grid.boxes[src], grid.boxes[tgt[src]], obs)]
             if src.size:
@@ -258,7 +265,7 @@ def touch_vector(grid: Grid, sc: ContinuousScenario, tau: float) -> np.ndarray:
 
     dist = box_target_distance_inf if sc.speed_bound == "box" else box_target_distance
     d = dist(grid.boxes, geo.target_shape(sc))
-    return d <= sc.attacker_speed * tau + geo.EPS * grid.scale
+    return d <= sc.attacker_speed * tau + geo.slack(sc)
 
 
 def build_abstraction(sc: ContinuousScenario) -> Abstraction:
@@ -269,10 +276,10 @@ def build_abstraction(sc: ContinuousScenario) -> Abstraction:
     if sc.speed_bound == "box":
         from reachavoid.continuous.boxbound import attacker_stencil_inf
 
-        stencil = attacker_stencil_inf(grid.h, sc.attacker_speed * tau, geo.EPS * grid.scale)
+        stencil = attacker_stencil_inf(grid.h, sc.attacker_speed * tau, geo.slack(sc))
     else:
-        stencil = attacker_stencil(grid.h, sc.attacker_speed * tau, grid.scale)
-    moves, masks = defender_moves(grid, sc.defender_speed * tau, obs, sc.speed_bound)
+        stencil = attacker_stencil(grid.h, sc.attacker_speed * tau, geo.slack(sc))
+    moves, masks = defender_moves(grid, sc.defender_speed * tau, obs, sc.speed_bound, geo.slack(sc))
     return Abstraction(
         scenario=sc, grid=grid, tau=tau, stencil=stencil, moves=moves, move_mask=masks,
         touch=touch_vector(grid, sc, tau),

@@ -1,24 +1,28 @@
 """Terminal certificates: analytic defender wins the finite game may treat as won.
 
-**Lemma (guard).** Let the target T lie in the closed disk of centre c and radius
-rho, with rho <= r, and let the segment from x_d to c lie in the free space. If
+**Lemma (guard, with slack).** Let delta > 0 and theta > 0 be the scenario's slacks
+(:func:`geometry.slack`, :func:`geometry.time_slack`), let the target T lie in the
+closed disk of centre c and radius rho, with rho <= r - delta, s = r - delta - rho,
+and let the segment from x_d to c lie in the free space. If
 
-    (|c - x_d| - (r - rho))^+ / v_d  <=  dist(x_a, T) / v_a,
+    (|c - x_d| - s)^+ / v_d  <=  dist(x_a, T) / v_a - theta,
 
-then the defender that moves straight to c at full speed and stays there wins.
+then the defender that moves straight to c at full speed and stays there wins, with
+every entry of the attacker into T at distance <= r - delta from it, even if it
+starts its run up to theta late.
 
 *Proof.* Its distance to c decreases at rate v_d until it is 0, so from the time
-t_d = (|c - x_d| - (r - rho))^+ / v_d on, |x_d(t) - c| <= r - rho. An attacker with
-speed <= v_a needs at least dist(x_a, T) / v_a >= t_d to enter T (the Euclidean
-distance bounds every path, obstacles or not). When it enters T at time t >= t_d,
-|x_a(t) - x_d(t)| <= |x_a(t) - c| + |c - x_d(t)| <= rho + (r - rho) = r, a
-capture at the same instant, which counts for the defender. []
+t_d = (|c - x_d| - s)^+ / v_d (+ theta if late) on, |x_d(t) - c| <= s. An attacker
+with speed <= v_a needs at least dist(x_a, T) / v_a >= t_d + theta to enter T (the
+Euclidean distance bounds every path, obstacles or not). When it enters T at time
+t, |x_a(t) - x_d(t)| <= rho + s = r - delta < r: a capture, with room delta. []
 
 For a box pair (A, D) the certificate holds for every point pair when
-``defender_time[D] <= attacker_time[A]`` with ``defender_time[D]`` =
-(max_{x in D} |c - x| - (r - rho))^+ / v_d (infinite unless conv(D u {c}) misses
+``defender_time[D] <= attacker_time[A] - theta`` with ``defender_time[D]`` =
+(max_{x in D} |c - x| - s)^+ / v_d (infinite unless conv(D u {c}) misses
 the obstacles' interior, which contains every segment from D to c) and
 ``attacker_time[A]`` = min_{x in A} dist(x, T) / v_a (exact box distances).
+The lemma does not apply when rho > r - delta (:func:`guard_obstruction`).
 
 Under the box speed bound (|u|_inf <= v) the same lemma holds with the
 defender's time of :func:`boxbound.guard_time_box` (straight at full box speed)
@@ -35,16 +39,28 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 
-__all__ = ["Guard", "guard_data", "box_target_distance", "point_target_distance", "point_guard"]
+__all__ = ["Guard", "guard_data", "box_target_distance", "point_target_distance", "point_guard",
+           "guard_obstruction"]
+
+
+def guard_obstruction(sc: Any) -> str | None:
+    """Why the guard lemma cannot apply to a scenario (one line naming the parameter), or None."""
+    tgt = geo.target_shape(sc)
+    r, delta = sc.capture_radius, geo.slack(sc)
+    if tgt.rho <= r - delta:
+        return None
+    what = "target_radius" if not tgt.is_polygon else "the target polygon (its enclosing radius)"
+    return (f"no guard certificate: the target's radius {tgt.rho:g} exceeds capture_radius - slack = "
+            f"{r - delta:.9g}; reduce {what} below that or raise capture_radius")
 
 
 @dataclass(frozen=True)
 class Guard:
     """The guard certificate's data: aim point, radius, per-cell times.
 
-    ``applicable`` is False when rho > r (no guard position covers the target).
-    Cell times are in the abstraction's cell index; ``margin`` is the time margin
-    subtracted from the attacker's side of every comparison.
+    ``applicable`` is False when rho > r - delta (no guard position covers the target
+    with the slack). Cell times are in the abstraction's cell index; ``margin`` is
+    the time slack theta subtracted from the attacker's side of every comparison.
     """
 
     centre: tuple[float, float]
@@ -82,7 +98,7 @@ def point_target_distance(x: np.ndarray, y: np.ndarray, tgt: geo.TargetShape) ->
 def guard_data(sc: Any, boxes: np.ndarray, defender: np.ndarray, scale: float, obs: Any) -> Guard:
     """The guard certificate for the cells of an abstraction."""
     tgt = geo.target_shape(sc)
-    r, rho = sc.capture_radius, tgt.rho
+    r, rho = sc.capture_radius - geo.slack(sc), tgt.rho  # r - delta: docs/SEMANTICS.md, "Slack"
     box = getattr(sc, "speed_bound", "disk") == "box"
     if box:  # docs/SEMANTICS.md, "The box speed bound": L-inf times (module boxbound)
         from reachavoid.continuous import boxbound as bb
@@ -99,8 +115,7 @@ def guard_data(sc: Any, boxes: np.ndarray, defender: np.ndarray, scale: float, o
         clear[idx] = geo.hulls_clear(pts, obs)
     dtime = np.where(clear, dtime, np.inf)
     atime = (bb.box_target_distance_inf(boxes, tgt) if box else box_target_distance(boxes, tgt)) / sc.attacker_speed
-    margin = geo.EPS * scale / min(sc.attacker_speed, sc.defender_speed)
-    return Guard(tgt.centre, rho, rho <= r, dtime, atime, margin)
+    return Guard(tgt.centre, rho, rho <= r, dtime, atime, geo.time_slack(sc))
 
 
 def point_guard(sc: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
@@ -108,11 +123,10 @@ def point_guard(sc: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.
 
     tgt = geo.target_shape(sc)
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
-    r, rho = sc.capture_radius, tgt.rho
+    r, rho = sc.capture_radius - geo.slack(sc), tgt.rho  # r - delta: docs/SEMANTICS.md, "Slack"
     if rho > r:
         return np.zeros(xa.shape, bool)
-    dscale = max(abs(c) for p in sc.domain for c in p) + 1.0
-    margin = geo.EPS * dscale / min(sc.attacker_speed, sc.defender_speed)
+    margin = geo.time_slack(sc)
     if getattr(sc, "speed_bound", "disk") == "box":  # docs/SEMANTICS.md, "The box speed bound"
         from reachavoid.continuous import boxbound as bb
 

@@ -140,24 +140,40 @@ def simulate_certified(
     seed: int = 0,
     substeps: int = 5,
     horizon: float | None = None,
+    strict: bool = True,
+    policy: Any = None,
 ) -> Play:
     """One closed-loop play of the certified defender against a named attacker policy.
 
-    ``attacker`` is a key of :data:`reachavoid.continuous.policies.ATTACKERS`;
+    ``attacker`` is a key of :data:`reachavoid.continuous.policies.ATTACKERS`
+    (or pass an attacker object as ``policy``, then ``attacker`` is only its label);
     the period is the abstraction's ``tau``; ``horizon`` defaults to four times
-    the domain's diameter over the attacker's speed.
+    the domain's diameter over the attacker's speed. With ``strict`` (default) a
+    capture counts only at distance <= r - delta / 2, with delta the scenario's
+    slack: the play checks that the defender keeps the certificate's slack
+    (docs/SEMANTICS.md, "Slack"); the controller's checked tolerance must be below
+    delta / 10 (else :class:`VerificationError`).
     """
+    from reachavoid.continuous import geometry as geo
+    from reachavoid.continuous.control import position_tolerance
+
     sc = result.scenario
     arena = arena_from_scenario(sc)
     tau = float(result.abstraction.parameters()["tau"])
-    if attacker not in ATTACKERS:
+    if policy is None and attacker not in ATTACKERS:
         raise SpecError(f"must be one of {', '.join(ATTACKERS)}, got {attacker!r}",
                         field="attacker")
-    policy = ATTACKERS[attacker](seed=seed) if attacker == "random" else ATTACKERS[attacker]()
+    if policy is None:
+        policy = ATTACKERS[attacker](seed=seed) if attacker == "random" else ATTACKERS[attacker]()
+    delta = geo.slack(sc)
+    if position_tolerance(arena.scale) >= delta / 10:
+        raise VerificationError(f"the controller's tolerance {position_tolerance(arena.scale):.3g} is not "
+                                f"below slack / 10 = {delta / 10:.3g}: raise slack")
     if horizon is None:
         horizon = 4 * float(np.linalg.norm(np.ptp(arena.domain, axis=0))) / arena.attacker_speed
     ctrl = DefenderController(arena.defender_speed, tau, norm=arena.norm, arena=arena)
     defender = CertifiedDefender(result, ctrl, arena)
-    settings = SimSettings(tau=tau, substeps=substeps, horizon=horizon)
+    settings = SimSettings(tau=tau, substeps=substeps, horizon=horizon,
+                           check_radius=arena.capture_radius - delta / 2 if strict else None)
     return simulate(arena, np.asarray(attacker_start, float), np.asarray(defender_start, float),
                     defender, policy, settings)

@@ -101,11 +101,21 @@ import numpy as np
 from reachavoid.continuous.arena import NORMS, Arena, halfspaces, speed_norm
 from reachavoid.errors import ControlError, SpecError
 
-__all__ = ["Motion", "DefenderController", "chain", "nearest_point"]
+__all__ = ["Motion", "DefenderController", "chain", "nearest_point", "position_tolerance"]
 
 _REL = 1e-9  # relative tolerance of the a-posteriori checks
 _SHRINK = 1e-7  # relative tightening of the ball in the programs
 _HOLD_WEIGHT = 1e-4
+
+
+def position_tolerance(scale: float) -> float:
+    """The largest error the a-posteriori checks let through in a position, at ``scale``.
+
+    An end point may lie ``_REL * scale`` outside its cell (or region), and a leg may
+    exceed the reach by the factor ``1 + _REL`` (a reach is below the scale); the
+    certificates' slack delta must be well above this (docs/SEMANTICS.md, "Slack").
+    """
+    return 2 * _REL * scale
 _SOLVED = ("optimal", "optimal_inaccurate")
 
 

@@ -25,6 +25,10 @@ import numpy as np
 
 __all__ = [
     "EPS",
+    "SLACK_REL",
+    "domain_size",
+    "slack",
+    "time_slack",
     "TargetShape",
     "free_space",
     "in_free_space",
@@ -39,8 +43,37 @@ __all__ = [
     "defender_move_ok",
 ]
 
-#: Relative safety margin of every soundness-deciding comparison.
+#: Relative round-off margin of geometric predicates (times the domain's size).
 EPS = 1e-9
+
+#: The default spatial slack of every certificate, relative to the domain's size
+#: (docs/SEMANTICS.md, "Slack"): 1000 times the controller's checked tolerance.
+SLACK_REL = 1e-6
+
+
+def domain_size(sc: Any) -> float:
+    """L: the longer side of the domain's bounding box."""
+    xs = [float(p[0]) for p in sc.domain]
+    ys = [float(p[1]) for p in sc.domain]
+    return max(max(xs) - min(xs), max(ys) - min(ys))
+
+
+def slack(sc: Any) -> float:
+    """The spatial slack delta > 0 of every certificate: ``sc.slack``, else ``SLACK_REL * L``.
+
+    Every capture a certificate promises is at distance <= r - delta, every planned
+    defender move is <= v_d tau - delta long, every attacker reach and touch is
+    over-approximated by delta, and every attacker escape keeps distance >= r + delta
+    (docs/SEMANTICS.md, "Slack").
+    """
+    given = getattr(sc, "slack", None)
+    return float(given) if given is not None else SLACK_REL * domain_size(sc)
+
+
+def time_slack(sc: Any) -> float:
+    """theta = delta / max(v_a, v_d): the time in which no robot moves more than delta."""
+    speeds = getattr(sc, "speeds", None) or (sc.attacker_speed, sc.defender_speed)
+    return slack(sc) / max(sc.attacker_speed, *speeds)
 
 
 @dataclass(frozen=True)
@@ -214,11 +247,12 @@ def box_corners(b: np.ndarray) -> np.ndarray:
 
 
 def defender_move_ok(d_box: Any, c_box: Any, v_d: float, tau: float, obstacles: Any = None,
-                     scale: float = 1.0, norm: str = "disk") -> bool:
+                     scale: float = 1.0, norm: str = "disk", slack: float | None = None) -> bool:
     """The defender's move predicate D -> C (the contract with the per-step controller).
 
-    True iff max over p in D of dist(p, C) <= v_d * tau (with the safety margin
-    ``EPS * scale``) and conv(D u C) does not meet the interior of the obstacles.
+    True iff max over p in D of dist(p, C) <= v_d * tau - slack (``slack``: the
+    scenario's delta of :func:`slack`; default ``EPS * scale``) and conv(D u C) does
+    not meet the interior of the obstacles.
     Then from every p in D the segment to the nearest point of C lies in the free
     space and takes at most tau at speed v_d.
 
@@ -241,7 +275,7 @@ def defender_move_ok(d_box: Any, c_box: Any, v_d: float, tau: float, obstacles: 
     from reachavoid.continuous.boxbound import dmax_to_box_inf
 
     worst = dmax_to_box_inf(d, c) if norm == "box" else dmax_to_box(d, c)
-    if float(worst) > v_d * tau - EPS * scale:
+    if float(worst) > v_d * tau - (EPS * scale if slack is None else slack):
         return False
     if obstacles is not None and not hasattr(obstacles, "geom_type"):
         obstacles = unary_union([Polygon(o) for o in obstacles]) if len(obstacles) else None

@@ -130,8 +130,7 @@ class ContinuousResult:
     def start_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
         """A terminal certificate at the exact points: captured at t = 0, or the guard lemma."""
         xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
-        g = self.abstraction.grid
-        now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * g.scale
+        now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.slack(self.scenario)
         ok = now | point_guard(self.scenario, xa, ya, xd, yd)
         return ok & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
@@ -188,7 +187,7 @@ class ContinuousResult:
 
     def defender_action(self, xa: float, ya: float, xd: float, yd: float) -> Action:
         """The first action from start points (raises ValueError if not certified)."""
-        if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * self.abstraction.grid.scale:
+        if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.slack(self.scenario):
             return Action("captured", -1, None, None)
         if bool(self.start_certificate(xa, ya, xd, yd)):
             return Action("guard", -1, None, self.abstraction.guard.centre)

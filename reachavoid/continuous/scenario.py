@@ -104,6 +104,10 @@ class ContinuousScenario:
     speed_bound
         ``"disk"`` (default): |u|_2 <= v for both robots; ``"box"``: |u_x|, |u_y| <= v
         (docs/SEMANTICS.md, "The box speed bound"). Capture stays Euclidean.
+    slack
+        The spatial slack delta > 0 of every certificate (docs/SEMANTICS.md,
+        "Slack"): ``None`` means 1e-6 times the longer side of the domain's bounding
+        box; set it to the robots' tracking error if that is larger. Must be < r / 2.
     """
 
     domain: Any
@@ -122,6 +126,7 @@ class ContinuousScenario:
     name: str = field(default="scenario", compare=False)
     defenders: Any = None
     defender_speeds: Any = None
+    slack: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -151,6 +156,11 @@ class ContinuousScenario:
         if not isinstance(self.speed_bound, str) or self.speed_bound not in ("disk", "box"):
             raise SpecError(f"must be 'disk' (|u|_2 <= v) or 'box' (|u_x|, |u_y| <= v), got {self.speed_bound!r}",
                             field="speed_bound")
+        if self.slack is not None:
+            set_(self, "slack", _number(self.slack, "slack", positive=True))
+            if not self.slack < self.capture_radius / 2:
+                raise SpecError(f"must be less than capture_radius / 2 = {self.capture_radius / 2:g}, "
+                                f"got {self.slack!r}", field="slack")
         self._check_placement()
 
     def _robots(self) -> None:

@@ -111,11 +111,16 @@ class SimSettings:
     horizon
         Simulated span ``> 0``; the game stops at the first period boundary at
         or after it.
+    check_radius
+        A capture counts only at distance ``<= check_radius`` (default ``None``:
+        the arena's capture radius r). A strict check ``r - delta / 2`` tests that
+        a certified defender keeps its slack (docs/SEMANTICS.md, "Slack").
     """
 
     tau: float = 0.25
     substeps: int = 5
     horizon: float = 40.0
+    check_radius: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("tau", "horizon"):
@@ -124,6 +129,9 @@ class SimSettings:
                 raise SpecError(f"must be a finite number > 0, got {v!r}", field=name)
         if not isinstance(self.substeps, int) or isinstance(self.substeps, bool) or self.substeps < 1:
             raise SpecError(f"must be an integer >= 1, got {self.substeps!r}", field="substeps")
+        c = self.check_radius
+        if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
+            raise SpecError(f"must be a finite number > 0, got {c!r}", field="check_radius")
 
 
 @dataclass(frozen=True)
@@ -183,6 +191,26 @@ class Play:
     modes: tuple[str, ...]
     policy: str
     settings: SimSettings
+    capture_radius: float = math.nan
+    target_gap: float = math.nan
+
+    @property
+    def end_distance(self) -> float:
+        """The robots' distance at the end of the play."""
+        return float(np.linalg.norm(self.attacker[-1] - self.defender[-1]))
+
+    @property
+    def slack(self) -> float:
+        """How far the play stayed from an attacker win (docs/SEMANTICS.md, "Slack").
+
+        Capture or target entry: ``r - end_distance`` (a capture under a strict
+        check radius has slack >= r - check_radius; an entry with slack > 0 means
+        the defender was within r but lost the certificate's slack). Timeout: the
+        attacker's closest approach to the target.
+        """
+        if self.outcome == "timeout":
+            return self.target_gap
+        return self.capture_radius - self.end_distance
 
     @property
     def checks(self) -> dict[str, bool]:
@@ -203,6 +231,10 @@ class Play:
             "winner": self.winner,
             "end_time": self.end_time,
             "min_distance": self.min_distance,
+            "end_distance": self.end_distance,
+            "slack": self.slack,
+            "slack_kind": "target_gap" if self.outcome == "timeout" else "r - end_distance",
+            "check_radius": self.settings.check_radius,
             "policy": self.policy,
             "tau": self.settings.tau,
             "substeps": self.settings.substeps,
@@ -275,6 +307,7 @@ def check_period(
     motion: Motion,
     period: tuple[float, float] | None = None,
     starts: tuple[np.ndarray, np.ndarray] | None = None,
+    radius: float | None = None,
 ) -> PeriodCheck:
     """Continuous-time checks of one period (module docstring, step 4).
 
@@ -298,7 +331,8 @@ def check_period(
     capture = entry = None
     dmin = math.inf
     for i in range(len(T) - 1):
-        s, m = first_capture(A[i] - D[i], A[i + 1] - D[i + 1], arena.capture_radius)
+        s, m = first_capture(A[i] - D[i], A[i + 1] - D[i + 1],
+                             arena.capture_radius if radius is None else radius)
         dmin = min(dmin, m)
         if s is not None and capture is None:
             capture = float(T[i] + s * (T[i + 1] - T[i]))
@@ -370,7 +404,8 @@ def simulate(
     solve_ms: list[float] = []
     modes: list[str] = []
     dmin = float(np.linalg.norm(xa - xd))
-    outcome, t_event = ("capture", 0.0) if dmin <= arena.capture_radius else (None, None)
+    radius = arena.capture_radius if settings.check_radius is None else settings.check_radius
+    outcome, t_event = ("capture", 0.0) if dmin <= radius else (None, None)
     if outcome is None and arena.in_target(xa):
         outcome, t_event = "target", 0.0
     steps = math.ceil(settings.horizon / settings.tau - 1e-12)
@@ -380,7 +415,7 @@ def simulate(
         solve_ms.append(ms)
         modes.append(motion.mode)
         a_t, a_p = _attacker_step(attacker, arena, k, t0, xa, motion, settings)
-        chk = check_period(arena, k, a_t, a_p, motion, (t0, t0 + settings.tau), (xa, xd))
+        chk = check_period(arena, k, a_t, a_p, motion, (t0, t0 + settings.tau), (xa, xd), radius)
         violations += chk.violations
         dmin = min(dmin, chk.min_distance)
         outcome, t_event = _resolve(chk)
@@ -401,5 +436,6 @@ def simulate(
         end_time=float(t_event if t_event is not None else times[-1]),
         min_distance=dmin, violations=tuple(violations), solve_ms=tuple(solve_ms),
         modes=tuple(modes), policy=str(getattr(attacker, "name", type(attacker).__name__)),
-        settings=settings,
+        settings=settings, capture_radius=arena.capture_radius,
+        target_gap=min(arena.target_gap(p) for p in a_xy),
     )

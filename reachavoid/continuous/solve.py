@@ -23,13 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.abstraction import Abstraction
 
 __all__ = ["pack", "unpack", "shift_bits", "erode", "dilate", "Solution", "solve"]
 
 ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
-#: The defender-move margin of :mod:`reachavoid.continuous.geometry` (relative to the domain's size).
-EPS_MOVE = 1e-9
 
 
 def pack(rows: np.ndarray) -> np.ndarray:
@@ -182,7 +181,7 @@ def dilation_plan(ab: Abstraction) -> DilationPlan:
     r = int(reach / g.h) + 1
     rows: dict[int, int] = {}
     for di in range(-r, r + 1):
-        w = [dj for dj in range(-r, r + 1) if g.h * np.hypot(di, dj) <= reach - EPS_MOVE * g.scale]
+        w = [dj for dj in range(-r, r + 1) if g.h * np.hypot(di, dj) <= reach - geo.slack(ab.scenario)]
         if w:
             rows[di] = max(w)
     ii, jj = np.divmod(np.arange(g.size), g.nx)

@@ -92,7 +92,7 @@ class TeamResult:
         """Some defender alone has a certificate at the exact points: capture now, or its guard lemma."""
         pts = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, *xy)))
         sc = self.scenario
-        eps = geo.EPS * self.team.grid.scale
+        eps = geo.slack(sc)  # docs/SEMANTICS.md, "Slack"
         out = np.zeros(pts[0].shape, bool)
         for i in range(self.k):
             xd, yd = pts[2 + 2 * i], pts[3 + 2 * i]

@@ -79,10 +79,22 @@ def _region_verdict(res: ContinuousResult) -> bool:
     return bool(win.any(axis=1).all())
 
 
-def summary(res: ContinuousResult) -> dict[str, Any]:
-    """The content of summary.json for a continuous spec."""
-    return {"scenario": res.scenario.name, "game": "continuous", "spec": res.scenario.to_json(),
-            **verdict(res), "parameters": res.parameters(), "guarantee": GUARANTEE}
+def summary(res: ContinuousResult, classes: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The content of summary.json for a continuous spec (``classes``: the slices' verdict counts)."""
+    from reachavoid.continuous.verdict import obstructions
+
+    out = {"scenario": res.scenario.name, "game": "continuous", "spec": res.scenario.to_json(),
+           **verdict(res), "parameters": res.parameters(), "guarantee": GUARANTEE,
+           "obstructions": obstructions(res)}
+    if classes is not None:
+        out["classes"] = classes
+    return out
+
+
+def _slice_counts(val: np.ndarray) -> dict[str, int]:
+    from reachavoid.continuous.verdict import NAMES
+
+    return {n: int(np.sum(val == k)) for k, n in enumerate(NAMES)}
 
 
 def _anchor(v: Any) -> tuple[float, float]:
@@ -96,7 +108,7 @@ def _anchor(v: Any) -> tuple[float, float]:
 
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Solve a continuous spec; write summary.json and the two region slices."""
-    from reachavoid.viz.continuous_region import plot_region_slice
+    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
 
     if spec.team:
         from reachavoid.continuous import team_cli
@@ -110,13 +122,21 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     out = Path(args.out) if args.out else Path("build") / sc.name
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "region_defender.png", out / "region_attacker.png"]
-    plot_region_slice(res, _anchor(sc.attacker), "defender", files[0])
-    plot_region_slice(res, _anchor(sc.defender), "attacker", files[1])
+    classes = {}
+    for f, fixed, moving in ((files[0], sc.attacker, "defender"), (files[1], sc.defender, "attacker")):
+        values = region_slice(res, _anchor(fixed), moving)
+        classes[f"{moving}_slice"] = _slice_counts(values[2])
+        plot_region_slice(res, _anchor(fixed), moving, f, values=values)
     args.clock.add("outputs", time.perf_counter() - t0)
     p = res.parameters()
-    return write_summary(args, summary(res), out, files, "CERTIFIED: the defender wins",
-                         f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
-                         f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
+    data = summary(res, classes)
+    lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
+             f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
+    for name, c in classes.items():
+        lines.append(f"{name.replace('_', ' ')}: {c['defender']} certified defender, {c['attacker']} "
+                     f"certified attacker, {c['unknown']} no claim")
+    lines += data["obstructions"]
+    return write_summary(args, data, out, files, "CERTIFIED: the defender wins", "\n  ".join(lines))
 
 
 def write_summary(args: argparse.Namespace, data: dict[str, Any], out: Path, files: list[Path],
@@ -210,18 +230,22 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         pts = read_starts(args.pairs, ["xa", "ya", "xd", "yd"])
     res = solve_continuous(_scenario(args, spec))
     _check_free(res, pts, "<command line>" if one else args.pairs)
-    win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
+    ver = res.winner(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
+    win, names = ver.code == 1, ver.names()
     if not one:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["xa", "ya", "xd", "yd", "defender_wins"])
-        for row, v in zip(pts, win):
-            w.writerow([*(repr(float(c)) for c in row), int(v)])
+        w.writerow(["xa", "ya", "xd", "yd", "defender_wins", "winner", "margin"])
+        for row, v, n, m in zip(pts, win, names, ver.margin):
+            w.writerow([*(repr(float(c)) for c in row), int(v), n, repr(float(m))])
         atomic_write(Path(args.out), buf.getvalue())
-        print(f"{res.scenario.name}: {int(win.sum())} of {len(win)} pairs certified; wrote {args.out}")
+        c = ver.counts()
+        print(f"{res.scenario.name}: {int(win.sum())} of {len(win)} pairs certified for the defender, "
+              f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {args.out}")
         return 0
     xa, ya, xd, yd = (float(c) for c in pts[0])
-    data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0])}
+    data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0]),
+                            "winner": str(names[0]), "margin": float(ver.margin[0])}
     if win[0]:
         data["first_action"] = res.defender_action(xa, ya, xd, yd).to_json()
     if args.json:
@@ -230,6 +254,7 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     else:
         print(f"defender_wins: {data['defender_wins']}"
               + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
+        print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
     return 0
 
 

@@ -48,7 +48,10 @@ GUARANTEE = (
     "cells and, for a 'move', goes within the period from its exact position to the nearest "
     "point of the chosen cell's box (a straight segment of length <= v_d*tau in that norm, in free space), "
     "and once the action is 'guard' keeps moving straight to the aim point at full speed and "
-    "stays there. A 0 claims nothing."
+    "stays there. A 0 claims nothing. Every such capture is certified at distance <= r - slack. "
+    "If winner(x_a, x_d) is 'attacker', the attacker wins by running its escape path "
+    "(escape.escape_paths) at full speed against every defender with speed <= v_d; "
+    "'unknown' claims nothing."
 )
 
 
@@ -137,6 +140,16 @@ class ContinuousResult:
     def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
         """Certified defender wins (vectorized over numpy arrays of coordinates)."""
         return self.game_wins(xa, ya, xd, yd) | self.start_certificate(xa, ya, xd, yd)
+
+    def winner(self, xa: Any, ya: Any, xd: Any, yd: Any) -> Any:
+        """Three-valued verdict (vectorized): a :class:`reachavoid.continuous.verdict.Verdict`.
+
+        ``.code`` is DEFENDER (1, certified), ATTACKER (2, the sure escape) or UNKNOWN
+        (0, no claim); ``.names()`` the strings; ``.margin`` what decides it.
+        """
+        from reachavoid.continuous.verdict import classify
+
+        return classify(self, xa, ya, xd, yd)
 
     # -- strategy -----------------------------------------------------------
     def defender_move(self, a_cell: int, d_cell: int) -> Action:

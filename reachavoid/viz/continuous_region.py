@@ -1,8 +1,10 @@
-"""The certified region of the continuous game drawn in the plane.
+"""The certified regions of the continuous game drawn in the plane.
 
-Two slices of the 4-D set of certified start pairs: the defender positions that
-win against a fixed attacker start, and the attacker positions that the defender
-beats from a fixed defender start. Only consumes a
+Two slices of the 4-D set of start pairs: the defender positions against a fixed
+attacker start, and the attacker positions against a fixed defender start, each
+coloured by the three-valued verdict (``ContinuousResult.winner``): certified
+defender (blue), certified attacker (red), no claim (grey). A result without
+``winner`` (a team's slice) has only the first and the last. Only consumes a
 :class:`reachavoid.continuous.result.ContinuousResult`.
 """
 
@@ -15,44 +17,59 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Patch
 from matplotlib.patches import Polygon as MplPolygon
 
 from reachavoid.viz._common import ATTACKER, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE, save
 
-__all__ = ["region_slice", "plot_region_slice", "SAMPLES"]
+__all__ = ["region_slice", "plot_region_slice", "SAMPLES", "CLASS_COLOURS", "CLASS_LABELS"]
 
 #: Sample points per axis of a slice.
 SAMPLES = 240
 
+#: Colours and legend labels by verdict code (0 no claim, 1 defender, 2 attacker).
+CLASS_COLOURS = ("#d9d9d9", "#c6dcf2", "#f2a7a7")
+CLASS_LABELS = ("no claim", "certified defender", "certified attacker")
+
 
 def region_slice(res: Any, fixed: tuple[float, float], moving: str, samples: int = SAMPLES) -> tuple:
-    """(xs, ys, certified) for ``moving`` in {"defender", "attacker"}; the other player at ``fixed``."""
+    """(xs, ys, code) for ``moving`` in {"defender", "attacker"}; the other player at ``fixed``.
+
+    ``code``: the verdict code (0 no claim, 1 certified defender, 2 certified
+    attacker; only 0 and 1 without ``res.winner``), NaN outside the free space.
+    """
     xmin, ymin = np.min(res.scenario.domain, axis=0)
     xmax, ymax = np.max(res.scenario.domain, axis=0)
     xs = np.linspace(xmin, xmax, samples)
     ys = np.linspace(ymin, ymax, samples)
     gx, gy = np.meshgrid(xs, ys)
     fx, fy = np.full_like(gx, fixed[0]), np.full_like(gy, fixed[1])
-    if moving == "defender":
-        win = res.defender_wins(fx, fy, gx, gy)
+    args = (fx, fy, gx, gy) if moving == "defender" else (gx, gy, fx, fy)
+    if hasattr(res, "winner"):
+        code = res.winner(*args).code.astype(float)
     else:
-        win = res.defender_wins(gx, gy, fx, fy)
+        code = res.defender_wins(*args).astype(float)
     free = res.in_free_space(gx, gy)
-    return xs, ys, np.where(free, win.astype(float), np.nan)
+    return xs, ys, np.where(free, code, np.nan)
 
 
 def plot_region_slice(res: Any, fixed: tuple[float, float], moving: str,
-                      path: str | Path | None = None, samples: int = SAMPLES) -> Figure:
-    """Draw one slice: blue where the defender is certified to win, red elsewhere."""
+                      path: str | Path | None = None, samples: int = SAMPLES,
+                      values: tuple | None = None) -> Figure:
+    """Draw one slice in the three colours of :data:`CLASS_COLOURS`, with a legend.
+
+    ``values``: the slice of :func:`region_slice` if already computed.
+    """
     sc = res.scenario
-    xs, ys, val = region_slice(res, fixed, moving, samples)
+    xs, ys, val = values if values is not None else region_slice(res, fixed, moving, samples)
     fig = Figure(figsize=(6.0, 6.0))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    cmap = ListedColormap(["#f6c9c9", "#c6dcf2"])
-    ax.imshow(val, origin="lower", extent=(xs[0], xs[-1], ys[0], ys[-1]), cmap=cmap, vmin=0, vmax=1,
-              interpolation="nearest")
+    ax.imshow(val, origin="lower", extent=(xs[0], xs[-1], ys[0], ys[-1]),
+              cmap=ListedColormap(list(CLASS_COLOURS)), vmin=0, vmax=2, interpolation="nearest")
+    shown = (1, 2, 0) if hasattr(res, "winner") else (1, 0)
+    ax.legend(handles=[Patch(facecolor=CLASS_COLOURS[k], edgecolor="grey", label=CLASS_LABELS[k]) for k in shown],
+              loc="upper left", fontsize=7, framealpha=0.9)
     ax.add_patch(MplPolygon(np.asarray(sc.domain), fill=False, edgecolor="black", lw=1.2))
     for ob in sc.obstacles:
         ax.add_patch(MplPolygon(np.asarray(ob), facecolor=OBSTACLE, edgecolor="black", hatch="//"))
@@ -64,7 +81,7 @@ def plot_region_slice(res: Any, fixed: tuple[float, float], moving: str,
     colour = ATTACKER if moving == "defender" else DEFENDER
     ax.plot([fixed[0]], [fixed[1]], "o", color=colour, ms=8, mec="black")
     who = "attacker" if moving == "defender" else "defender"
-    ax.set_title(f"{sc.name}: {moving} starts that the defender wins from (blue)\n"
+    ax.set_title(f"{sc.name}: {moving} starts by verdict\n"
                  f"{who} at ({fixed[0]:.2f}, {fixed[1]:.2f}); v_a={sc.attacker_speed:g}, "
                  f"v_d={sc.defender_speed:g}, r={sc.capture_radius:g}", fontsize=9)
     ax.set_aspect("equal")

@@ -1,0 +1,206 @@
+"""The attacker's certificate: the sure escape E (docs/SEMANTICS.md, "The attacker's certificate").
+
+**Theorem (sure escape).** Let P be a path in the free space F from x_a into the
+target T, of length l, with P(s) its point at arc length s, and let the attacker run
+it at full speed: x_a(t) = P(v_a t) until t_E = l / v_a, when it is in T. Every
+defender trajectory with speed <= v_d (observing anything, moving continuously)
+has |x_d(t) - x_d(0)| <= v_d t: the Euclidean distance bounds every path, with or
+without obstacles. With
+
+    m = min over t in [0, t_E] of |P(v_a t) - x_d(0)| - r - v_d t,
+
+|x_a(t) - x_d(t)| >= r + m on [0, t_E]. If m > 0 there is no capture before or at
+the entry: the attacker wins. The tool claims it when m >= delta (the scenario's
+slack): the run survives any error below delta of either robot's position, and any
+delay below delta / (v_a + v_d). The attacker's plan does not look at the defender,
+so the sampling period gives it nothing and takes nothing from it. Under the box
+speed bound the attacker still runs at Euclidean speed v_a (|u|_inf <= |u|_2) and
+the defender's Euclidean reach is sqrt(2) v_d t.
+
+The path: the straight segment to the nearest point of T when it is free (always
+in an open convex domain), else the shortest free path to the target's centre over
+the visibility graph of the obstacles' vertices, cut at its first entry into T;
+either way it goes on delta / 2 toward the centre, so that round-off cannot make
+the run end a hair outside T (the margin is computed for the path as run).
+
+m is computed in closed form leg by leg: on a leg from point a (relative to x_d(0))
+along the unit u, started at time t_i, f(s) = |a + s u| - (v_d / v_a) s - v_d t_i - r
+is convex in s, with its minimum at s* = k p / sqrt(1 - k^2) - a.u (k = v_d / v_a < 1,
+p = |a x u|), clipped to the leg; for k >= 1 it is non-increasing (minimum at the end).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous import geometry as geo
+
+__all__ = ["escape_paths", "polyline_margin", "escape_margin", "attacker_wins"]
+
+
+def _nearest_target_points(x: np.ndarray, y: np.ndarray, tgt: geo.TargetShape) -> np.ndarray:
+    """The nearest point of T to each (x, y) (the point itself inside T), shape (n, 2)."""
+    import shapely
+
+    p = np.stack([x, y], -1)
+    if not tgt.is_polygon:
+        c = np.asarray(tgt.centre, float)
+        d = p - c
+        n = np.hypot(d[:, 0], d[:, 1])
+        inside = n <= tgt.rho
+        scale = np.where(inside, 1.0, tgt.rho / np.where(n > 0, n, 1.0))
+        return np.where(inside[:, None], p, c + d * scale[:, None])
+    lines = shapely.shortest_line(shapely.points(p), tgt.region)
+    return shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 1]
+
+
+def _segments_free(a: np.ndarray, b: np.ndarray, obs: Any) -> np.ndarray:
+    """Segments [a, b] that miss the obstacles' interior (the domain is convex)."""
+    import shapely
+
+    if obs is None or len(a) == 0:
+        return np.ones(len(a), bool)
+    shapely.prepare(obs)
+    lines = shapely.linestrings(np.stack([a, b], 1))
+    return ~shapely.relate_pattern(lines, obs, "T********")
+
+
+def _visibility(sc: Any, obs: Any, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Obstacle vertices in the domain, their shortest free distance to ``goal`` and the next node (-1: goal)."""
+    from scipy.sparse.csgraph import dijkstra
+    from shapely.geometry import Point, Polygon
+
+    dom = Polygon(sc.domain)
+    nodes = np.array([v for o in sc.obstacles for v in o if dom.covers(Point(v))], float).reshape(-1, 2)
+    pts = np.vstack([nodes, goal[None]])
+    n = len(pts)
+    i, j = np.triu_indices(n, 1)
+    free = _segments_free(pts[i], pts[j], obs)
+    w = np.full((n, n), np.inf)
+    length = np.hypot(*(pts[i] - pts[j]).T)
+    w[i[free], j[free]] = length[free]
+    w[j[free], i[free]] = length[free]
+    np.fill_diagonal(w, 0.0)
+    dist, pred = dijkstra(np.where(np.isfinite(w), w, 0.0), directed=False, indices=n - 1,
+                          return_predecessors=True, min_only=False)
+    nxt = np.where(pred[:-1] == n - 1, -1, pred[:-1])
+    return nodes, dist[:-1], nxt
+
+
+def _inward(p: np.ndarray, c: np.ndarray, depth: float) -> np.ndarray:
+    """Points of T moved ``depth`` toward the interior point c (at most to c): still in T, by convexity."""
+    d = c - p
+    n = np.hypot(d[..., 0], d[..., 1])
+    f = np.minimum(1.0, depth / np.where(n > 0, n, 1.0))
+    return p + d * f[..., None]
+
+
+def _cut_at_entry(path: np.ndarray, tgt: geo.TargetShape, depth: float) -> np.ndarray:
+    """The polyline up to its first point in T, moved ``depth`` on toward the centre (the rest repeats it)."""
+    import shapely
+
+    out = path.copy()
+    for k in range(len(path) - 1):
+        a, b = path[k], path[k + 1]
+        seg = shapely.linestrings([a, b])
+        inter = shapely.intersection(seg, tgt.region) if tgt.is_polygon else None
+        if tgt.is_polygon:
+            hit = None if inter.is_empty else min(shapely.get_coordinates(inter),
+                                                  key=lambda q: float(np.hypot(*(q - a))))
+        else:
+            hit = _disk_entry(a, b, np.asarray(tgt.centre, float), tgt.rho)
+        if hit is not None:
+            out[k + 1:] = _inward(np.asarray(hit, float), np.asarray(tgt.centre, float), depth)
+            return out
+    return out
+
+
+def _disk_entry(a: np.ndarray, b: np.ndarray, c: np.ndarray, rho: float) -> np.ndarray | None:
+    w, d = a - c, b - a
+    c0 = float(w @ w) - rho * rho
+    if c0 <= 0:
+        return a
+    qa, qb = float(d @ d), 2.0 * float(w @ d)
+    disc = qb * qb - 4 * qa * c0
+    if qa == 0.0 or disc < 0:
+        return None
+    s = (-qb - np.sqrt(disc)) / (2 * qa)
+    return a + s * d if 0.0 <= s <= 1.0 else None
+
+
+def escape_paths(sc: Any, xa: np.ndarray, ya: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The attacker's run for each start: polylines (n, K, 2), padded by repeating the end, and found (n,)."""
+    tgt = geo.target_shape(sc)
+    xa, ya = np.asarray(xa, float).ravel(), np.asarray(ya, float).ravel()
+    start = np.stack([xa, ya], -1)
+    depth = geo.slack(sc) / 2  # end inside T, so that round-off cannot miss it
+    end = _nearest_target_points(xa, ya, tgt)
+    end = np.where(np.all(end == start, -1)[:, None], end, _inward(end, np.asarray(tgt.centre, float), depth))
+    obs = geo.obstacle_union(sc)
+    straight = _segments_free(start, end, obs)
+    found = straight.copy()
+    paths = [np.stack([start, end], 1)]
+    blocked = np.nonzero(~straight)[0]
+    if blocked.size:
+        goal = np.asarray(tgt.centre, float)
+        nodes, dist, nxt = _visibility(sc, obs, goal)
+        m = len(nodes)
+        vis = _segments_free(np.repeat(start[blocked], m, 0), np.tile(nodes, (blocked.size, 1)), obs)
+        cost = np.where(vis.reshape(-1, m), np.hypot(*(start[blocked, None] - nodes[None]).transpose(2, 0, 1))
+                        + dist[None], np.inf)
+        best = np.argmin(cost, axis=1) if m else np.zeros(blocked.size, int)
+        geo_paths = np.repeat(start[:, None], m + 2, 1)
+        for row, (k, v) in enumerate(zip(blocked, best)):
+            if not m or not np.isfinite(cost[row, v]):
+                continue
+            route = [start[k]]
+            while v >= 0:
+                route.append(nodes[v])
+                v = nxt[v]
+            route.append(goal)
+            pts = np.array(route + [goal] * (m + 2 - len(route)))
+            geo_paths[k] = _cut_at_entry(pts, tgt, depth)
+            found[k] = True
+        paths = [np.concatenate([paths[0], np.repeat(paths[0][:, -1:], m, 1)], 1)]
+        paths[0][blocked] = geo_paths[blocked]
+    return paths[0], found
+
+
+def polyline_margin(paths: np.ndarray, xd: np.ndarray, v_a: float, v_d: float, r: float) -> np.ndarray:
+    """min over the run of |P(v_a t) - x_d| - r - v_d t for polylines (n, K, 2) and defender points (n, 2)."""
+    a0, b0 = paths[:, :-1], paths[:, 1:]
+    seg = b0 - a0
+    length = np.hypot(seg[..., 0], seg[..., 1])
+    s0 = np.concatenate([np.zeros((len(paths), 1)), np.cumsum(length, 1)[:, :-1]], 1)
+    u = seg / np.where(length > 0, length, 1.0)[..., None]
+    a = a0 - xd[:, None, :]
+    par = np.sum(a * u, -1)
+    perp = np.abs(a[..., 0] * u[..., 1] - a[..., 1] * u[..., 0])
+    k = v_d / v_a
+    if k < 1:
+        s_star = np.clip(k * perp / np.sqrt(1 - k * k) - par, 0.0, length)
+    else:
+        s_star = length
+    cands = np.stack([np.zeros_like(length), s_star, length], -1)
+    pos = a[..., None, :] + cands[..., None] * u[..., None, :]
+    f = np.hypot(pos[..., 0], pos[..., 1]) - k * (s0[..., None] + cands) - r
+    return np.min(f.reshape(len(paths), -1), axis=1)
+
+
+def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+    """The margin m of the sure escape for start pairs (broadcast); -inf where no free path to T exists."""
+    xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+    paths, found = escape_paths(sc, xa, ya)
+    v_d = sc.defender_speed * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
+    m = polyline_margin(paths, np.stack([xd.ravel(), yd.ravel()], -1), sc.attacker_speed, v_d,
+                        sc.capture_radius)
+    return np.where(found, m, -np.inf).reshape(xa.shape)
+
+
+def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(claimed, margin): the sure escape holds with margin >= delta, both points in the free space."""
+    m = escape_margin(sc, xa, ya, xd, yd)
+    free = geo.in_free_space(sc, xa, ya) & geo.in_free_space(sc, xd, yd)
+    return (m >= geo.slack(sc)) & free, m

@@ -1,0 +1,102 @@
+"""Three-valued answers for start pairs: certified defender, certified attacker, or no claim.
+
+A start pair (x_a, x_d) is
+
+* ``defender`` when :meth:`ContinuousResult.defender_wins` holds (the finite game's
+  theorem or a start certificate, docs/SEMANTICS.md, "Theorem"); its margin is the
+  capture slack the certificate promises: ``r - |x_a - x_d|`` for a capture now,
+  ``r - rho - (|c - x_d| - v_d t_a)^+`` for the guard lemma at the points (disk speed
+  bound; t_a = dist(x_a, T) / v_a), else the scenario's slack delta;
+* ``attacker`` when the sure escape E holds with margin >= delta
+  (:mod:`reachavoid.continuous.escape`); its margin is the escape margin m;
+* ``unknown`` otherwise; its margin is the escape margin m (< delta): how far the
+  pair is from an attacker certificate.
+
+No pair may be claimed by both sides: that would refute one of the two theorems, and
+:func:`classify` raises :class:`~reachavoid.errors.VerificationError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from reachavoid.continuous import escape
+from reachavoid.continuous import geometry as geo
+from reachavoid.errors import VerificationError
+
+__all__ = ["UNKNOWN", "DEFENDER", "ATTACKER", "NAMES", "Verdict", "classify", "obstructions"]
+
+UNKNOWN, DEFENDER, ATTACKER = 0, 1, 2
+#: The class names by code.
+NAMES = ("unknown", "defender", "attacker")
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Per start pair: ``code`` (int8: UNKNOWN, DEFENDER, ATTACKER) and ``margin`` (module docstring)."""
+
+    code: np.ndarray
+    margin: np.ndarray
+
+    def names(self) -> np.ndarray:
+        """The class names, an array of strings of the same shape."""
+        return np.asarray(NAMES)[self.code]
+
+    def counts(self) -> dict[str, int]:
+        """How many pairs of each class."""
+        return {n: int(np.sum(self.code == k)) for k, n in enumerate(NAMES)}
+
+
+def _defender_margin(res: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
+    from reachavoid.continuous.certificates import point_guard, point_target_distance
+
+    sc = res.scenario
+    tgt = geo.target_shape(sc)
+    r, delta = sc.capture_radius, geo.slack(sc)
+    dist = np.hypot(xa - xd, ya - yd)
+    out = np.full(xa.shape, delta)
+    if sc.speed_bound == "disk":
+        guard = point_guard(sc, xa, ya, xd, yd)
+        t_a = point_target_distance(xa, ya, tgt) / sc.attacker_speed
+        lag = np.maximum(np.hypot(xd - tgt.centre[0], yd - tgt.centre[1]) - sc.defender_speed * t_a, 0.0)
+        out = np.where(guard, np.maximum(out, r - tgt.rho - lag), out)
+    return np.where(dist <= r - delta, r - dist, out)
+
+
+def classify(res: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> Verdict:
+    """The three-valued verdict for start pairs (vectorized; module docstring)."""
+    xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+    dwin = np.asarray(res.defender_wins(xa, ya, xd, yd), bool)
+    awin, m = escape.attacker_wins(res.scenario, xa, ya, xd, yd)
+    both = dwin & awin
+    if both.any():
+        k = np.unravel_index(int(np.argmax(both)), both.shape)
+        raise VerificationError(
+            f"the pair ({xa[k]:g}, {ya[k]:g}) / ({xd[k]:g}, {yd[k]:g}) is claimed by both sides "
+            f"(escape margin {m[k]:.6g}): one of the certificates is refuted")
+    code = np.where(dwin, DEFENDER, np.where(awin, ATTACKER, UNKNOWN)).astype(np.int8)
+    margin = np.where(dwin, _defender_margin(res, xa, ya, xd, yd), m)
+    return Verdict(code, margin)
+
+
+def obstructions(res: Any) -> list[str]:
+    """One line per parameter that rules out a defender certificate, naming what to change."""
+    from reachavoid.continuous.certificates import guard_obstruction
+
+    sc, ab = res.scenario, res.abstraction
+    out = []
+    why = guard_obstruction(sc)
+    if why is not None:
+        out.append(why)
+    h, delta = ab.grid.h, geo.slack(sc)
+    if np.sqrt(2.0) * h > sc.capture_radius - delta:
+        need = int(np.ceil(np.sqrt(2.0) * ab.grid.scale / (sc.capture_radius - delta)))
+        out.append(f"no certain capture in the finite game: a cell's diagonal {np.sqrt(2.0) * h:.4g} exceeds "
+                   f"capture_radius - slack = {sc.capture_radius - delta:.6g}; raise resolution to at least {need}")
+    if bool(np.all(ab.touch[ab.grid.attacker])):
+        out.append(f"the finite game wins only terminal states: with tau = {ab.tau:.4g} the attacker may touch "
+                   "the target within one period from every cell; lower tau (or cells_per_period)")
+    return out

@@ -57,14 +57,24 @@ def _nearest_target_points(x: np.ndarray, y: np.ndarray, tgt: geo.TargetShape) -
 
 
 def _segments_free(a: np.ndarray, b: np.ndarray, obs: Any) -> np.ndarray:
-    """Segments [a, b] that miss the obstacles' interior (the domain is convex)."""
+    """Segments [a, b] that miss the obstacles' interior (the domain is convex).
+
+    The exact DE-9IM test runs only where the segment's bounding box meets an obstacle's.
+    """
     import shapely
 
+    out = np.ones(len(a), bool)
     if obs is None or len(a) == 0:
-        return np.ones(len(a), bool)
-    shapely.prepare(obs)
-    lines = shapely.linestrings(np.stack([a, b], 1))
-    return ~shapely.relate_pattern(lines, obs, "T********")
+        return out
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    near = np.zeros(len(a), bool)
+    for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
+        near |= (lo[:, 0] < ox1) & (hi[:, 0] > ox0) & (lo[:, 1] < oy1) & (hi[:, 1] > oy0)
+    if near.any():
+        shapely.prepare(obs)
+        lines = shapely.linestrings(np.stack([a[near], b[near]], 1))
+        out[near] = ~shapely.relate_pattern(lines, obs, "T********")
+    return out
 
 
 def _visibility(sc: Any, obs: Any, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -130,6 +140,44 @@ def _disk_entry(a: np.ndarray, b: np.ndarray, c: np.ndarray, rho: float) -> np.n
     return a + s * d if 0.0 <= s <= 1.0 else None
 
 
+def _tails(nodes: np.ndarray, nxt: np.ndarray, goal: np.ndarray, tgt: geo.TargetShape,
+           depth: float) -> np.ndarray:
+    """Per node, its shortest route to the goal cut at the first entry into T, padded to len(nodes) + 1 points."""
+    out = np.repeat(goal[None, None], len(nodes), 0).repeat(len(nodes) + 1, 1)
+    for v0 in range(len(nodes)):
+        route, v = [], v0
+        while v >= 0 and len(route) <= len(nodes):
+            route.append(nodes[v])
+            v = nxt[v]
+        route.append(goal)
+        pts = np.array(route + [goal] * (len(nodes) + 1 - len(route)))
+        out[v0] = _cut_at_entry(pts, tgt, depth)
+    return out
+
+
+def _detours(sc: Any, start: np.ndarray, obs: Any, depth: float) -> tuple[np.ndarray, np.ndarray]:
+    """Visibility-graph runs (n, m + 2, 2) from blocked starts, and whether one exists."""
+    import shapely
+
+    tgt = geo.target_shape(sc)
+    goal = np.asarray(tgt.centre, float)
+    nodes, dist, nxt = _visibility(sc, obs, goal)
+    n, m = len(start), len(nodes)
+    if m == 0:
+        return np.repeat(start[:, None], 2, 1), np.zeros(n, bool)
+    vis = _segments_free(np.repeat(start, m, 0), np.tile(nodes, (n, 1)), obs).reshape(n, m)
+    cost = np.where(vis, np.hypot(*(start[:, None] - nodes[None]).transpose(2, 0, 1)) + dist[None], np.inf)
+    best = np.argmin(cost, axis=1)
+    found = np.isfinite(cost[np.arange(n), best])
+    paths = np.concatenate([start[:, None], _tails(nodes, nxt, goal, tgt, depth)[best]], 1)
+    first = shapely.linestrings(paths[:, :2])
+    enters = np.nonzero(shapely.intersects(first, tgt.region) if tgt.is_polygon else
+                        shapely.distance(first, shapely.points(goal)) <= tgt.rho)[0]
+    for k in enters:  # the first leg already enters T (rare): cut it there
+        paths[k] = _cut_at_entry(paths[k], tgt, depth)
+    return paths, found
+
+
 def escape_paths(sc: Any, xa: np.ndarray, ya: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The attacker's run for each start: polylines (n, K, 2), padded by repeating the end, and found (n,)."""
     tgt = geo.target_shape(sc)
@@ -139,33 +187,16 @@ def escape_paths(sc: Any, xa: np.ndarray, ya: np.ndarray) -> tuple[np.ndarray, n
     end = _nearest_target_points(xa, ya, tgt)
     end = np.where(np.all(end == start, -1)[:, None], end, _inward(end, np.asarray(tgt.centre, float), depth))
     obs = geo.obstacle_union(sc)
-    straight = _segments_free(start, end, obs)
-    found = straight.copy()
-    paths = [np.stack([start, end], 1)]
-    blocked = np.nonzero(~straight)[0]
+    found = _segments_free(start, end, obs)
+    paths = np.stack([start, end], 1)
+    blocked = np.nonzero(~found)[0]
     if blocked.size:
-        goal = np.asarray(tgt.centre, float)
-        nodes, dist, nxt = _visibility(sc, obs, goal)
-        m = len(nodes)
-        vis = _segments_free(np.repeat(start[blocked], m, 0), np.tile(nodes, (blocked.size, 1)), obs)
-        cost = np.where(vis.reshape(-1, m), np.hypot(*(start[blocked, None] - nodes[None]).transpose(2, 0, 1))
-                        + dist[None], np.inf)
-        best = np.argmin(cost, axis=1) if m else np.zeros(blocked.size, int)
-        geo_paths = np.repeat(start[:, None], m + 2, 1)
-        for row, (k, v) in enumerate(zip(blocked, best)):
-            if not m or not np.isfinite(cost[row, v]):
-                continue
-            route = [start[k]]
-            while v >= 0:
-                route.append(nodes[v])
-                v = nxt[v]
-            route.append(goal)
-            pts = np.array(route + [goal] * (m + 2 - len(route)))
-            geo_paths[k] = _cut_at_entry(pts, tgt, depth)
-            found[k] = True
-        paths = [np.concatenate([paths[0], np.repeat(paths[0][:, -1:], m, 1)], 1)]
-        paths[0][blocked] = geo_paths[blocked]
-    return paths[0], found
+        detour, ok = _detours(sc, start[blocked], obs, depth)
+        K = detour.shape[1]
+        paths = np.concatenate([paths, np.repeat(paths[:, -1:], K - 2, 1)], 1)
+        paths[blocked] = detour
+        found[blocked] = ok
+    return paths, found
 
 
 def polyline_margin(paths: np.ndarray, xd: np.ndarray, v_a: float, v_d: float, r: float) -> np.ndarray:

@@ -12,6 +12,11 @@ period, at speed ``<= v_a`` in the arena's norm, every leg in the free space):
 * :class:`RandomAttacker` - a random walk of headings (seeded);
 * :class:`DiagonalAttacker` - both axes at full speed toward the next
   waypoint (the worst case under the box bound: Euclidean speed ``v sqrt(2)``);
+* :class:`PathAttacker` - full Euclidean speed along a given polyline (the run of
+  the attacker's certificate, :func:`reachavoid.continuous.escape.escape_paths`);
+* :class:`CornerAttacker` - at every sampling instant on a corner of the grid of
+  cells (a point of four cell boxes): the reachable corner with the best escape
+  margin against the defender's committed end point;
 * :class:`AdversarialAttacker` - per period, ``n`` headings (and standing
   still) scored against the defender's committed segment in closed form
   (capture during the period: rejected; target entered first: taken), then by
@@ -54,6 +59,8 @@ __all__ = [
     "RandomAttacker",
     "AdversarialAttacker",
     "DiagonalAttacker",
+    "PathAttacker",
+    "CornerAttacker",
     "GuardDefender",
     "ChaserDefender",
     "CellChaserDefender",
@@ -385,6 +392,51 @@ class DiagonalAttacker:
             x = e
             pts.append(x)
         return np.asarray(view.times, float), np.array(pts)
+
+
+@dataclass
+class PathAttacker:
+    """Full Euclidean speed along ``path`` (its first point is the start), then hold at its end.
+
+    Euclidean speed v_a is also within the box bound (|u|_inf <= |u|_2).
+    """
+
+    path: np.ndarray
+    name: str = "path"
+    _rest: np.ndarray | None = None
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        t0, t1 = float(view.times[0]), float(view.times[-1])
+        rest = np.asarray(self.path, float) if self._rest is None else self._rest
+        pts = _walk(rest, ar.attacker_speed * (t1 - t0), "disk")
+        self._rest = np.vstack([pts[-1:], rest[len(pts) - 1:]])
+        return _timed(pts, t0, t1, ar.attacker_speed, "disk")
+
+
+@dataclass
+class CornerAttacker:
+    """Sits on a grid corner ``(x0 + j h, y0 + i h)`` at every sampling instant (module docstring)."""
+
+    x0: float
+    y0: float
+    h: float
+    name: str = "corner"
+
+    def plan(self, view: AttackerView) -> tuple[np.ndarray, np.ndarray]:
+        ar = view.arena
+        t0, t1 = float(view.times[0]), float(view.times[-1])
+        x, reach = view.attacker, ar.attacker_speed * (t1 - t0) * (1 - 1e-9)
+        k = int(reach / self.h) + 1
+        i0, j0 = round((x[1] - self.y0) / self.h), round((x[0] - self.x0) / self.h)
+        di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        C = np.column_stack([self.x0 + (j0 + dj.ravel()) * self.h, self.y0 + (i0 + di.ravel()) * self.h])
+        C = C[speed_norm(C - x, ar.norm) <= reach]
+        C = np.array([c for c in C if ar.segment_free(x, c)]).reshape(-1, 2)
+        if len(C) == 0:
+            return _timed(np.array([x]), t0, t1, ar.attacker_speed, ar.norm)
+        best = C[int(np.argmax(escape_margins(ar, C, view.defender.end, 16)))]
+        return _timed(np.array([x, best]), t0, t1, ar.attacker_speed, ar.norm)
 
 
 #: Attacker policy classes by name.

@@ -114,9 +114,9 @@ def _cut_at_entry(path: np.ndarray, tgt: geo.TargetShape, depth: float) -> np.nd
     out = path.copy()
     for k in range(len(path) - 1):
         a, b = path[k], path[k + 1]
-        seg = shapely.linestrings([a, b])
-        inter = shapely.intersection(seg, tgt.region) if tgt.is_polygon else None
+        hit: np.ndarray | None
         if tgt.is_polygon:
+            inter = shapely.intersection(shapely.linestrings([a, b]), tgt.region)
             hit = None if inter.is_empty else min(shapely.get_coordinates(inter),
                                                   key=lambda q: float(np.hypot(*(q - a))))
         else:
@@ -145,7 +145,8 @@ def _tails(nodes: np.ndarray, nxt: np.ndarray, goal: np.ndarray, tgt: geo.Target
     """Per node, its shortest route to the goal cut at the first entry into T, padded to len(nodes) + 1 points."""
     out = np.repeat(goal[None, None], len(nodes), 0).repeat(len(nodes) + 1, 1)
     for v0 in range(len(nodes)):
-        route, v = [], v0
+        route: list[np.ndarray] = []
+        v = v0
         while v >= 0 and len(route) <= len(nodes):
             route.append(nodes[v])
             v = nxt[v]

@@ -65,8 +65,10 @@ def test_query_csv_and_single_pair(tmp_path: Path, capsys) -> None:
     out = tmp_path / "out.csv"
     assert main(["query", str(spec), "--pairs", str(pairs), "--out", str(out)]) == 0
     lines = out.read_text().splitlines()
-    assert lines[0] == "xa,ya,xd,yd,defender_wins"
-    assert [line.rsplit(",", 1)[1] for line in lines[1:]] == ["1", "0", "0"]
+    assert lines[0] == "xa,ya,xd,yd,defender_wins,winner,margin"
+    assert [line.split(",")[4] for line in lines[1:]] == ["1", "0", "0"]
+    assert [line.split(",")[5] for line in lines[1:2]] == ["defender"]
+    assert lines[2].split(",")[5] == "attacker"  # the attacker starts inside the target, far from capture
     capsys.readouterr()
     assert main(["query", str(spec), "--attacker-at", "1,1", "--defender-at", "5,5", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

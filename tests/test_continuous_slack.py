@@ -119,22 +119,22 @@ def test_border_of_guard_set_keeps_slack() -> None:
 
 
 @pytest.mark.slow
-def test_adversarial_sweep_of_border_starts() -> None:
-    """Many border starts, rho = r and rho = r - 10 delta, open and with an obstacle, two speed ratios."""
+@pytest.mark.parametrize("obstacles", [(), ([(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)],)])
+@pytest.mark.parametrize("vd", [1.0, 1.25])
+@pytest.mark.parametrize("rho_below", [0.0, 1e-4])
+def test_adversarial_sweep_of_border_starts(rho_below, vd, obstacles) -> None:
+    """Border starts (bisected), rho = r and rho = r - 10 delta, open and with an obstacle, two speed ratios.
+
+    With rho = r the border runs along the capture-now certificate; with rho = r - 10
+    delta along the guard lemma's and the finite game's.
+    """
     rng = np.random.default_rng(11)
-    played = 0
-    for rho_below in (0.0, 1e-4):
-        for vd in (1.0, 1.25):
-            for obs in ((), ([(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)],)):
-                res = solve_continuous(_scenario(rho_below, vd, 24, obs))
-                P = rng.uniform(0.0, 10.0, (4000, 4))
-                free = res.in_free_space(P[:, 0], P[:, 1]) & res.in_free_space(P[:, 2], P[:, 3])
-                P = P[free]
-                win = res.defender_wins(*P.T)
-                far = np.hypot(P[:, 0] - P[:, 2], P[:, 1] - P[:, 3]) > 1.0
-                good, bad = np.nonzero(win & far)[0], np.nonzero(~win)[0]
-                for k in range(min(2, good.size)):
-                    pair = _border(res, P[good[k]], P[bad[k]])
-                    _play_all(res, pair)
-                    played += 1
-    assert played >= 8
+    res = solve_continuous(_scenario(rho_below, vd, 24, obstacles))
+    P = rng.uniform(0.0, 10.0, (4000, 4))
+    P = P[res.in_free_space(P[:, 0], P[:, 1]) & res.in_free_space(P[:, 2], P[:, 3])]
+    win = res.defender_wins(*P.T)
+    far = np.hypot(P[:, 0] - P[:, 2], P[:, 1] - P[:, 3]) > (0.0 if rho_below == 0.0 else 1.0)
+    good, bad = np.nonzero(win & far)[0], np.nonzero(~win)[0]
+    assert good.size >= 10
+    for k in range(10):
+        _play_all(res, _border(res, P[good[k]], P[bad[k]]))

@@ -167,3 +167,24 @@ def test_obstruction_lines_name_the_parameter() -> None:
     assert any("resolution to at least 24" in line for line in coarse)
     long = obstructions(solve_continuous(_scenario(1.0, res=12, tau=40.0)))
     assert any("lower tau" in line for line in long)
+
+
+@pytest.mark.parametrize("vd", [0.8, 1.0, 1.5])
+def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
+    """Open square: the tool's attacker claims are the oracle's sure escapes (golden-section search)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from continuous_oracle import attacker_surely_wins
+
+    res = solve_continuous(_scenario(vd))
+    P = np.random.default_rng(int(10 * vd)).uniform(0.0, 10.0, (5000, 4))
+    v = res.winner(*P.T)
+    delta = geo.slack(res.scenario)
+    sure = attacker_surely_wins(P[:, :2], P[:, 2:], np.array([7.0, 6.0]), 0.3, 0.6, 1.0, vd, margin=0.0)
+    clear = attacker_surely_wins(P[:, :2], P[:, 2:], np.array([7.0, 6.0]), 0.3, 0.6, 1.0, vd,
+                                 margin=delta + 1e-6)
+    assert ((v.code == ATTACKER) <= sure).all()
+    assert (clear <= (v.code == ATTACKER)).all()
+    assert clear.sum() > 500

@@ -98,6 +98,8 @@ def summary_lines(results: list[dict[str, Any]]) -> list[str]:
         med = ms[len(ms) // 2] if ms else 0.0
         ok = "all checks passed" if all(r["checks"].values()) else (
             f"{len(r['violations'])} violations")
-        lines.append(f"{r['name']}: {r['winner']} wins ({r['outcome']} at t = {r['end_time']:.2f});"
+        slack = f"slack {r['slack']:.3g}" + (" (closest approach to the target)"
+                                              if r["slack_kind"] == "target_gap" else "")
+        lines.append(f"{r['name']}: {r['winner']} wins ({r['outcome']} at t = {r['end_time']:.2f}, {slack});"
                      f" {r['defender_policy']} defender; {ok}; median controller step {med:.1f} ms")
     return lines

@@ -138,3 +138,13 @@ def test_adversarial_sweep_of_border_starts(rho_below, vd, obstacles) -> None:
     assert good.size >= 10
     for k in range(10):
         _play_all(res, _border(res, P[good[k]], P[bad[k]]))
+
+
+def test_closed_loop_refuses_a_slack_below_the_controller_tolerance() -> None:
+    from reachavoid.errors import VerificationError
+
+    sc = _scenario(2e-13).with_options(slack=1e-13)
+    res = solve_continuous(sc)
+    assert bool(res.defender_wins(3.0, 3.0, 7.0, 6.0))  # the guard lemma, with 1e-13 of room
+    with pytest.raises(VerificationError, match="raise slack"):
+        simulate_certified(res, "straight", np.array([3.0, 3.0]), np.array([7.0, 6.0]), horizon=2.0)

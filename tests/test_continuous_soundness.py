@@ -18,7 +18,7 @@ from continuous_oracle import attacker_surely_wins, defender_surely_wins
 from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
 
-from reachavoid.continuous.geometry import defender_move_ok
+from reachavoid.continuous.geometry import defender_move_ok, slack
 from reachavoid.continuous.result import solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
 
@@ -135,7 +135,7 @@ def _play(res, xa, xd, policy, rng, periods=120, sub=12) -> str:
             xa, xd = na, nd
         if not guard:
             assert defender_move_ok(res.abstraction.grid.boxes[d], action.box, sc.defender_speed, tau,
-                                    sc.obstacles), "the strategy chose an illegal move"
+                                    sc.obstacles, slack=slack(sc)), "the strategy chose an illegal move"
             d = action.cell
             cells = [int(a) for a in res.cells_of(*xa, "attacker") if a >= 0]
             assert cells, "the attacker left every attacker cell"

@@ -188,3 +188,23 @@ def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
     assert ((v.code == ATTACKER) <= sure).all()
     assert (clear <= (v.code == ATTACKER)).all()
     assert clear.sum() > 500
+
+
+def test_synth_counts_classes_and_names_what_rules_out_a_claim(tmp_path, capsys) -> None:
+    import json
+
+    from reachavoid.cli import main
+
+    spec = tmp_path / "rr.py"
+    spec.write_text("from reachavoid import ContinuousScenario\nscenario = ContinuousScenario("
+                    "domain=(0, 0, 10, 10), target=(7.0, 6.0), target_radius=0.6, capture_radius=0.6, "
+                    "attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=16)\n")
+    assert main(["synth", str(spec), "--out", str(tmp_path / "out")]) == 0
+    text = capsys.readouterr().out
+    assert "reduce target_radius" in text and "certified attacker" in text
+    data = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert len(data["obstructions"]) == 2 and "target_radius" in data["obstructions"][0]
+    assert "raise resolution to at least 24" in data["obstructions"][1]
+    for part in ("defender_slice", "attacker_slice"):
+        c = data["classes"][part]
+        assert set(c) == {"defender", "attacker", "unknown"} and c["attacker"] > 0

@@ -57,9 +57,12 @@ def test_escape_margin_is_the_minimum_along_the_run(vd, obstacles) -> None:
     """Closed form <= every sample, and within the samples' spacing times the Lipschitz bound of them."""
     sc = _scenario(vd, obstacles)
     P = _free_pairs(sc, 120, 5)
-    paths, found = escape.escape_paths(sc, P[:, 0], P[:, 1])
+    paths, m = escape.best_escape(sc, *P.T)
+    assert np.isfinite(m).all()
+    assert np.array_equal(m, escape.escape_margin(sc, *P.T))
+    direct, found = escape.escape_paths(sc, P[:, 0], P[:, 1])
     assert found.all()
-    m = escape.escape_margin(sc, *P.T)
+    assert (m >= escape.polyline_margin(direct, P[:, 2:], 1.0, vd, 0.6) - 1e-12).all()  # the best run
     for k in range(len(P)):
         ref = _sampled_margin(paths[k], P[k, 2:], vd, 0.6)
         length = float(np.sum(np.hypot(*np.diff(paths[k], axis=0).T)))
@@ -73,6 +76,7 @@ def test_escape_paths_are_free_and_end_in_the_target() -> None:
     P = _free_pairs(sc, 200, 8)
     paths, found = escape.escape_paths(sc, P[:, 0], P[:, 1])
     assert found.all()
+    paths = np.concatenate([paths, escape.best_escape(sc, *P.T)[0]])
     for path in paths:
         assert arena.in_target(path[-1])
         assert all(arena.segment_free(a, b) for a, b in zip(path[:-1], path[1:]))
@@ -114,7 +118,7 @@ def test_attacker_claims_arrive_in_closed_loop(case) -> None:
     v = res.winner(*P.T)
     idx = np.nonzero(v.code == ATTACKER)[0]
     idx = idx[np.argsort(v.margin[idx])][:3]  # the tightest claims
-    paths, _ = escape.escape_paths(sc, P[idx, 0], P[idx, 1])
+    paths, _ = escape.best_escape(sc, *P[idx].T)
     for k, path in zip(idx, paths):
         for name, defender in _defenders(sc, arena, tau, path).items():
             play = simulate(arena, P[k, :2], P[k, 2:], defender, PathAttacker(path),
@@ -171,7 +175,11 @@ def test_obstruction_lines_name_the_parameter() -> None:
 
 @pytest.mark.parametrize("vd", [0.8, 1.0, 1.5])
 def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
-    """Open square: the tool's attacker claims are the oracle's sure escapes (golden-section search)."""
+    """Open square: every sure straight escape of the oracle (golden-section search) is claimed.
+
+    The tool also claims runs to other rim points, which the oracle does not try;
+    those are checked by dense sampling of their own runs.
+    """
     import sys
     from pathlib import Path
 
@@ -182,12 +190,14 @@ def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
     P = np.random.default_rng(int(10 * vd)).uniform(0.0, 10.0, (5000, 4))
     v = res.winner(*P.T)
     delta = geo.slack(res.scenario)
-    sure = attacker_surely_wins(P[:, :2], P[:, 2:], np.array([7.0, 6.0]), 0.3, 0.6, 1.0, vd, margin=0.0)
     clear = attacker_surely_wins(P[:, :2], P[:, 2:], np.array([7.0, 6.0]), 0.3, 0.6, 1.0, vd,
                                  margin=delta + 1e-6)
-    assert ((v.code == ATTACKER) <= sure).all()
     assert (clear <= (v.code == ATTACKER)).all()
     assert clear.sum() > 500
+    extra = np.nonzero((v.code == ATTACKER) & ~clear)[0][:40]
+    paths, m = escape.best_escape(res.scenario, *P[extra].T)
+    for k, path, mk in zip(extra, paths, m):
+        assert _sampled_margin(path, P[k, 2:], vd, 0.6) >= mk - 1e-12 >= delta - 1e-12
 
 
 def test_synth_counts_classes_and_names_what_rules_out_a_claim(tmp_path, capsys) -> None:

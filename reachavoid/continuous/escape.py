@@ -17,11 +17,14 @@ so the sampling period gives it nothing and takes nothing from it. Under the box
 speed bound the attacker still runs at Euclidean speed v_a (|u|_inf <= |u|_2) and
 the defender's Euclidean reach is sqrt(2) v_d t.
 
-The path: the straight segment to the nearest point of T when it is free (always
-in an open convex domain), else the shortest free path to the target's centre over
-the visibility graph of the obstacles' vertices, cut at its first entry into T;
-either way it goes on delta / 2 toward the centre, so that round-off cannot make
-the run end a hair outside T (the margin is computed for the path as run).
+The paths tried (:func:`best_escape` keeps the one with the largest m): the
+straight segment to the nearest point of T when it is free (always in an open
+convex domain), else the shortest free path to the target's centre over the
+visibility graph of the obstacles' vertices, cut at its first entry into T; and the
+straight segments to other points of T (AIMS points on a disk's rim, a polygon's
+vertices and edge midpoints) whose bounding box misses every obstacle's. Every run
+ends delta / 2 inside T (toward the centre), so that round-off cannot make it end a
+hair outside (the margin is computed for the path as run).
 
 m is computed in closed form leg by leg: on a leg from point a (relative to x_d(0))
 along the unit u, started at time t_i, f(s) = |a + s u| - (v_d / v_a) s - v_d t_i - r
@@ -37,7 +40,10 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 
-__all__ = ["escape_paths", "polyline_margin", "escape_margin", "attacker_wins"]
+__all__ = ["escape_paths", "best_escape", "polyline_margin", "escape_margin", "attacker_wins", "AIMS"]
+
+#: Points on the rim of a disk target that the attacker's straight runs also try.
+AIMS = 32
 
 
 def _nearest_target_points(x: np.ndarray, y: np.ndarray, tgt: geo.TargetShape) -> np.ndarray:
@@ -221,14 +227,85 @@ def polyline_margin(paths: np.ndarray, xd: np.ndarray, v_a: float, v_d: float, r
     return np.min(f.reshape(len(paths), -1), axis=1)
 
 
-def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-    """The margin m of the sure escape for start pairs (broadcast); -inf where no free path to T exists."""
-    xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+def _aim_points(tgt: geo.TargetShape, depth: float, n: int = AIMS) -> np.ndarray:
+    """Other points of T to run at: ``n`` on the rim of a disk, the vertices and edge midpoints of a polygon.
+
+    Each is moved ``depth`` toward the centre (still in T, by convexity).
+    """
+    c = np.asarray(tgt.centre, float)
+    if not tgt.is_polygon:
+        if tgt.rho <= depth:
+            return c[None]
+        ang = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+        return c + (tgt.rho - depth) * np.column_stack([np.cos(ang), np.sin(ang)])
+    V = np.asarray(tgt.region.exterior.coords, float)[:-1]
+    pts = np.vstack([V, (V + np.roll(V, -1, 0)) / 2])
+    return _inward(pts, c, depth)
+
+
+def _bbox_clear(a: np.ndarray, b: np.ndarray, obs: Any) -> np.ndarray:
+    """Segments whose bounding box misses every obstacle's (so they miss the obstacles)."""
+    import shapely
+
+    out = np.ones(len(a), bool)
+    if obs is None:
+        return out
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
+        out &= ~((lo[:, 0] <= ox1) & (hi[:, 0] >= ox0) & (lo[:, 1] <= oy1) & (hi[:, 1] >= oy0))
+    return out
+
+
+def _leg_margin(start: np.ndarray, end: np.ndarray, xd: np.ndarray, k: float, r: float) -> np.ndarray:
+    """:func:`polyline_margin` of single legs from ``start`` to ``end`` (n, 2), in flat arrays (fast)."""
+    ux, uy = end[:, 0] - start[:, 0], end[:, 1] - start[:, 1]
+    length = np.hypot(ux, uy)
+    inv = 1.0 / np.where(length > 0, length, 1.0)
+    ux, uy = ux * inv, uy * inv
+    ax, ay = start[:, 0] - xd[:, 0], start[:, 1] - xd[:, 1]
+    par = ax * ux + ay * uy
+    s_star = np.clip(k * np.abs(ax * uy - ay * ux) / np.sqrt(1 - k * k) - par, 0.0, length) if k < 1 else length
+    f = [np.hypot(ax + s * ux, ay + s * uy) - k * s - r for s in (0.0, s_star, length)]
+    return np.minimum(np.minimum(f[0], f[1]), f[2])
+
+
+def best_escape(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The best run per start pair and its margin m: paths (n, K, 2) and m (n,), flattened.
+
+    Candidates: the run of :func:`escape_paths`, and, where that run does not already
+    have m >= delta, straight runs to the points of :func:`_aim_points` whose bounding
+    box misses every obstacle; m is the largest over the runs tried, -inf where no
+    free path to T exists.
+    """
+    xa, ya, xd, yd = (a.ravel() for a in np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd))))
     paths, found = escape_paths(sc, xa, ya)
     v_d = sc.defender_speed * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
-    m = polyline_margin(paths, np.stack([xd.ravel(), yd.ravel()], -1), sc.attacker_speed, v_d,
-                        sc.capture_radius)
-    return np.where(found, m, -np.inf).reshape(xa.shape)
+    dpos = np.stack([xd, yd], -1)
+    m = np.where(found, polyline_margin(paths, dpos, sc.attacker_speed, v_d, sc.capture_radius), -np.inf)
+    best = np.full(len(m), -1)
+    start = np.stack([xa, ya], -1)
+    outside = np.any(paths[:, -1] != start, -1)  # a start inside T enters at t = 0: nothing is better
+    obs = geo.obstacle_union(sc)
+    aims = _aim_points(geo.target_shape(sc), geo.slack(sc) / 2)
+    todo = np.nonzero(outside & (m < geo.slack(sc)))[0]  # the others are claimed by the first run already
+    st, dp, mt, bt = start[todo], dpos[todo], m[todo], best[todo]
+    for j, aim in enumerate(aims):
+        end = np.broadcast_to(aim, st.shape)
+        mc = _leg_margin(st, end, dp, v_d / sc.attacker_speed, sc.capture_radius)
+        better = (mc > mt) & _bbox_clear(st, end, obs)
+        bt = np.where(better, j, bt)
+        mt = np.where(better, mc, mt)
+    m[todo], best[todo] = mt, bt
+    sel = np.nonzero(best >= 0)[0]
+    paths[sel, 0] = start[sel]
+    paths[sel, 1:] = aims[best[sel]][:, None]
+    return paths, m
+
+
+def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+    """The margin m of the best sure escape for start pairs (broadcast); -inf where no free path to T exists."""
+    shape = np.broadcast(*(np.asarray(v) for v in (xa, ya, xd, yd))).shape
+    return best_escape(sc, xa, ya, xd, yd)[1].reshape(shape)
 
 
 def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:

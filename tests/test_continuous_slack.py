@@ -148,3 +148,27 @@ def test_closed_loop_refuses_a_slack_below_the_controller_tolerance() -> None:
     assert bool(res.defender_wins(3.0, 3.0, 7.0, 6.0))  # the guard lemma, with 1e-13 of room
     with pytest.raises(VerificationError, match="raise slack"):
         simulate_certified(res, "straight", np.array([3.0, 3.0]), np.array([7.0, 6.0]), horizon=2.0)
+
+
+def test_strict_check_exposes_a_zero_slack_guard() -> None:
+    """rho = r, the defender parked on the centre: the zero-slack guard 'wins' only at an exact tie.
+
+    The strict closed-loop check (capture at <= r - delta / 2) gives that play to the
+    attacker: this is the failure the slack removes, and why the tool claims no such pair.
+    """
+    from reachavoid.continuous.closed_loop import arena_from_scenario
+    from reachavoid.continuous.control import DefenderController
+    from reachavoid.continuous.policies import GuardDefender
+    from reachavoid.continuous.simulate import SimSettings, simulate
+
+    res = solve_continuous(_scenario(0.0))
+    sc = res.scenario
+    arena = arena_from_scenario(sc)
+    tau = float(res.abstraction.tau)
+    xa, xd = np.array([7.0, 3.0]), np.array([7.0, 6.0])
+    assert not bool(res.defender_wins(*xa, *xd))
+    ctrl = DefenderController(arena.defender_speed, tau, norm=arena.norm, arena=arena)
+    strict = SimSettings(tau=tau, substeps=3, horizon=6.0, check_radius=sc.capture_radius - geo.slack(sc) / 2)
+    play = simulate(arena, xa, xd, GuardDefender(ctrl, arena), StraightAttacker(), strict)
+    print(f"zero-slack guard, strict check: {play.outcome}, slack {play.slack:.3g}")
+    assert play.outcome == "target" and abs(play.slack) < 1e-9

@@ -54,7 +54,11 @@ GUARANTEE = (
     "point of the chosen cell's box (a straight segment of length <= v_d*tau in that norm, in free space), "
     "and once the action is 'guard' keeps moving straight to the aim point at full speed and "
     "stays there, and once the action is 'intercept' plays the parallel approach of "
-    "reachavoid.continuous.intercept_control.InterceptDefender from then on. A 0 claims nothing."
+    "reachavoid.continuous.intercept_control.InterceptDefender from then on. A 0 claims nothing. "
+    "Every such capture is certified at distance <= r - slack. "
+    "If winner(x_a, x_d) is 'attacker', the attacker wins by running its escape path "
+    "(escape.escape_paths) at full speed against every defender with speed <= v_d; "
+    "'unknown' claims nothing."
 )
 
 
@@ -137,8 +141,7 @@ class ContinuousResult:
     def start_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
         """A terminal certificate at the exact points: captured at t = 0, the guard lemma or interception."""
         xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
-        g = self.abstraction.grid
-        now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * g.scale
+        now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.slack(self.scenario)
         ok = now | point_guard(self.scenario, xa, ya, xd, yd) | self.intercept_certificate(xa, ya, xd, yd)
         return ok & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
@@ -149,6 +152,16 @@ class ContinuousResult:
     def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
         """Certified defender wins (vectorized over numpy arrays of coordinates)."""
         return self.game_wins(xa, ya, xd, yd) | self.start_certificate(xa, ya, xd, yd)
+
+    def winner(self, xa: Any, ya: Any, xd: Any, yd: Any) -> Any:
+        """Three-valued verdict (vectorized): a :class:`reachavoid.continuous.verdict.Verdict`.
+
+        ``.code`` is DEFENDER (1, certified), ATTACKER (2, the sure escape) or UNKNOWN
+        (0, no claim); ``.names()`` the strings; ``.margin`` what decides it.
+        """
+        from reachavoid.continuous.verdict import classify
+
+        return classify(self, xa, ya, xd, yd)
 
     # -- strategy -----------------------------------------------------------
     def defender_move(self, a_cell: int, d_cell: int) -> Action:
@@ -199,7 +212,7 @@ class ContinuousResult:
 
     def defender_action(self, xa: float, ya: float, xd: float, yd: float) -> Action:
         """The first action from start points (raises ValueError if not certified)."""
-        if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.EPS * self.abstraction.grid.scale:
+        if np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.slack(self.scenario):
             return Action("captured", -1, None, None)
         if bool(self.start_certificate(xa, ya, xd, yd)):
             # interception first: its every condition has a positive slack (the guard's capture at

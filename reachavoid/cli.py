@@ -2,8 +2,11 @@
 ``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
-``reachavoid: error: ...`` and exits with status 2; results are written to a
-temporary file and renamed, so an interrupted run leaves no half-written file.
+``reachavoid: error: ...`` and exits with status 2. A command's outputs are
+staged (:mod:`reachavoid.staging`): ``--out`` is checked before any solving and
+holds this run's files only when all are written. Ctrl-C, SIGTERM and
+``--max-time`` stop any command but ``sweep`` within a second (:mod:`reachavoid.abort`:
+exit 130, or 2 for the deadline), leaving ``--out`` as it was.
 """
 
 from __future__ import annotations
@@ -61,9 +64,29 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--neighbours", type=int, choices=OPTIONS["neighbours"])
     g.add_argument("--stay", action=argparse.BooleanOptionalAction, default=None)
     g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
+    _limit_options(p)
+
+
+def _seconds(text: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+    return v
+
+
+def _limit_options(p: argparse.ArgumentParser) -> None:
+    """``--max-memory`` and ``--max-time``, for every command that solves."""
     p.add_argument("--max-memory", metavar="SIZE",
                    help="refuse scenarios estimated to need more (e.g. 8G; default: the smallest of "
                         "the available memory, `ulimit -v` and a cgroup memory limit)")
+    p.add_argument("--max-time", dest="max_time", metavar="SECONDS", type=_seconds,
+                   help="stop (exit 2, nothing written) when the command has run this long, "
+                        "start-up included (default: no limit)")
 
 
 def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
@@ -95,21 +118,13 @@ def _print_json(obj: Any) -> None:
 
 def _cmd_games(args: argparse.Namespace) -> int:
     from reachavoid.abstraction import build_abstraction
-    from reachavoid.games import build_games, count_note, game_at, require_csv_size
+    from reachavoid.games import count_note, game_at
 
     sc = _scenario(args)
-    ab = build_abstraction(sc)  # the whole table only for --table; one game needs one matrix
     if args.table:
-        try:
-            require_csv_size(ab)  # before computing a table that will not be written
-        except SizeLimitError as exc:
-            raise SpecError(f"{exc}; ask for one game with --defender and --attacker",
-                            source="<command line>", field="--table") from None
-        table = build_games(ab, keep_values=True)
-        out = Path(args.table)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        rows = table.write_csv(out)
-        print(f"{table.count_note()}\nwrote {rows} rows (defender, attacker, security moves) to {out}")
+        ab = _write_table(args, sc)
+    else:
+        ab = build_abstraction(sc)  # one game needs one matrix, not the table
     if args.defender or args.attacker:
         if not (args.defender and args.attacker):
             raise SpecError("give both --defender and --attacker", source="<command line>")
@@ -126,6 +141,27 @@ def _cmd_games(args: argparse.Namespace) -> int:
     elif not args.table:
         print(count_note(ab))
     return 0
+
+
+def _write_table(args: argparse.Namespace, sc: Scenario) -> Any:
+    """``--table CSV``: the whole decision table, staged (nothing is written unless all of it is)."""
+    from reachavoid.abstraction import build_abstraction
+    from reachavoid.games import build_games, require_csv_size
+    from reachavoid.staging import output_file
+
+    if args.defender and not args.attacker or args.attacker and not args.defender:
+        raise SpecError("give both --defender and --attacker", source="<command line>")
+    with output_file(args.table) as st:
+        ab = build_abstraction(sc)
+        try:
+            require_csv_size(ab)  # before computing a table that will not be written
+        except SizeLimitError as exc:
+            raise SpecError(f"{exc}; ask for one game with --defender and --attacker",
+                            source="<command line>", field="--table") from None
+        table = build_games(ab, keep_values=True)
+        rows = table.write_csv(st.path)
+    print(f"{table.count_note()}\nwrote {rows} rows (defender, attacker, security moves) to {st.out}")
+    return ab
 
 
 def _format_game(game: Any) -> str:
@@ -181,19 +217,14 @@ def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
 def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     from reachavoid.continuous.scenario import ContinuousScenario
-    from reachavoid.outputs import update_summary, write_story
-    from reachavoid.report import write_outputs
     from reachavoid.resources import parse_size
-    from reachavoid.screen import synth_lines
-    from reachavoid.story import tell
-    from reachavoid.synthesis import synthesize
-    from reachavoid.verify import check
+    from reachavoid.staging import output_folder
 
     clock = args.clock
     clock.add("imports", time.perf_counter() - t0)
     t0 = time.perf_counter()
-    limit0 = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    loaded = load_spec(args.spec, max_memory=limit0)
+    limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
+    loaded = load_spec(args.spec, max_memory=limit)
     if isinstance(loaded, ContinuousScenario):
         clock.add("load", time.perf_counter() - t0)
         return int(_continuous(args, loaded).synth(args, loaded))
@@ -203,7 +234,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
 
         clock.add("load", time.perf_counter() - t0)
         return synth_team(sc, args)
-    if args.check == "explicit":  # refuse before solving (and before creating --out), not after
+    if args.check == "explicit":  # refuse before solving (and before staging --out), not after
         from reachavoid.partition import build_partition
         from reachavoid.verify import CHECK_LIMIT
 
@@ -211,9 +242,24 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         if pairs > CHECK_LIMIT:
             raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
                             "use --check auto or symbolic", source="<command line>", field="check")
-    out = _out_dir(args, sc)
-    clock.add("load", time.perf_counter() - t0)
-    res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit0)
+    with output_folder(_out_path(args, sc.name)) as st:
+        clock.add("load", time.perf_counter() - t0)
+        lines = _synth_grid(args, sc, limit, st)
+    print("\n".join(lines))
+    return 0
+
+
+def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: Any) -> list[str]:
+    """Solve, check, tell the story and write every file into the staged folder; the lines to print."""
+    from reachavoid.outputs import merge_summary, write_story
+    from reachavoid.report import write_outputs
+    from reachavoid.screen import synth_lines
+    from reachavoid.story import tell
+    from reachavoid.synthesis import synthesize
+    from reachavoid.verify import check
+
+    clock = args.clock
+    res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit)
     if sys.stderr.isatty() and not (args.quiet or args.json):
         sys.stderr.write("\r" + " " * 70 + "\r")
     for k, v in res.timings.items():
@@ -221,46 +267,34 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     report = check(res, args.check)
     clock.add("check", time.perf_counter() - t0)
-    limit = parse_size(args.max_memory) if args.max_memory else None
     story = tell(res, args.nearest, limit)
     for k, v in story.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
-    data, files = write_outputs(res, report, out, figures=args.figures)
-    extra, more = write_story(res, story, out, figures=args.figures)
+    extra, files = write_outputs(res, report, st.dir, figures=args.figures)
+    more, files2 = write_story(res, story, st.dir, figures=args.figures)
     clock.add("outputs", time.perf_counter() - t0)
     stages, total = clock.stages()
-    data = update_summary(out, extra, {**stages, "total": total})
+    data = st.write_last("summary.json", merge_summary(res, report, extra, more, {**stages, "total": total}))
     if args.json:
-        _print_json(data)
-        return 0
-    print("\n".join(synth_lines(res, report, data, stages, total, out, files + more)))
-    return 0
+        return [json.dumps(data, indent=2)]
+    return synth_lines(res, report, data, stages, total, st.out, [Path(f) for f in data["files"]])
 
 
 def _cmd_query(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
 
-    loaded = load_spec(args.spec)
+    from reachavoid.resources import parse_size
+
+    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
     if not isinstance(loaded, ContinuousScenario):
         raise SpecError("query needs a continuous spec (ContinuousScenario)", source=args.spec)
     return int(_continuous(args, loaded).query(args, loaded))
 
 
-def _out_dir(args: argparse.Namespace, sc: Scenario) -> Path:
-    """The output folder, created and tested for writing before any work is done."""
-    import os
-
-    out = Path(args.out) if args.out else Path("build") / sc.name
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test.{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise SpecError(f"cannot write the output folder: {exc.strerror or exc}",
-                        source=str(out), field="--out") from None
-    return out
+def _out_path(args: argparse.Namespace, name: str) -> Path:
+    """``--out``, else ``build/<spec name>``."""
+    return Path(args.out) if args.out else Path("build") / name
 
 
 def _cmd_matrix(args: argparse.Namespace) -> int:
@@ -310,57 +344,66 @@ def _runs(args: argparse.Namespace, sc: Scenario) -> list[dict[str, Any]]:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
 
-    loaded = load_spec(args.spec)
+    from reachavoid.resources import parse_size
+
+    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
     if isinstance(loaded, ContinuousScenario):
         return int(_continuous(args, loaded).simulate(args, loaded))
     return _simulate_grid(args, loaded)
 
 
 def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
-    from reachavoid import viz
-    from reachavoid.report import atomic_write
-    from reachavoid.simulate import ATTACKER_POLICIES, simulate
-    from reachavoid.synthesis import synthesize
-    from reachavoid.verify import check
+    from reachavoid.simulate import ATTACKER_POLICIES
+    from reachavoid.staging import output_folder
 
     if args.attacker_policy and args.attacker_policy not in ATTACKER_POLICIES:
         raise SpecError(f"--attacker-policy {args.attacker_policy} is for continuous specs; a grid spec takes "
                         f"one of {', '.join(ATTACKER_POLICIES)}", source="<command line>", field="--attacker-policy")
     base = _scenario(args, loaded)
-    out = _out_dir(args, base)
-    results = []
-    for k, run in enumerate(_runs(args, base)):
-        try:
-            sc = base.with_options(**run.get("options", {}))
-        except SpecError as exc:
-            raise exc.located(args.spec) from None
-        res = synthesize(sc)
-        check(res)
-        policy = run["policy"] or ("straight" if res.realizable else "counter")
-        _check_start(res, run, policy, args.allow_fallback)
-        traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
-        part = res.spec.abstraction.partition
-        png = out / f"{run['name']}.png"
-        viz.plot_trajectory(traj, part, sc, path=png)
-        files = [png]
-        if k == 0:
-            gif = out / f"{run['name']}.gif"
-            viz.animate_trajectory(traj, part, gif, scenario=sc)
-            files.append(gif)
-        data = {"name": run["name"], "realizable": res.realizable, "semantics": sc.semantics(),
-                "defender": "strategy" if traj.fallback_moves == 0 else
-                "chasing fallback (NOT the synthesized strategy: the defender loses from its start)",
-                **traj.to_json(), "files": [str(p) for p in files]}
-        atomic_write(out / f"{run['name']}.json", json.dumps(data, indent=2) + "\n")
-        results.append(data)
+    runs = _runs(args, base)
+    with output_folder(_out_path(args, base.name)) as st:
+        results = [_simulate_run(args, base, run, st.dir, gif=k == 0) for k, run in enumerate(runs)]
     if args.json:
         _print_json(results if len(results) > 1 else results[0])
         return 0
     from reachavoid.screen import simulate_lines
 
     for r in results:
-        print("\n".join(simulate_lines(r)))
+        print("\n".join(simulate_lines(r, st.out)))
     return 0
+
+
+def _simulate_run(args: argparse.Namespace, base: Scenario, run: dict[str, Any], folder: Path,
+                  gif: bool) -> dict[str, Any]:
+    """Solve, check and play one run; write ``<name>.png`` (and ``.gif``) and ``<name>.json``."""
+    from reachavoid import viz
+    from reachavoid.report import atomic_write
+    from reachavoid.simulate import simulate
+    from reachavoid.synthesis import synthesize
+    from reachavoid.verify import check
+
+    try:
+        sc = base.with_options(**run.get("options", {}))
+    except SpecError as exc:
+        raise exc.located(args.spec) from None
+    res = synthesize(sc)
+    check(res)
+    policy = run["policy"] or ("straight" if res.realizable else "counter")
+    _check_start(res, run, policy, args.allow_fallback)
+    traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
+    part = res.spec.abstraction.partition
+    name = run["name"]
+    viz.plot_trajectory(traj, part, sc, path=folder / f"{name}.png")
+    files = [f"{name}.png"]
+    if gif:
+        viz.animate_trajectory(traj, part, folder / f"{name}.gif", scenario=sc)
+        files.append(f"{name}.gif")
+    data = {"name": name, "realizable": res.realizable, "semantics": sc.semantics(),
+            "defender": "strategy" if traj.fallback_moves == 0 else
+            "chasing fallback (NOT the synthesized strategy: the defender loses from its start)",
+            **traj.to_json(), "files": sorted([*files, f"{name}.json"])}
+    atomic_write(folder / f"{name}.json", json.dumps(data, indent=2) + "\n")
+    return data
 
 
 def _check_start(res: Any, run: dict[str, Any], policy: str, allow_fallback: bool) -> None:
@@ -466,6 +509,7 @@ def _add_query(sub: Any) -> None:
     q.add_argument("--defender-at", dest="defender_at", metavar="X,Y", help="one defender start")
     q.add_argument("--json", action="store_true", help="print the answer as JSON")
     add_options(q)
+    _limit_options(q)
     q.set_defaults(func=_cmd_query)
 
 
@@ -528,13 +572,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     from reachavoid.timing import Clock
 
     clock = Clock()
+    t_main = time.perf_counter()
     try:
         t0 = time.perf_counter()
         parser = _parser()
         clock.add("imports", time.perf_counter() - t0)  # the parser imports what its choices need
         args = parser.parse_args(argv)
         args.clock = clock
-        return int(args.func(args))
+        if args.command == "sweep":  # its own Ctrl-C handling: settled cases are kept
+            return int(args.func(args))
+        from reachavoid.abort import guarded
+        from reachavoid.timing import process_age
+
+        # --max-time counts from the process's start (in-process callers: from main's)
+        elapsed = process_age() if argv is None else time.perf_counter() - t_main
+        with guarded(getattr(args, "max_time", None), elapsed):
+            return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)
         return 2

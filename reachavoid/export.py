@@ -87,13 +87,9 @@ def _table(res) -> dict[str, dict[str, str | None]]:
 
 
 def _atomic(path: Path, write) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    from reachavoid.staging import atomic_file
+
+    atomic_file(path, write)
 
 
 def _load_json(path: Path, bdd) -> dict[str, Any]:

@@ -52,6 +52,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -632,32 +633,40 @@ class GameTable:
         return count_note(self.abstraction)
 
     def write_csv(self, path: str | Path) -> int:
-        """Write the decision table (the generated eq. (17)); returns the number of rows."""
+        """Write the decision table (the generated eq. (17)) through a temporary file and a
+        rename; returns the number of rows."""
+        from reachavoid.staging import atomic_file
+
+        require_csv_size(self.abstraction)
+        rows = [0]
+
+        def write(tmp: Path) -> None:
+            with tmp.open("w", newline="") as fh:
+                rows[0] = self._write_rows(csv.writer(fh))
+
+        atomic_file(path, write)
+        return rows[0]
+
+    def _write_rows(self, w: Any) -> int:
         part = self.abstraction.partition
         n = part.size
-        require_csv_size(self.abstraction)
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
+        w.writerow(["defender", "attacker", "security_moves", "maximin", "minimax", "saddle_point"])
+        gm = self.abstraction.game_moves
+        t = self.abstraction.target
         rows = 0
-        with tmp.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["defender", "attacker", "security_moves", "maximin", "minimax", "saddle_point"])
-            gm = self.abstraction.game_moves
-            t = self.abstraction.target
-            for d in range(n):
-                row = self.security_rows(np.array([d]))[0]
-                for a in range(n):
-                    if a == d or a == t:  # terminal: no game (is_terminal, without the name lookup)
-                        continue
-                    bits = int(row[a])
-                    moves = "|".join(part.names[c] for r, c in enumerate(gm[d]) if c >= 0 and bits >> r & 1)
-                    vals = ["", "", ""]
-                    if self.maximin is not None and self.minimax is not None:
-                        lo, hi = float(self.maximin[d, a]), float(self.minimax[d, a])
-                        vals = [f"{lo:.6g}", f"{hi:.6g}", str(lo == hi)]
-                    w.writerow([part.names[d], part.names[a], moves, *vals])
-                    rows += 1
-        tmp.replace(path)
+        for d in range(n):
+            row = self.security_rows(np.array([d]))[0]
+            for a in range(n):
+                if a == d or a == t:  # terminal: no game (is_terminal, without the name lookup)
+                    continue
+                bits = int(row[a])
+                moves = "|".join(part.names[c] for r, c in enumerate(gm[d]) if c >= 0 and bits >> r & 1)
+                vals = ["", "", ""]
+                if self.maximin is not None and self.minimax is not None:
+                    lo, hi = float(self.maximin[d, a]), float(self.minimax[d, a])
+                    vals = [f"{lo:.6g}", f"{hi:.6g}", str(lo == hi)]
+                w.writerow([part.names[d], part.names[a], moves, *vals])
+                rows += 1
         return rows
 
 

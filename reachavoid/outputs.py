@@ -8,25 +8,25 @@
   :func:`reachavoid.load_strategy` and ``reachavoid next``
   (``strategy_nearest.json`` / ``.bdd.json`` for the nearest reading).
 
-Every file is written to a temporary name and renamed. What is not written is
-recorded in ``summary.json`` (``files``) with the reason, and
-:func:`skipped` lists it for the screen.
+The command writes them into its staged folder (:mod:`reachavoid.staging`).
+What is not written is recorded in ``summary.json`` (``outputs``) with the
+reason, and :func:`skipped` lists it for the screen; :func:`merge_summary`
+joins the parts of summary.json in memory (nothing is read back from disk).
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from reachavoid.nearest import describe
-from reachavoid.report import atomic_write
+from reachavoid.report import atomic_write, summary
 from reachavoid.story import Story
 from reachavoid.synthesis import SynthesisResult
 
-__all__ = ["write_story", "update_summary", "skipped", "NOT_WRITTEN"]
+__all__ = ["write_story", "merge_summary", "skipped", "NOT_WRITTEN"]
 
-#: Prefix of a ``files`` entry of summary.json for an output that was not written.
+#: Prefix of an ``outputs`` entry of summary.json for an output that was not written.
 NOT_WRITTEN = "not written: "
 
 
@@ -36,7 +36,7 @@ class _Files:
         self.written: list[Path] = []
 
     def note(self, key: str, path: Path | None, why: str = "") -> None:
-        self.entries[key] = str(path) if path is not None else NOT_WRITTEN + why
+        self.entries[key] = path.name if path is not None else NOT_WRITTEN + why
         if path is not None:
             self.written.append(path)
 
@@ -70,11 +70,11 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
     if res.strategy is not None:
         for p in save_strategy(res, out):
             files.written.append(p)
-        files.entries["strategy_saved"] = str(out / "strategy.json")
+        files.entries["strategy_saved"] = "strategy.json"
     else:
         files.note("strategy_saved", None, f"engine {res.engine!r} keeps no strategy layers")
     if res.realizable:
-        return {"files": files.entries}, files.written
+        return {"outputs": files.entries}, files.written
     if story.counter is not None and not figures:
         files.note("counter_png", None, _NO_FIGURES)
     elif story.counter is not None:
@@ -87,7 +87,7 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
     near = story.nearest
     if near is None:
         files.note("nearest_png", None, f"no nearest reading searched: {story.nearest_skip}")
-        return {**extra, "files": files.entries}, files.written
+        return {**extra, "outputs": files.entries}, files.written
     extra["nearest"] = near.to_json()
     if near.nearest is None or near.result is None:
         files.note("nearest_png", None, "the defender wins under no reading of the matrix table")
@@ -105,23 +105,23 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
             files.note("nearest_png", None, story.nearest_automaton_skip or "not enumerated")
         for p in save_strategy(near.result, out, "strategy_nearest"):
             files.written.append(p)
-        files.entries["strategy_nearest_saved"] = str(out / "strategy_nearest.json")
+        files.entries["strategy_nearest_saved"] = "strategy_nearest.json"
         if story.nearest_check is not None:
             extra["nearest"]["check"] = story.nearest_check.method
-    return {**extra, "files": files.entries}, files.written
+    return {**extra, "outputs": files.entries}, files.written
 
 
-def update_summary(out: Path, extra: dict[str, Any], timings: dict[str, float]) -> dict[str, Any]:
-    """Merge the story's entries and the whole command's timings into ``summary.json``."""
-    p = out / "summary.json"
-    data = json.loads(p.read_text())
-    data.setdefault("files", {}).update(extra.pop("files", {}))
-    data.update(extra)
+def merge_summary(res: SynthesisResult, report: Any, extra: dict[str, Any], story: dict[str, Any],
+                  timings: dict[str, float]) -> dict[str, Any]:
+    """summary.json's content from this run's results: :func:`reachavoid.report.summary` with
+    the additions of ``write_outputs`` and :func:`write_story` and the whole command's timings."""
+    data = summary(res, report, {k: v for k, v in extra.items() if k != "outputs"})
+    data.update({k: v for k, v in story.items() if k != "outputs"})
+    data["outputs"] = {**extra.get("outputs", {}), **story.get("outputs", {})}
     data["timings"] = {k: round(v, 6) for k, v in timings.items()}
-    atomic_write(p, json.dumps(data, indent=2) + "\n")
     return data
 
 
 def skipped(files: dict[str, str]) -> list[tuple[str, str]]:
-    """The ``(output, reason)`` pairs of summary.json's ``files`` that were not written."""
+    """The ``(output, reason)`` pairs of summary.json's ``outputs`` that were not written."""
     return [(k, v[len(NOT_WRITTEN):]) for k, v in files.items() if v.startswith(NOT_WRITTEN)]

@@ -1,13 +1,12 @@
-"""The files of ``reachavoid synth`` under ``build/<name>/`` and the human summary.
+"""The files of ``reachavoid synth`` under ``build/<name>/`` and the content of summary.json.
 
-Every file is written to a temporary name in the same folder and renamed, so an
-interrupted run leaves no half-written result.
+The command writes them into a staged folder (:mod:`reachavoid.staging`), which
+is put in place only when every file is written; summary.json is written last
+(:meth:`reachavoid.staging.Staged.write_last`) from the results in memory.
 """
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +16,7 @@ from reachavoid.automaton import counter_play, enumerate_automaton
 from reachavoid.errors import SizeLimitError
 from reachavoid.games import CSV_LIMIT
 from reachavoid.spectext import TEXT_LIMIT, spec_text
+from reachavoid.staging import atomic_file
 from reachavoid.synthesis import SynthesisResult
 from reachavoid.verify import CheckReport
 
@@ -34,12 +34,11 @@ REPORT_CSV_LIMIT = 100_000
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    mode = "wb" if isinstance(data, bytes) else "w"
-    with open(tmp, mode) as fh:
-        fh.write(data)
-    os.replace(tmp, path)
+    """Write ``data`` to ``path`` through a temporary file and a rename (an error names ``path``)."""
+    if isinstance(data, bytes):
+        atomic_file(path, lambda tmp: tmp.write_bytes(data))
+    else:
+        atomic_file(path, lambda tmp: tmp.write_text(data))
 
 
 def summary(res: SynthesisResult, report: CheckReport, extra: dict[str, Any] | None = None) -> dict:
@@ -94,15 +93,19 @@ def _solved(objective: str) -> str:
 def write_outputs(
     res: SynthesisResult, report: CheckReport, out: Path, figures: bool = True
 ) -> tuple[dict, list[Path]]:
-    """Write summary.json, spec.txt, games.csv and, with ``figures``, strategy.dot/.png and
-    winning_region.png."""
-    out.mkdir(parents=True, exist_ok=True)
+    """Write spec.txt, games.csv and, with ``figures``, strategy.dot/.png and winning_region.png
+    into the folder ``out``; returns (summary.json's additions, the files written).
+
+    The additions hold ``outputs``: each output's file name (relative to the
+    folder) or ``"not written: <reason>"``. summary.json itself is written by
+    the command, last.
+    """
     written: list[Path] = []
-    extra: dict[str, Any] = {"files": {}}
+    extra: dict[str, Any] = {"outputs": {}}
     part = res.spec.abstraction.partition
 
     def note(key: str, path: Path | None, why: str = "") -> None:
-        extra["files"][key] = str(path) if path is not None else f"not written: {why}"
+        extra["outputs"][key] = path.name if path is not None else f"not written: {why}"
         if path is not None:
             written.append(path)
 
@@ -131,11 +134,7 @@ def write_outputs(
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
     _region(res, out, note, figures)
-    data = summary(res, report, extra)
-    p = out / "summary.json"
-    atomic_write(p, json.dumps(data, indent=2) + "\n")
-    written.append(p)
-    return data, written
+    return extra, written
 
 
 _NO_FIGURES = "figures were not asked for (--no-figures)"

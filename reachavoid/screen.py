@@ -79,7 +79,7 @@ def synth_lines(res, report, data: dict, stages: Mapping[str, float], total: flo
                  + (" and ".join(checked) if checked else "the initial verdicts only (no strategy to check)"))
     lines.append("  " + time_line(stages, total))
     lines.append(f"  files: {out}/ (" + ", ".join(sorted({p.name for p in files})) + ")")
-    for key, why in skipped(data.get("files", {})):
+    for key, why in skipped(data.get("outputs", {})):
         lines.append(f"  skipped {key}: {why}")
     return lines
 
@@ -94,7 +94,7 @@ def _nearest_lines(data: dict) -> list[str]:
         return [f"  the defender wins under no reading of the matrix table ({near['solved']} solved)"]
     options = " | ".join(m["reading"] for m in near["minimal"])
     best = near["nearest"]
-    png = data.get("files", {}).get("nearest_png", "")
+    png = data.get("outputs", {}).get("nearest_png", "")
     fig = "; Fig. 3: strategy_nearest.png" if png.endswith(".png") else ""
     return [
         f"  the defender wins if you change: {options}",
@@ -104,8 +104,8 @@ def _nearest_lines(data: dict) -> list[str]:
     ]
 
 
-def simulate_lines(r: dict) -> list[str]:
-    """The screen summary of one simulated run (``r`` is its JSON)."""
+def simulate_lines(r: dict, out=None) -> list[str]:
+    """The screen summary of one simulated run (``r`` is its JSON; ``out`` its folder)."""
     ms = sorted(r["step_solve_ms"])
     med = ms[len(ms) // 2] if ms else 0.0
     who = "defender" if r["fallback_moves"] == 0 else "defender (CHASING FALLBACK, not the strategy)"
@@ -121,5 +121,6 @@ def simulate_lines(r: dict) -> list[str]:
         lines.append(f"  fallback_moves {r['fallback_moves']} of {r['rounds']}: the defender loses from "
                      "its start, so these moves are a chasing heuristic, not a synthesized strategy")
     lines.append("  semantics: " + ", ".join(f"{k}={v}" for k, v in r["semantics"].items()))
-    lines.append(f"  files: {', '.join(r['files'])}")
+    where = f"{out}/ " if out is not None else ""
+    lines.append(f"  files: {where}(" + ", ".join(r["files"]) + ")")
     return lines

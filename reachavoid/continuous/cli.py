@@ -21,7 +21,8 @@ from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_cont
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
 
-__all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary", "write_summary"]
+__all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary", "write_summary",
+           "print_summary", "out_path", "write_pairs"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
 
@@ -96,53 +97,60 @@ def _anchor(v: Any) -> tuple[float, float]:
 
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Solve a continuous spec; write summary.json and the two region slices."""
+    from reachavoid.staging import output_folder
     from reachavoid.viz.continuous_region import plot_region_slice
 
     if spec.team:
         from reachavoid.continuous import team_cli
 
         return team_cli.synth(args, _scenario(args, spec))
-    t0 = time.perf_counter()
-    res = solve_continuous(_scenario(args, spec))
-    args.clock.add("solve", time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    sc = res.scenario
-    out = Path(args.out) if args.out else Path("build") / sc.name
-    out.mkdir(parents=True, exist_ok=True)
-    files = [out / "region_defender.png", out / "region_attacker.png"]
-    plot_region_slice(res, _anchor(sc.attacker), "defender", files[0])
-    plot_region_slice(res, _anchor(sc.defender), "attacker", files[1])
-    args.clock.add("outputs", time.perf_counter() - t0)
+    sc = _scenario(args, spec)
+    with output_folder(out_path(args, sc.name)) as st:
+        t0 = time.perf_counter()
+        res = solve_continuous(sc)
+        args.clock.add("solve", time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        plot_region_slice(res, _anchor(sc.attacker), "defender", st.dir / "region_defender.png")
+        plot_region_slice(res, _anchor(sc.defender), "attacker", st.dir / "region_attacker.png")
+        args.clock.add("outputs", time.perf_counter() - t0)
+        data = write_summary(args, summary(res), st)
     p = res.parameters()
-    return write_summary(args, summary(res), out, files, "CERTIFIED: the defender wins",
+    return print_summary(args, data, st.out, "CERTIFIED: the defender wins",
                          f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
                          f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations")
 
 
-def write_summary(args: argparse.Namespace, data: dict[str, Any], out: Path, files: list[Path],
-                  win: str, abstraction: str) -> int:
-    """Write summary.json (with the whole command's timings) and print it or the verdict lines.
+def out_path(args: argparse.Namespace, name: str) -> Path:
+    """``--out``, else ``build/<spec name>``."""
+    return Path(args.out) if args.out else Path("build") / name
 
-    The time line is the whole command's wall time (``args.clock``, from process
+
+def write_summary(args: argparse.Namespace, data: dict[str, Any], st: Any) -> dict[str, Any]:
+    """Write summary.json (with the whole command's timings) last into the staged folder ``st``.
+
+    The timings are the whole command's wall time (``args.clock``, from process
     start), split into stages that add up to it.
     """
-    from reachavoid.report import atomic_write
-    from reachavoid.screen import time_line
-
     stages, total = args.clock.stages()
     data["seconds_total"] = round(total, 4)
     data["timings"] = {**{k: round(v, 6) for k, v in stages.items()}, "total": round(total, 6)}
-    data["files"] = [str(p) for p in files] + [str(out / "summary.json")]
-    atomic_write(out / "summary.json", json.dumps(data, indent=2) + "\n")
+    return st.write_last("summary.json", data)
+
+
+def print_summary(args: argparse.Namespace, data: dict[str, Any], out: Path, win: str, abstraction: str) -> int:
+    """Print summary.json (``--json``) or the verdict lines."""
+    from reachavoid.screen import time_line
+
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
+    stages = {k: v for k, v in data["timings"].items() if k != "total"}
     word = win if data["defender_wins"] else "NOT CERTIFIED (no claim)"
     print(f"{data['scenario']}: {word}" + (f" ({data['certified_by']})" if data["certified_by"] else ""))
     print(f"  abstraction: {abstraction}")
-    print("  " + time_line(stages, total))
-    print(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ", summary.json)")
+    print("  " + time_line(stages, data["timings"]["total"]))
+    print(f"  files: {out}/ (" + ", ".join(data["files"]) + ")")
     return 0
 
 
@@ -189,8 +197,6 @@ def _check_free(res: ContinuousResult, pts: np.ndarray, source: str) -> None:
 
 def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Certified defender wins for start pairs from a CSV file or the command line."""
-    from reachavoid.report import atomic_write
-
     if spec.team:
         from reachavoid.continuous import team_cli
 
@@ -201,25 +207,25 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
                         source="<command line>")
     if one and (args.attacker_at is None or args.defender_at is None):
         raise SpecError("give both --attacker-at X,Y and --defender-at X,Y", source="<command line>")
-    if args.pairs is not None and not args.out:
-        raise SpecError("--pairs needs --out OUT.csv", source="<command line>")
+    _check_out_flag(args, one)
     if one:
         pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"),
                          *_point_arg(args.defender_at, "--defender-at")]])
     else:
         pts = read_starts(args.pairs, ["xa", "ya", "xd", "yd"])
-    res = solve_continuous(_scenario(args, spec))
-    _check_free(res, pts, "<command line>" if one else args.pairs)
-    win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
     if not one:
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["xa", "ya", "xd", "yd", "defender_wins"])
-        for row, v in zip(pts, win):
-            w.writerow([*(repr(float(c)) for c in row), int(v)])
-        atomic_write(Path(args.out), buf.getvalue())
-        print(f"{res.scenario.name}: {int(win.sum())} of {len(win)} pairs certified; wrote {args.out}")
+        from reachavoid.staging import output_file
+
+        with output_file(args.out) as st:
+            res = solve_continuous(_scenario(args, spec))
+            _check_free(res, pts, args.pairs)
+            win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
+            write_pairs(st.path, ["xa", "ya", "xd", "yd"], pts, win)
+        print(f"{res.scenario.name}: {int(win.sum())} of {len(win)} pairs certified; wrote {st.out}")
         return 0
+    res = solve_continuous(_scenario(args, spec))
+    _check_free(res, pts, "<command line>")
+    win = res.defender_wins(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
     xa, ya, xd, yd = (float(c) for c in pts[0])
     data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0])}
     if win[0]:
@@ -231,6 +237,26 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         print(f"defender_wins: {data['defender_wins']}"
               + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
     return 0
+
+
+def _check_out_flag(args: argparse.Namespace, one: bool) -> None:
+    if not one and not args.out:
+        raise SpecError("--pairs needs --out OUT.csv", source="<command line>")
+    if one and args.out:
+        raise SpecError("--out writes the answers for --pairs IN.csv; one start (--attacker-at, "
+                        "--defender-at) is printed", source="<command line>", field="--out")
+
+
+def write_pairs(path: Path, head: list[str], pts: np.ndarray, win: np.ndarray) -> None:
+    """The query's answer file: the start columns, then defender_wins (0/1)."""
+    from reachavoid.report import atomic_write
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*head, "defender_wins"])
+    for row, v in zip(pts, win):
+        w.writerow([*(repr(float(c)) for c in row), int(v)])
+    atomic_write(path, buf.getvalue())
 
 
 def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
@@ -253,20 +279,22 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     if args.attacker_policy and args.attacker_policy not in ATTACKERS:
         raise SpecError(f"a continuous spec takes one of {', '.join(ATTACKERS)}, got {args.attacker_policy!r}",
                         source="<command line>", field="attacker_policy")
-    res = solve_continuous(_scenario(args, spec))
-    xa, xd = start_points(res.scenario)
-    if not bool(res.defender_wins(xa[0], xa[1], xd[0], xd[1])) and not args.allow_fallback:
-        raise SpecError(f"the start pair ({xa[0]:g}, {xa[1]:g}) / ({xd[0]:g}, {xd[1]:g}) is not a certified "
-                        "defender win, so there is no strategy to simulate; --allow-fallback plays a "
-                        "chasing defender instead (labelled)", source=args.spec, field="defender")
-    out = Path(args.out) if args.out else Path("build") / res.scenario.name
-    out.mkdir(parents=True, exist_ok=True)
+    from reachavoid.staging import output_folder
+
+    sc = _scenario(args, spec)
     policies = [args.attacker_policy] if args.attacker_policy else None
-    results = simulate_spec(res, out, policies, seed=args.seed)
+    with output_folder(out_path(args, sc.name)) as st:
+        res = solve_continuous(sc)
+        xa, xd = start_points(res.scenario)
+        if not bool(res.defender_wins(xa[0], xa[1], xd[0], xd[1])) and not args.allow_fallback:
+            raise SpecError(f"the start pair ({xa[0]:g}, {xa[1]:g}) / ({xd[0]:g}, {xd[1]:g}) is not a "
+                            "certified defender win, so there is no strategy to simulate; --allow-fallback "
+                            "plays a chasing defender instead (labelled)", source=args.spec, field="defender")
+        results = simulate_spec(res, st.dir, policies, seed=args.seed)
     if args.json:
         json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
     print("\n".join(summary_lines(results)))
-    print(f"  files: {out}/ (" + ", ".join(sorted({Path(f).name for r in results for f in r["files"]})) + ")")
+    print(f"  files: {st.out}/ (" + ", ".join(sorted({f for r in results for f in r["files"]})) + ")")
     return 0

@@ -4,7 +4,7 @@ For each attacker policy (default all of
 :data:`reachavoid.continuous.policies.ATTACKERS`) one closed-loop play from the
 spec's start points (a start region's representative point) is simulated in
 continuous time and written as ``<policy>.json``, ``<policy>.png`` and, for the
-first policy, ``<policy>.gif``; the horizon is twice the domain's diameter over
+first policy, ``<policy>.gif`` (the JSON's ``files`` names them, relative to the folder); the horizon is twice the domain's diameter over
 the attacker's speed. If the start pair is certified, the defender is
 the certified one (:class:`~reachavoid.continuous.closed_loop.CertifiedDefender`);
 otherwise no strategy exists to run and the defender is the
@@ -82,11 +82,13 @@ def simulate_spec(
         else:
             play = _chaser_play(res, name, xa, xd, seed, horizon)
         who = "certified" if certified else "chaser (start not certified)"
+        files = sorted(f"{name}.{ext}" for ext in ("json", "png", "gif")[:3 if gif and k == 0 else 2])
         head = {"name": name, "scenario": sc.name, "defender_policy": who,
-                "certified_start": certified}
+                "certified_start": certified, "files": files}
         paths = write_play(play, arena, out_dir, stem=name, gif=gif and k == 0,
                            title=f"{sc.name}, {who} defender", extra=head)
-        out.append({**head, **play.to_json(), "files": [str(p) for p in paths.values()]})
+        assert sorted(p.name for p in paths.values()) == files, (paths, files)
+        out.append({**head, **play.to_json()})
     return out
 
 

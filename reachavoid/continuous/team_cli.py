@@ -9,13 +9,10 @@ writes the same columns plus ``defender_wins``. ``--attacker-at X,Y
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -87,32 +84,38 @@ class TeamSlice:
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
-    from reachavoid.continuous.cli import write_summary
+    from reachavoid.continuous.cli import out_path, print_summary, write_summary
+    from reachavoid.staging import output_folder
     from reachavoid.viz.continuous_region import plot_region_slice
 
-    t0 = time.perf_counter()
-    try:
-        if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
-            raise SpecError("several defenders need start points (x, y), not regions", field="defenders")
-        res = solve_team_continuous(sc)
-    except SpecError as exc:
-        raise exc.located(args.spec) from None
-    args.clock.add("solve", time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    out = Path(args.out) if args.out else Path("build") / sc.name
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
-    for i in range(res.k):
-        files.append(out / f"region_defender{i + 1}.png")
-        plot_region_slice(TeamSlice(res, i), sc.attacker, "defender", files[-1])
-    files.append(out / "region_attacker.png")
-    plot_region_slice(TeamSlice(res, 0), sc.defenders[0], "attacker", files[-1])
-    args.clock.add("outputs", time.perf_counter() - t0)
+    if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
+        raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
+                        field="defenders")
+    with output_folder(out_path(args, sc.name)) as st:
+        t0 = time.perf_counter()
+        try:
+            res = solve_team_continuous(sc)
+        except SpecError as exc:
+            raise exc.located(args.spec) from None
+        args.clock.add("solve", time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        for i in range(res.k):
+            plot_region_slice(TeamSlice(res, i), sc.attacker, "defender", st.dir / f"region_defender{i + 1}.png")
+        plot_region_slice(TeamSlice(res, 0), sc.defenders[0], "attacker", st.dir / "region_attacker.png")
+        args.clock.add("outputs", time.perf_counter() - t0)
+        data = write_summary(args, summary(res), st)
     p = res.parameters()
-    return write_summary(args, summary(res), out, files, "CERTIFIED: the defenders win",
+    return print_summary(args, data, st.out, "CERTIFIED: the defenders win",
                          f"{res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
                          f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
                          f"{p['iterations']} iterations")
+
+
+def _solve(args: argparse.Namespace, sc: ContinuousScenario) -> TeamResult:
+    try:
+        return solve_team_continuous(sc)
+    except SpecError as exc:
+        raise exc.located(args.spec) from None
 
 
 def _numbers(text: str, n: int, flag: str) -> list[float]:
@@ -136,15 +139,15 @@ def read_pairs(path: str, k: int) -> np.ndarray:
 def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     """Certified team wins for starts from a CSV file or the command line."""
     from reachavoid.continuous.geometry import in_free_space
-    from reachavoid.report import atomic_write
 
     k = len(sc.defenders)
     one = args.attacker_at is not None or args.defender_at is not None
     if one == (args.pairs is not None) or (one and (args.attacker_at is None or args.defender_at is None)):
         raise SpecError("give either --pairs IN.csv --out OUT.csv or --attacker-at X,Y --defender-at "
                         + ",".join(f"X{i},Y{i}" for i in range(1, k + 1)), source="<command line>")
-    if args.pairs is not None and not args.out:
-        raise SpecError("--pairs needs --out OUT.csv", source="<command line>")
+    from reachavoid.continuous.cli import _check_out_flag
+
+    _check_out_flag(args, one)
     pts = np.array([_numbers(args.attacker_at, 2, "--attacker-at")
                     + _numbers(args.defender_at, 2 * k, f"--defender-at (one X,Y per defender, {k})")]) \
         if one else read_pairs(args.pairs, k)
@@ -155,20 +158,16 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
             r = int(np.argmin(free))
             raise SpecError(f"row {r + 1}: the point ({pts[r, 2 * j]:g}, {pts[r, 2 * j + 1]:g}) of "
                             f"{header(k)[2 * j][1:]} is not in the free space", source=source)
-    try:
-        res = solve_team_continuous(sc)
-    except SpecError as exc:
-        raise exc.located(args.spec) from None
-    win = res.defender_wins(*pts.T)
     if not one:
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(header(k) + ["defender_wins"])
-        for row, v in zip(pts, win):
-            w.writerow([*(repr(float(c)) for c in row), int(v)])
-        atomic_write(Path(args.out), buf.getvalue())
-        print(f"{sc.name}: {int(win.sum())} of {len(win)} starts certified ({k} defenders); wrote {args.out}")
+        from reachavoid.continuous.cli import write_pairs
+        from reachavoid.staging import output_file
+
+        with output_file(args.out) as st:
+            win = _solve(args, sc).defender_wins(*pts.T)
+            write_pairs(st.path, header(k), pts, win)
+        print(f"{sc.name}: {int(win.sum())} of {len(win)} starts certified ({k} defenders); wrote {st.out}")
         return 0
+    win = _solve(args, sc).defender_wins(*pts.T)
     data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(win[0])}
     if args.json:
         json.dump(data, sys.stdout, indent=2)

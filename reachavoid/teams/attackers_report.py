@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import json
 import random
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,7 +11,6 @@ from typing import Any
 import numpy as np
 
 from reachavoid.errors import SizeLimitError, SpecError, VerificationError
-from reachavoid.report import atomic_write
 from reachavoid.teams.attackers import AttackersValue, resolve, solve_attackers, validate_attackers
 from reachavoid.teams.model import Team
 from reachavoid.teams.play import graph_distance
@@ -110,8 +108,13 @@ def _exact(team: Team) -> tuple[AttackersValue | None, str]:
         return None, str(exc)
 
 
-def synth_attackers(team: Team, out: Path, pictures: bool = True) -> dict[str, Any]:
-    """Exact value (where it fits), assignment bound (one start cell per robot), files and summary lines."""
+def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any]:
+    """Exact value (where it fits), assignment bound (one start cell per robot), files and summary lines.
+
+    ``st`` is the staged output folder (:class:`reachavoid.staging.Staged`);
+    summary.json is written last and lists the files.
+    """
+    out = st.dir
     from reachavoid.teams.assignment import assign
 
     validate_attackers(team)
@@ -154,7 +157,6 @@ def synth_attackers(team: Team, out: Path, pictures: bool = True) -> dict[str, A
     else:
         data["assignment"] = {"bound": None, "why": why_asg}
     files: dict[str, str] = {}
-    out.mkdir(parents=True, exist_ok=True)
     if sol is not None or asg is not None:
         play = multi_play(team, sol.starts if sol is not None else (asg.starts_a, asg.starts_d),  # type: ignore[union-attr]
                           sol.reply if sol is not None else asg.reply,  # type: ignore[union-attr]
@@ -163,12 +165,10 @@ def synth_attackers(team: Team, out: Path, pictures: bool = True) -> dict[str, A
                         "scored": play.scored, "captured": play.captured, "rounds": len(play.attackers) - 1}
         if pictures:
             files.update(_pictures(team, play, asg, out))
-    data["files"] = files
-    p = out / "summary.json"
-    atomic_write(p, json.dumps(data, indent=2) + "\n")
-    lines.append(f"  files: {out}/ (" + ", ".join(Path(x).name for x in [*files.values(), str(p)]) + ")")
-    data["_lines"] = lines
-    return data
+    data["outputs"] = files
+    st.write_last("summary.json", data)
+    lines.append(f"  files: {st.out}/ (" + ", ".join(data["files"]) + ")")
+    return {**data, "_lines": lines}
 
 
 def _robot(team: Team, who: str, i: int) -> str:
@@ -185,10 +185,10 @@ def _pictures(team: Team, play: MultiPlay, asg, out: Path) -> dict[str, str]:
     p = out / "play.png"
     save(plot_play(part, team.scenario.target, play.attackers, play.defenders,
                    title=f"{team.scenario.name}: {play.scored} scored, {play.captured} captured"), p)
-    files["play_png"] = str(p)
+    files["play_png"] = p.name
     p = out / "play.gif"
     animate_play(part, team.scenario.target, play.attackers, play.defenders, p, title=team.scenario.name)
-    files["play_gif"] = str(p)
+    files["play_gif"] = p.name
     if asg is not None:
         edges = [(int(j), int(i)) for i, j in zip(*np.nonzero(asg.beats))]
         fig = plot_matching([f"d{j + 1} {part.names[x]}" for j, x in enumerate(asg.starts_d)],
@@ -196,5 +196,5 @@ def _pictures(team: Team, play: MultiPlay, asg, out: Path) -> dict[str, str]:
                             edges, asg.pincers, asg.units, title=f"assignment: at most {asg.bound} score")
         p = out / "matching.png"
         save(fig, p)
-        files["matching_png"] = str(p)
+        files["matching_png"] = p.name
     return files

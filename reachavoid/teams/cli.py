@@ -21,14 +21,16 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
         raise SpecError("teams are solved by the joint fixpoint engine only; drop --engine",
                         source="<command line>", field="engine")
     team = team_of(sc)
-    out = Path(args.out) if args.out else Path("build") / sc.name
-    if team.m > 1:
-        from reachavoid.teams.attackers_report import synth_attackers
+    from reachavoid.staging import output_folder
 
-        data = synth_attackers(team, out)
-        lines = data.pop("_lines")
-    else:
-        data, lines = _defenders(team, out)
+    with output_folder(Path(args.out) if args.out else Path("build") / sc.name) as st:
+        if team.m > 1:
+            from reachavoid.teams.attackers_report import synth_attackers
+
+            data = synth_attackers(team, st)
+            lines = data.pop("_lines")
+        else:
+            data, lines = _defenders(team, st)
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -37,7 +39,7 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
     return 0
 
 
-def _defenders(team, out: Path) -> tuple[dict, list[str]]:
+def _defenders(team, st) -> tuple[dict, list[str]]:
     from reachavoid.teams.check import check_team
     from reachavoid.teams.report import write_team_outputs
     from reachavoid.teams.solve import solve_team
@@ -51,7 +53,7 @@ def _defenders(team, out: Path) -> tuple[dict, list[str]]:
     t = time.perf_counter()
     check = check_team(res)
     res.timings["check"] = time.perf_counter() - t
-    data, files = write_team_outputs(res, check, out)
+    data = write_team_outputs(res, check, st)
     names = team.abstraction.partition.names
     verdict = "REALIZABLE: the defenders win" if res.realizable else "UNREALIZABLE: the attacker wins"
     lines = [
@@ -66,5 +68,5 @@ def _defenders(team, out: Path) -> tuple[dict, list[str]]:
     lines.append(f"  one play ({data['play']['policy']}; {data['play']['outcome']}): {play}")
     lines.append(f"  checked independently ({check.method}): strategy and counterstrategy")
     lines.append("  time: " + ", ".join(f"{k} {v:.3f} s" for k, v in data["timings"].items()))
-    lines.append(f"  files: {out}/ (" + ", ".join(p.name for p in files) + ")")
+    lines.append(f"  files: {st.out}/ (" + ", ".join(data["files"]) + ")")
     return data, lines

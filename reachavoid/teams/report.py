@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
-from reachavoid.report import atomic_write
 from reachavoid.teams.check import TeamCheck
 from reachavoid.teams.play import JointPlay, joint_play
 from reachavoid.teams.solve import TeamResult
@@ -57,28 +55,19 @@ def team_summary(res: TeamResult, check: TeamCheck, play: JointPlay | None = Non
     return out
 
 
-def write_team_outputs(
-    res: TeamResult, check: TeamCheck, out: Path, pictures: bool = True
-) -> tuple[dict, list[Path]]:
-    """Write summary.json and, when asked, the joint play as play.png and play.gif."""
-    out.mkdir(parents=True, exist_ok=True)
+def write_team_outputs(res: TeamResult, check: TeamCheck, st: Any, pictures: bool = True) -> dict:
+    """Write, into the staged folder ``st`` (:class:`reachavoid.staging.Staged`), the joint play
+    as play.png and play.gif when asked, then summary.json (last, listing the files)."""
+    out: Path = st.dir
     play = joint_play(res)
     data = team_summary(res, check, play)
-    written: list[Path] = []
-    files: dict[str, str] = {}
+    outputs: dict[str, str] = {}
     if pictures:
         from reachavoid.viz.teams import save_play_gif, save_play_png
 
-        p = out / "play.png"
-        save_play_png(res.team, play, p)
-        written.append(p)
-        files["play_png"] = str(p)
-        p = out / "play.gif"
-        save_play_gif(res.team, play, p)
-        written.append(p)
-        files["play_gif"] = str(p)
-    data["files"] = files
-    p = out / "summary.json"
-    atomic_write(p, json.dumps(data, indent=2) + "\n")
-    written.append(p)
-    return data, written
+        save_play_png(res.team, play, out / "play.png")
+        outputs["play_png"] = "play.png"
+        save_play_gif(res.team, play, out / "play.gif")
+        outputs["play_gif"] = "play.gif"
+    data["outputs"] = outputs
+    return st.write_last("summary.json", data)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -48,26 +47,11 @@ PathLike = str | os.PathLike[str]
 
 
 def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
-    """Call ``write(tmp)`` for a temporary file next to ``path``, then rename it to ``path``."""
-    dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.stem}.", suffix=dest.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, dest)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return dest
+    """Call ``write(tmp)`` for a temporary file next to ``path``, then rename it to ``path``
+    (:func:`reachavoid.staging.atomic_file`: an error names ``path``)."""
+    from reachavoid.staging import atomic_file
 
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+    return atomic_file(path, lambda tmp: write(str(tmp)))
 
 
 def save(fig: Figure, path: PathLike, dpi: int = 150) -> Path:

@@ -46,6 +46,7 @@ _cleanups: dict[int, Callable[[], None]] = {}
 _tokens = itertools.count()
 _depth = 0  # how deep the main thread is in critical()
 _pending: tuple[int, str] | None = None  # a signal that came during a commit
+_stopper: int | None = None  # the thread that is stopping the process
 
 
 def register(cleanup: Callable[[], None]) -> int:
@@ -62,8 +63,15 @@ def unregister(token: int) -> None:
 
 @contextmanager
 def critical() -> Iterator[None]:
-    """A section a stop waits for (main thread only): the renames of a commit."""
+    """A section a stop waits for: the renames of a commit, a cleanup.
+
+    A signal that arrives while the main thread is inside one is acted on when it leaves it.
+    """
     global _depth, _pending
+    if threading.current_thread() is not threading.main_thread():
+        with _rlock:
+            yield
+        return
     with _rlock:
         _depth += 1
         try:
@@ -78,15 +86,16 @@ def critical() -> Iterator[None]:
 
 def _stop(status: int, line: str, from_handler: bool = False) -> None:
     """Clean up once, print ``line``, end the process; a second caller waits for the first."""
-    global _pending
+    global _pending, _stopper
     main = threading.current_thread() is threading.main_thread()
     if from_handler and _depth > 0:  # the main thread is committing: stop when it is done
         _pending = (status, line)
         return
     if not _once.acquire(blocking=False):
-        if main and _depth == 0:
+        if main and _depth == 0 and _stopper != threading.get_ident():
             _park()
-        return
+        return  # (the stopper itself, or a thread that need not wait)
+    _stopper = threading.get_ident()
     try:
         if not main:
             _pause_main()

@@ -283,7 +283,6 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
 
 def _cmd_query(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
-
     from reachavoid.resources import parse_size
 
     loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
@@ -343,7 +342,6 @@ def _runs(args: argparse.Namespace, sc: Scenario) -> list[dict[str, Any]]:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
-
     from reachavoid.resources import parse_size
 
     loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)

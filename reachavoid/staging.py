@@ -47,7 +47,7 @@ from reachavoid.errors import SpecError
 __all__ = ["Staged", "output_folder", "output_file", "atomic_file"]
 
 
-def atomic_file(dest: str | os.PathLike[str], write: Callable[[Path], None]) -> Path:
+def atomic_file(dest: str | os.PathLike[str], write: Callable[[Path], object]) -> Path:
     """Call ``write(tmp)`` for a temporary file beside ``dest``, then rename it to ``dest``.
 
     The file gets the permissions of a plain ``open`` (0666 less the umask). An
@@ -100,7 +100,7 @@ class Staged:
         self._lock = _Lock(self._abs)
         self._created: list[Path] = []
         self._aside: Path | None = None
-        self._committed = False
+        self._committing = self._committed = self._done = False
         self.dir = self._open()
 
     @property
@@ -180,6 +180,7 @@ class Staged:
         """Move the written files into place (the old folder, if any, replaced as a whole)."""
         out = self._abs
         with abort.critical():
+            self._committing = True
             os.chmod(self.dir, 0o777 & ~_umask())
             if self.single:
                 os.replace(self.path, out)
@@ -192,23 +193,28 @@ class Staged:
         self.cleanup()
 
     def cleanup(self) -> None:
-        """Undo an unfinished commit, remove the temporary folders, release the lock (idempotent)."""
-        if not self._committed:
-            self._undo_commit()
-        if self._aside is not None:
-            _rmtree(self._aside)
-        _rmtree(self.dir)
-        if not self._committed:
-            self._undo_open()
-        self._lock.release()
+        """Undo an unfinished commit, remove the temporary folders, release the lock (idempotent;
+        an interrupt waits for it)."""
+        with abort.critical():
+            if self._done:
+                return
+            if self._committing and not self._committed:
+                self._undo_commit()
+            if self._aside is not None:
+                _rmtree(self._aside)
+            _rmtree(self.dir)
+            if not self._committed:
+                self._undo_open()
+            self._lock.release()
+            self._done = True
 
     def _undo_commit(self) -> None:
-        """Put the old state back, whichever step of :meth:`commit` was reached (interrupts)."""
+        """Put the old state back, whichever step of :meth:`commit` failed at."""
         aside, out = self._aside, self._abs
         moved = aside is not None and os.path.lexists(aside)
         if not self.single and not os.path.lexists(self.dir) and os.path.lexists(out):
             os.rename(out, self.dir)  # the new folder was in place, _committed not yet set
-        if moved and not os.path.lexists(out):
+        if aside is not None and moved and not os.path.lexists(out):
             os.rename(aside, out)
 
 
@@ -290,14 +296,15 @@ class _Lock:
 
 @contextmanager
 def _staged(out: str | os.PathLike[str], single: bool) -> Iterator[Staged]:
-    st = Staged(Path(out), single)
-    token = abort.register(st.cleanup)
+    with abort.critical():  # an interrupt comes before the lock is taken or after it is registered
+        st = Staged(Path(out), single)
+        token = abort.register(st.cleanup)
     try:
         try:
             yield st
+            st.commit()
         except OSError as exc:
             raise _final_error(exc, st) from None
-        st.commit()
     finally:
         try:
             st.cleanup()

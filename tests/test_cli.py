@@ -102,9 +102,11 @@ def test_skipped_outputs_are_listed(tmp_path: Path, capsys) -> None:
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "skipped nearest_png: no nearest reading searched: not asked (--no-nearest)" in text
-    files = json.loads((tmp_path / "summary.json").read_text())["files"]
-    skipped = [k for k, v in files.items() if v.startswith("not written")]
+    data = json.loads((tmp_path / "summary.json").read_text())
+    skipped = [k for k, v in data["outputs"].items() if v.startswith("not written")]
     assert skipped and all(f"skipped {k}:" in text for k in skipped)
+    written = [v for v in data["outputs"].values() if not v.startswith("not written")]
+    assert set(written) <= set(data["files"]) == {p.name for p in tmp_path.iterdir()}
 
 
 def test_simulate_refuses_fallback_and_foreign_starts(tmp_path: Path, capsys) -> None:

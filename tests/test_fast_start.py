@@ -62,7 +62,7 @@ def test_synth_without_figures_loads_no_plotting(tmp_path) -> None:
     assert not loaded & {"matplotlib", "graphviz", "cvxpy", "tulip"}, sorted(loaded & set(HEAVY))
     assert (out / "summary.json").exists() and not list(out.glob("*.png"))
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["realizable"] and "not written" in summary["files"]["strategy_png"]
+    assert summary["realizable"] and "not written" in summary["outputs"]["strategy_png"]
 
 
 def test_explicit_check_on_a_large_arena_is_refused_in_one_line(tmp_path, capsys) -> None:

@@ -151,7 +151,7 @@ def _write_table(args: argparse.Namespace, sc: Scenario) -> Any:
 
     if args.defender and not args.attacker or args.attacker and not args.defender:
         raise SpecError("give both --defender and --attacker", source="<command line>")
-    with output_file(args.table) as st:
+    with output_file(args.table, "--table") as st:
         ab = build_abstraction(sc)
         try:
             require_csv_size(ab)  # before computing a table that will not be written

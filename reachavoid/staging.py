@@ -92,9 +92,10 @@ class Staged:
     For a single file (:func:`output_file`) write :attr:`path`.
     """
 
-    def __init__(self, out: Path, single: bool) -> None:
+    def __init__(self, out: Path, single: bool, flag: str = "--out") -> None:
         self.out = out  # as given (messages)
         self.single = single
+        self.flag = flag
         self._abs = Path(os.path.abspath(out))  # names beside it: the lock, the temporary folder
         self._base = self._abs.parent if single else self._abs
         self._lock = _Lock(self._abs)
@@ -127,7 +128,7 @@ class Staged:
     # ---------------------------------------------------------------- opening
 
     def _refuse(self, why: str) -> SpecError:
-        return SpecError(why, source=str(self.out), field="--out")
+        return SpecError(why, source=str(self.out), field=self.flag)
 
     def _open(self) -> Path:
         out = self._abs
@@ -143,7 +144,7 @@ class Staged:
             tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.")).absolute()
         except OSError as exc:
             self._undo_open()
-            raise self._refuse(f"cannot write beside it: {exc.strerror or exc}") from None
+            raise self._refuse(f"cannot write in the folder {out.parent}: {exc.strerror or exc}") from None
         except BaseException:
             self._undo_open()
             raise
@@ -232,7 +233,7 @@ def _replaceable(out: Path, refuse: Callable[[str], SpecError]) -> None:
     """Refuse to replace a folder that is not an earlier output (see the module docstring)."""
     try:
         if out.resolve() in (Path.cwd().resolve(), *Path.cwd().resolve().parents):
-            raise refuse("is the working folder or holds it; a run replaces its --out folder as a whole")
+            raise refuse("is the working folder or holds it; a run replaces its output folder as a whole")
         entries = list(out.iterdir())
     except OSError as exc:
         raise refuse(f"cannot read the folder: {exc.strerror or exc}") from None
@@ -241,7 +242,7 @@ def _replaceable(out: Path, refuse: Callable[[str], SpecError]) -> None:
     jsons = sorted((p for p in entries if p.suffix == ".json"), key=lambda p: p.name != "summary.json")
     if any(p.is_dir() for p in entries) or not any(_ours(p) for p in jsons):
         raise refuse("holds files reachavoid did not write (no output JSON, or a sub-folder); a run "
-                     "replaces its --out folder as a whole, so give a new or empty folder or an "
+                     "replaces its output folder as a whole, so give a new or empty folder or an "
                      "earlier output folder")
 
 
@@ -271,7 +272,7 @@ class _Lock:
                 os.close(fd)
                 if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
                     raise refuse("another reachavoid command is writing it now; wait for it to "
-                                 "finish or give another --out") from None
+                                 "finish or give another name") from None
                 raise
             try:  # the holder before us may have removed the file as we opened it
                 same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
@@ -295,9 +296,9 @@ class _Lock:
 
 
 @contextmanager
-def _staged(out: str | os.PathLike[str], single: bool) -> Iterator[Staged]:
+def _staged(out: str | os.PathLike[str], single: bool, flag: str) -> Iterator[Staged]:
     with abort.critical():  # an interrupt comes before the lock is taken or after it is registered
-        st = Staged(Path(out), single)
+        st = Staged(Path(out), single, flag)
         token = abort.register(st.cleanup)
     try:
         try:
@@ -325,14 +326,17 @@ def _final_error(exc: OSError, st: Staged) -> OSError:
 
 
 @contextmanager
-def output_folder(out: str | os.PathLike[str]) -> Iterator[Staged]:
-    """Stage an output folder (module docstring): ``with output_folder(p) as st:`` write under ``st.dir``."""
-    with _staged(out, single=False) as st:
+def output_folder(out: str | os.PathLike[str], flag: str = "--out") -> Iterator[Staged]:
+    """Stage an output folder (module docstring): ``with output_folder(p) as st:`` write under ``st.dir``.
+
+    ``flag`` is the option that named it, for the messages.
+    """
+    with _staged(out, False, flag) as st:
         yield st
 
 
 @contextmanager
-def output_file(out: str | os.PathLike[str]) -> Iterator[Staged]:
+def output_file(out: str | os.PathLike[str], flag: str = "--out") -> Iterator[Staged]:
     """Stage one output file (module docstring): ``with output_file(p) as st:`` write ``st.path``."""
-    with _staged(out, single=True) as st:
+    with _staged(out, True, flag) as st:
         yield st

@@ -41,7 +41,7 @@ def _run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
 
 
 def _grid_spec(tmp_path: Path, n: int = 20) -> Path:
-    """An n x n game-guided grid (n = 20: about 10 s to solve, tell and draw; unrealizable)."""
+    """An n x n game-guided grid (n = 20: 4-10 s to solve, tell and draw; unrealizable)."""
     p = tmp_path / f"grid{n}.py"
     p.write_text(
         "from reachavoid import GridArena, Scenario\n"
@@ -254,7 +254,7 @@ def test_a_folder_that_is_not_an_output_is_not_replaced(tmp_path: Path) -> None:
 
 
 def test_max_time_stops_with_one_line_and_leaves_nothing(tmp_path: Path) -> None:
-    spec = str(_grid_spec(tmp_path))
+    spec = str(_grid_spec(tmp_path, 80))  # about 10 s or more
     out = tmp_path / "out"
     run = _run("synth", spec, "--max-time", "0.5", "--out", str(out))
     assert run.returncode == 2

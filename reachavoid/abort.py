@@ -135,12 +135,13 @@ def _handler(signum: int, frame: object) -> None:
     _stop(130, INTERRUPTED, from_handler=True)
 
 
-def _watch(r: int, deadline: float | None, late: str) -> None:
+def _watch(r: int, deadline: float | None, late: str, closing: threading.Event) -> None:
     while True:
         timeout = None if deadline is None else max(0.0, deadline - time.monotonic())
         ready, _, _ = select.select([r], [], [], timeout)
         if not ready:
-            _stop(2, late)
+            if not closing.is_set():  # (the command has not just finished)
+                _stop(2, late)
             return
         data = os.read(r, 512)
         if not data or _QUIT[0] in data:
@@ -172,12 +173,14 @@ def guarded(max_time: float | None = None, elapsed: float = 0.0) -> Iterator[Non
     deadline = None if max_time is None else time.monotonic() + max_time - elapsed
     old_fd = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
     old = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    dog = threading.Thread(target=_watch, args=(r, deadline, deadline_line(max_time or 0.0)),
+    closing = threading.Event()
+    dog = threading.Thread(target=_watch, args=(r, deadline, deadline_line(max_time or 0.0), closing),
                            name="reachavoid-abort", daemon=True)
     dog.start()
     try:
         yield
     finally:
+        closing.set()
         for s, h in old.items():
             signal.signal(s, h)
         signal.set_wakeup_fd(old_fd)

@@ -28,7 +28,8 @@ if TYPE_CHECKING:  # polytope and scipy.spatial load only for polygon arenas (0.
 
 __all__ = ["Partition", "build_partition", "partition_of", "grid_name", "padded"]
 
-_TOL = 1e-9
+_TOL = 1e-9  # lengths: this fraction of the points' own extent (see _length_tol)
+_ULPS = 16 * float(np.finfo(float).eps)  # plus the rounding of coordinates of their magnitude
 _GRID_NAME = re.compile(r"^P(\d+)_(\d+)$")
 _GRID_NAME_SHORT = re.compile(r"^P(\d)(\d)$")
 
@@ -222,30 +223,71 @@ def _grid(arena: GridArena) -> Partition:
 
 
 def _area(v: np.ndarray) -> float:
-    x, y = v[:, 0], v[:, 1]
+    """Signed area (CCW positive), taken about the first vertex: exact to rounding of the cell's
+    own size, not of its distance from the origin."""
+    x, y = (v - v[0]).T
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def _convex_ccw(name: str, pts: tuple[tuple[float, float], ...]) -> np.ndarray:
-    v = np.asarray(pts, dtype=float)
-    # drop repeated consecutive vertices
-    keep = np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1) > _TOL
-    v = v[keep]
-    if len(v) < 3 or abs(_area(v)) <= _TOL:
-        raise PartitionError(f"cell {name} has no area (degenerate polygon)", field="arena")
-    if _area(v) < 0:
-        v = v[::-1]
+def _length_tol(v: np.ndarray) -> float:
+    """Lengths at or below this are zero for the points ``v``: a fraction ``_TOL`` of their own
+    extent, plus the rounding of coordinates of their magnitude (never an absolute number)."""
+    extent = float(np.ptp(v, axis=0).max())
+    return _TOL * extent + _ULPS * float(np.abs(v).max())
+
+
+def _heights(v: np.ndarray, tol: float) -> np.ndarray:
+    """Signed height of vertex k+1 above the chord from vertex k to vertex k+2 (positive: a
+    left turn); ``-inf`` where the chord is shorter than ``tol`` (the boundary turns back)."""
     e = np.roll(v, -1, axis=0) - v
     cross = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
-    scale = float(np.max(np.abs(v))) ** 2 + 1.0
-    if np.any(cross < -_TOL * scale):
+    chord = np.linalg.norm(e + np.roll(e, -1, axis=0), axis=1)
+    return np.where(chord > tol, cross / np.where(chord > tol, chord, 1.0), -np.inf)
+
+
+def _winds_once(v: np.ndarray) -> bool:
+    """Does the CCW boundary turn through one full circle (not a star that winds twice)?"""
+    e = np.roll(v, -1, axis=0) - v
+    f = np.roll(e, -1, axis=0)
+    turn = np.arctan2(e[:, 0] * f[:, 1] - e[:, 1] * f[:, 0], np.einsum("ij,ij->i", e, f))
+    return round(float(turn.sum()) / (2 * np.pi)) == 1
+
+
+def _convex_ccw(name: str, pts: tuple[tuple[float, float], ...]) -> np.ndarray:
+    """The vertices of a convex cell, counter-clockwise, repeated and collinear ones dropped.
+
+    Every tolerance is relative to the cell's own extent (``_length_tol``), so a thin cell far
+    from the origin keeps its corners; a cell with no area is refused by name.
+    """
+    v = np.asarray(pts, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise PartitionError(f"cell {name} has a coordinate that is not a finite number", field="arena")
+    tol = _length_tol(v)
+    v = v[np.linalg.norm(v - np.roll(v, -1, axis=0), axis=1) > tol]  # repeated consecutive vertices
+    if len(v) < 3:
+        distinct = "1 distinct vertex" if len(v) <= 1 else f"{len(v)} distinct vertices"
+        raise PartitionError(
+            f"cell {name} has {distinct} (points within {tol:.2g} of each other are one point); "
+            "a cell needs at least 3 and a positive area",
+            field="arena",
+        )
+    extent = float(np.ptp(v, axis=0).max())
+    h = _heights(v, tol)
+    if abs(_area(v)) <= tol * extent or np.count_nonzero(np.abs(h) > tol) < 3:
+        raise PartitionError(
+            f"cell {name} has no area (its vertices lie within {tol:.2g} of a line); "
+            "a cell needs a positive area",
+            field="arena",
+        )
+    if _area(v) < 0:
+        v = v[::-1]
+        h = _heights(v, tol)
+    if np.any(h < -tol) or not _winds_once(v):
         raise PartitionError(
             f"cell {name} is not convex (vertices must be listed in order around a convex polygon)",
             field="arena",
         )
-    # drop collinear vertices: vertex k+1 lies between edges k and k+1
-    corner_k = np.roll(np.abs(cross) > _TOL * scale, 1)
-    return v[corner_k]
+    return v[np.roll(h > tol, 1)]  # drop collinear vertices: vertex k+1 lies on the chord k..k+2
 
 
 def _clip(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
@@ -295,8 +337,17 @@ def _touch(p: np.ndarray, q: np.ndarray, tol: float) -> bool:
     return False
 
 
-def _polygons(arena: PolygonArena) -> Partition:
+def _chebyshev_centre(v: np.ndarray) -> np.ndarray:
+    """Chebyshev centre of a convex cell, solved in the cell's own frame (origin at its first
+    vertex, extent 1): polytope's absolute tolerances (1e-7) then meet a cell of size 1, so a
+    cell of size 1e-8 or far from the origin gets its centre too."""
     import polytope as pc
+
+    origin, extent = v[0], float(np.ptp(v, axis=0).max())
+    return origin + extent * np.asarray(pc.Polytope(*_hrep((v - origin) / extent)).chebXc, dtype=float)
+
+
+def _polygons(arena: PolygonArena) -> Partition:
     from scipy.spatial import ConvexHull
 
     names = [n for n, _ in arena.polygons]
@@ -312,7 +363,7 @@ def _polygons(arena: PolygonArena) -> Partition:
     polys = [_convex_ccw(n, pts) for n, pts in arena.polygons]
     allpts = np.concatenate(polys)
     scale = float(np.ptp(allpts, axis=0).max())
-    tol = 1e-9 * max(scale, 1.0)
+    tol = _length_tol(allpts)
     hull = allpts[ConvexHull(allpts).vertices]
     areas = np.array([_area(v) for v in polys])
     lo = np.array([v.min(axis=0) for v in polys])
@@ -348,7 +399,7 @@ def _polygons(arena: PolygonArena) -> Partition:
     if len(free) < 2:
         raise SpecError("fewer than 2 free cells remain", field="arena.obstacles")
     remap = {k: s for s, k in enumerate(free)}
-    centres = np.array([pc.Polytope(*_hrep(polys[k])).chebXc for k in free], dtype=float)
+    centres = np.array([_chebyshev_centre(polys[k]) for k in free], dtype=float)
     return Partition(
         names=tuple(names[k] for k in free),
         vertices=tuple(polys[k] for k in free),

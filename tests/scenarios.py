@@ -60,6 +60,23 @@ def random_grid(rng: random.Random, max_side: int = 6) -> tuple[Scenario, Oracle
     return sc, arena, onames
 
 
+def shifted_rectangles(
+    rng: random.Random, shift: float, scale: float
+) -> dict[str, list[tuple[float, float]]]:
+    """Rows of rectangles with inexact float coordinates (random cuts: thin cells happen), of
+    size about ``scale``, their lower-left corner at ``(shift, shift)``; vertices CCW."""
+    polygons = {}
+    y = shift
+    for r in range(rng.randint(2, 4)):
+        h = scale * rng.uniform(0.6, 1.4)
+        xs = sorted({shift + scale * rng.uniform(0.2, 3.8) for _ in range(rng.randint(1, 3))})
+        xs = [shift, *xs, shift + 4 * scale]
+        for c, (x0, x1) in enumerate(zip(xs, xs[1:])):
+            polygons[f"R{r}_{c}"] = [(x0, y), (x1, y), (x1, y + h), (x0, y + h)]
+        y += h
+    return polygons
+
+
 def random_bricks(rng: random.Random) -> tuple[Scenario, OracleArena, tuple[str, ...]]:
     """A box cut into rows of rectangles of random widths (T-junctions: not a grid)."""
     rects: dict[str, tuple[float, float, float, float]] = {}

@@ -7,10 +7,10 @@ import random
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from oracle import grid_arena, matrix_game
-from scenarios import random_bricks
+from scenarios import random_bricks, shifted_rectangles
 
 from reachavoid import Arena, GridArena, Scenario, load_spec
 from reachavoid.abstraction import build_abstraction
@@ -214,19 +214,12 @@ def test_fast_masks_equal_float64_on_grids(rows, cols, neighbours, game_stay, ho
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
 @given(seed=st.integers(0, 10_000), shift=st.sampled_from([0.0, 0.1, 1234.5678]), scale=st.sampled_from([1.0, 0.37]))
+@example(seed=1254, shift=1234.5678, scale=0.37)  # cell R0_2, 0.0052 x 0.29, once lost its vertices
 def test_fast_masks_equal_float64_on_polygon_arenas(seed, shift, scale) -> None:
     """Rows of rectangles with inexact float coordinates (T-junctions: not a grid), shifted
     far from the origin: the float32 margin comes from the data (``_f32_margin``)."""
     rng = random.Random(seed)
-    polygons = {}
-    y = shift
-    for r in range(rng.randint(2, 4)):
-        h = scale * rng.uniform(0.6, 1.4)
-        xs = sorted({shift + scale * rng.uniform(0.2, 3.8) for _ in range(rng.randint(1, 3))})
-        xs = [shift, *xs, shift + 4 * scale]
-        for c, (x0, x1) in enumerate(zip(xs, xs[1:])):
-            polygons[f"R{r}_{c}"] = [(x0, y), (x1, y), (x1, y + h), (x0, y + h)]
-        y += h
+    polygons = shifted_rectangles(rng, shift, scale)
     names = list(polygons)
     sc = Scenario(
         arena=Arena.from_polygons(polygons), target=rng.choice(names), attacker=names[0], defender=names[1],

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import itertools
+import json
 import random
 
 import numpy as np
 import pytest
-from scenarios import random_bricks
+from scenarios import random_bricks, shifted_rectangles
 
-from reachavoid import GridArena, Scenario, load_spec
+from reachavoid import Arena, GridArena, Scenario, SpecError, load_spec
 from reachavoid.abstraction import build_abstraction
-from reachavoid.partition import build_partition
+from reachavoid.partition import build_partition, partition_of
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -66,3 +68,107 @@ def test_moves_order_and_stay() -> None:
     assert row == ["P23", "P12", "P21", "P32", "P22"]  # Right, Up, Left, Down, stay
     grow = [names[x] for x in ab.game_moves[ab.partition.cell("P22")] if x >= 0]
     assert grow == ["P23", "P12", "P21", "P32"]
+
+
+# -- thin cells, coordinates far from the origin, tiny arenas, degenerate cells
+
+
+def _rect_adjacency(polygons: dict) -> tuple[dict, dict]:
+    """Facet and corner neighbours of axis-parallel rectangles, from their coordinates."""
+    box = {n: (min(x for x, _ in p), max(x for x, _ in p), min(y for _, y in p), max(y for _, y in p))
+           for n, p in polygons.items()}
+    facet: dict[str, set] = {n: set() for n in box}
+    corner: dict[str, set] = {n: set() for n in box}
+    for a, b in itertools.combinations(box, 2):
+        (ax0, ax1, ay0, ay1), (bx0, bx1, by0, by1) = box[a], box[b]
+        ox, oy = min(ax1, bx1) - max(ax0, bx0), min(ay1, by1) - max(ay0, by0)
+        if ox < 0 or oy < 0:
+            continue
+        bucket = facet if (ox > 0) != (oy > 0) else corner  # the generator's cuts are exact floats
+        bucket[a].add(b)
+        bucket[b].add(a)
+    return facet, corner
+
+
+def _check_rectangles(polygons: dict) -> None:
+    part = partition_of(Arena.from_polygons(polygons))
+    facet, corner = _rect_adjacency(polygons)
+    for k, name in enumerate(part.names):
+        assert {tuple(p) for p in part.vertices[k]} == set(polygons[name]), name  # all 4 corners kept
+        assert {part.names[x] for x in part.neighbours(k)} == facet[name], name
+        assert {part.names[x] for x in part.corner[k] if x >= 0} == corner[name], name
+        a, b = part.hrep(k)
+        assert np.all(a @ part.centres[k] < b), name  # the centre strictly inside
+
+
+def test_thin_cell_far_from_the_origin_keeps_its_corners() -> None:
+    """The draw seed=1254, shift=1234.5678, scale=0.37 of test_games: cell R0_2 is 0.0052 x 0.29
+    near (1235.57, 1234.57); an absolute collinearity tolerance once dropped all its vertices."""
+    polygons = shifted_rectangles(random.Random(1254), 1234.5678, 0.37)
+    (x0, y0), (x1, _), (_, y1), _ = polygons["R0_2"]
+    assert 0.005 < x1 - x0 < 0.0055 and 0.29 < y1 - y0 < 0.3  # the case it claims to be
+    _check_rectangles(polygons)
+
+
+@pytest.mark.parametrize("shift, scale", [(0.0, 1e-8), (0.0, 1e-6), (0.1, 0.37), (1234.5678, 0.37), (1234.5678, 1e-3),
+                                          (1e6, 1e-3), (1e6, 1.0), (-5e4, 3e-2)])
+def test_rectangles_at_any_shift_and_scale(shift: float, scale: float) -> None:
+    for seed in range(30):
+        _check_rectangles(shifted_rectangles(random.Random(seed), shift, scale))
+
+
+DEGENERATE = {
+    "collinear": ([(0, 0), (1, 0), (2, 0)], "no area"),
+    "collinear_back": ([(0, 0), (1, 0), (2, 0), (1, 0)], "no area"),
+    "sliver": ([(0, 0), (1, 0), (1, 1e-13), (0, 1e-13)], "2 distinct vertices"),
+    "two_points": ([(0, 0), (0, 0), (1, 1)], "2 distinct vertices"),
+    "one_point": ([(1, 1), (1, 1), (1, 1)], "1 distinct vertex"),
+    "star": ([(0, 0), (2, 1), (0, 1), (2, 0), (1, 2)], "not convex"),
+    "spike": ([(0, 0), (1, 0), (1, 1), (3, 1), (1, 1), (0, 1)], "not convex"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DEGENERATE))
+def test_degenerate_cell_is_refused_by_name(case: str) -> None:
+    pts, needle = DEGENERATE[case]
+    arena = Arena.from_polygons({"Bad": pts, "B": [(5, 5), (6, 5), (6, 6), (5, 6)]})
+    with pytest.raises(SpecError) as info:
+        partition_of(arena)
+    assert info.value.field == "arena"
+    msg = str(info.value)
+    assert "cell Bad " in msg and needle in msg and "\n" not in msg
+
+
+def _polygon_spec(tmp_path, polygons: dict, target: str, attacker: str, defender: str):
+    spec = tmp_path / "cells.py"
+    spec.write_text(
+        "from reachavoid import Arena, Scenario\n"
+        f"scenario = Scenario(arena=Arena.from_polygons({polygons!r}), target={target!r}, "
+        f"attacker={attacker!r}, defender={defender!r}, objective='reach-avoid')\n"
+    )
+    return spec
+
+
+def test_cli_synth_on_a_thin_cell(tmp_path, capsys) -> None:
+    from reachavoid.cli import main
+
+    polygons = shifted_rectangles(random.Random(1254), 1234.5678, 0.37)
+    spec = _polygon_spec(tmp_path, polygons, "R0_2", "R2_0", "R0_0")
+    out = tmp_path / "out"
+    assert main(["synth", str(spec), "--no-figures", "--quiet", "--json", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary == json.loads((out / "summary.json").read_text())
+    assert isinstance(summary["realizable"], bool) and summary["check"]
+
+
+def test_cli_synth_refuses_a_degenerate_cell(tmp_path, capsys) -> None:
+    from reachavoid.cli import main
+
+    polygons = {"A": [(0, 0), (1, 0), (1, 1), (0, 1)], "Flat": [(1, 0), (2, 0), (3, 0)]}
+    spec = _polygon_spec(tmp_path, polygons, "A", "A", "A")
+    out = tmp_path / "out"
+    assert main(["synth", str(spec), "--no-figures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("reachavoid: error: ")
+    assert str(spec) in err[0] and "field 'arena'" in err[0] and "cell Flat has no area" in err[0]
+    assert not out.exists() or not any(out.iterdir())

@@ -57,11 +57,13 @@ class Solved:
     iterations: int
 
 
-def _merged(m: Model, xs: np.ndarray) -> np.ndarray:
-    """``Xm``: plane 0 off the diagonal, plane 1 on it (swap); the one plane otherwise."""
+def _merged(m: Model, xs: np.ndarray, r0: int) -> np.ndarray:
+    """``Xm`` on the block of rows ``r0 .. r0 + len(xs[0])``: plane 0 off the diagonal, plane 1
+    on it (swap); the one plane otherwise."""
     if not m.swap:
         return xs[0]
-    return (xs[0] & ~m.diagonal) | (xs[1] & m.diagonal)
+    diagonal = m.diagonal[r0:r0 + xs.shape[1]]
+    return (xs[0] & ~diagonal) | (xs[1] & diagonal)
 
 
 #: Words of a block of rows (256 KB): the pulls of one block stay in the processor's cache.
@@ -137,7 +139,7 @@ class CPre:
         m = self.m
         xs = self.xs[:, r0:r1]
         np.bitwise_and(x[:, r0:r1], m.safe[:, r0:r1], out=xs)
-        xm = _merged(m, xs)
+        xm = _merged(m, xs, r0)
         acc = np.zeros_like(xm)
         for f in m.free:
             acc |= pull_columns(xm, f, m.size)

@@ -309,7 +309,7 @@ def test_certified_defender_switches_to_interception_during_the_game() -> None:
     from reachavoid.continuous.result import solve_continuous
     from reachavoid.continuous.simulate import Observation
 
-    res = solve_continuous(_sc(1.25, 0.3, 0.3, tau=0.1))
+    res = solve_continuous(_sc(1.25, 0.3, 0.2, tau=0.1))  # rho < r - slack: the game certifies states
     P = _pairs(400, 21)
     i = int(np.nonzero(point_intercept(res.scenario, 0.1, *P.T) & res.game_wins(*P.T))[0][0])
     arena = arena_from_scenario(res.scenario)

@@ -87,7 +87,7 @@ def intercept_data(sc: Any, tau: float, mode: str = "direct") -> InterceptData:
     xs = [p[0] for p in sc.domain]
     ys = [p[1] for p in sc.domain]
     scale = max(max(xs) - min(xs), max(ys) - min(ys))
-    mu = 1e-3 * sigma + geo.EPS * scale
+    mu = max(1e-3 * sigma + geo.EPS * scale, geo.slack(sc))  # never below the scenario's slack delta
     r, alpha = float(sc.capture_radius), va / vd
     disk = getattr(sc, "speed_bound", "disk") == "disk"
     if mode == "direct":

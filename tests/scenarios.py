@@ -117,3 +117,12 @@ def random_bricks(rng: random.Random) -> tuple[Scenario, OracleArena, tuple[str,
     centres = tuple((float(x), float(y)) for x, y in part.centres)
     arena = OracleArena(centres, tuple(map(frozenset, facet)), tuple(map(frozenset, corner)))
     return sc, arena, tuple(order)
+
+
+def some_slow(values, fast: int) -> list:
+    """pytest parameters: the first ``fast`` values run in ``make test``, the rest are marked
+    slow (``make test-all``), so the fast suite samples every random test and the slow one
+    runs all of it."""
+    import pytest
+
+    return [v if i < fast else pytest.param(v, marks=pytest.mark.slow) for i, v in enumerate(values)]

@@ -103,6 +103,7 @@ def test_max_memory_option(tmp_path: Path, capsys) -> None:
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_memory_error_is_one_line(tmp_path: Path) -> None:
     """The estimate overridden (--max-memory 1000G) under a 2 GB `ulimit -v`: numpy's MemoryError.
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import solve
-from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid
+from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid, some_slow
 
 from reachavoid import load_spec
 from reachavoid.explicit import solve_explicit
@@ -59,7 +59,7 @@ def _case(seed: int):
     return sc, arena, names
 
 
-@pytest.mark.parametrize("seed", range(N_RANDOM))
+@pytest.mark.parametrize("seed", some_slow(range(N_RANDOM), len(COMBOS)))  # each combination once
 def test_explicit_equals_bdd_engine(seed: int) -> None:
     sc, arena, names = _case(seed)
     res = synthesize(sc)
@@ -211,7 +211,7 @@ def test_sparse_and_dense_sets_give_one_bdd(seed: int) -> None:
     assert bdd_of_states(spec, mask.shape, np.flatnonzero(mask)) == bdd_of(spec, mask)
 
 
-@pytest.mark.parametrize("shape", [(1, 70), (3, 64), (3, 65), (5, 1)])
+@pytest.mark.parametrize("shape", some_slow([(3, 65), (1, 70), (3, 64), (5, 1)], 1))
 @pytest.mark.parametrize("objective", OBJECTIVES)
 @pytest.mark.parametrize("capture", CAPTURES)
 def test_word_boundaries_and_thin_grids(shape, objective: str, capture: str) -> None:

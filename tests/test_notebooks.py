@@ -14,6 +14,7 @@ from pathlib import Path
 import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+from scenarios import some_slow
 
 from reachavoid import notebooks
 
@@ -37,7 +38,8 @@ def test_the_three_notebooks_are_there() -> None:
     assert EXPECTED <= {p.name for p in NOTEBOOKS}
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", some_slow(sorted(NOTEBOOKS, key=lambda p: p.stem != "example1"), 1),
+                         ids=lambda p: p.stem)
 def test_stored_without_outputs(path: Path) -> None:
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)

@@ -14,6 +14,7 @@ import random
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scenarios import some_slow
 
 try:  # tests/ as a plain directory on sys.path, or as a package
     from gr1py_oracle import emit_spec, solve_gr1py
@@ -381,7 +382,7 @@ def test_attractor_solver_matches_naive_fixpoint(seed: int) -> None:
         assert fast == slow, kw
 
 
-@pytest.mark.parametrize("index", range(2 * len(COMBOS)))
+@pytest.mark.parametrize("index", some_slow(range(2 * len(COMBOS)), len(COMBOS)))  # each once
 def test_gr1py_agrees_with_oracle(index: int) -> None:
     # Two random small grids per option combination (144 games in all), comparing
     # realizability and the whole winning set.

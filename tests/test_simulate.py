@@ -223,17 +223,17 @@ def legal_play(res: SynthesisResult, tr: Trajectory) -> None:
         assert a == d or (res.scenario.capture == "swap" and swapped)
 
 
-N_RANDOM = 200
 MAX_ROUNDS = 30
 
 
-def test_random_realizable_scenarios_are_never_lost():
+@pytest.mark.parametrize("n_random", [40, pytest.param(200, marks=pytest.mark.slow)])
+def test_random_realizable_scenarios_are_never_lost(n_random: int):
     rng = np.random.default_rng(20240601)
     outcomes: dict[str, int] = {}
     done = tried = 0
-    while done < N_RANDOM:
+    while done < n_random:
         tried += 1
-        assert tried < 20 * N_RANDOM, "too few realizable scenarios"
+        assert tried < 20 * n_random, "too few realizable scenarios"
         sc = random_scenario(rng, tried)
         res = synthesize(sc)
         if not res.realizable:
@@ -260,7 +260,7 @@ def test_random_realizable_scenarios_are_never_lost():
             assert tr.outcome in ("captured", "attacker-stuck"), info
         outcomes[tr.outcome] = outcomes.get(tr.outcome, 0) + 1
         done += 1
-    assert done == N_RANDOM
+    assert done == n_random
     assert outcomes.get("captured", 0) > 0 and outcomes.get("time-limit", 0) > 0
 
 

@@ -350,6 +350,7 @@ def _kill_one(pid: int, whose: str, deadline: float, spare: int = 0) -> int:
     raise AssertionError(f"no attempt process to kill ({whose})")
 
 
+@pytest.mark.slow
 def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     path = _file(tmp_path, SLOW)
     out = tmp_path / "out"

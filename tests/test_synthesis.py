@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from gr1py_oracle import solve_gr1py
 from oracle import graph_distances, solve
-from scenarios import random_bricks, random_grid
+from scenarios import random_bricks, random_grid, some_slow
 
 from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.synthesis import synthesize
@@ -44,7 +44,7 @@ def _mask(winning: frozenset, names, part) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("seed", range(N_RANDOM))
+@pytest.mark.parametrize("seed", some_slow(range(N_RANDOM), 100))
 def test_random_scenario_matches_oracle(seed: int) -> None:
     rng = random.Random(seed)
     sc, arena, names = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)

@@ -47,9 +47,9 @@ def _moves(part: Partition, neighbours: int, stay: bool) -> np.ndarray:
     delta = part.centres[np.where(valid, nb, 0)] - part.centres[:, None, :]
     angle = np.mod(np.arctan2(delta[..., 1], delta[..., 0]), 2 * np.pi)
     order = np.argsort(np.where(valid, angle, np.inf), axis=1, kind="stable")
-    nb = np.take_along_axis(nb, order, axis=1)
-    nb = nb[:, valid.any(axis=0)] if valid.any() else nb[:, :1]
-    nb = np.where(np.take_along_axis(valid, order, axis=1)[:, : nb.shape[1]], nb, -1)
+    nb = np.take_along_axis(nb, order, axis=1)  # each row's valid destinations first
+    width = max(int(valid.sum(axis=1).max()), 1)
+    nb = np.where(np.take_along_axis(valid, order, axis=1)[:, :width], nb[:, :width], -1)
     if stay:
         nb = np.concatenate([nb, np.full((part.size, 1), -1, dtype=nb.dtype)], axis=1)
         first_free = (nb >= 0).sum(axis=1)

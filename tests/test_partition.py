@@ -70,6 +70,22 @@ def test_moves_order_and_stay() -> None:
     assert grow == ["P23", "P12", "P21", "P32"]
 
 
+@pytest.mark.parametrize("stay", [False, True])
+def test_moves_when_no_cell_has_a_facet_neighbour(stay: bool) -> None:
+    """Two free cells touching at a corner only (found by make fuzz): with 8 neighbours each
+    moves to the other (docs/SEMANTICS.md, "Arena"), whatever column the contacts sit in."""
+    sc = Scenario(arena=GridArena(2, 2, obstacles=("P12", "P21")), target="P22", attacker="P11",
+                  defender="P22", neighbours=8, stay=stay)
+    ab = build_abstraction(sc)
+    names = ab.partition.names
+    for cell, other in (("P11", "P22"), ("P22", "P11")):
+        row = [names[x] for x in ab.moves[ab.partition.cell(cell)] if x >= 0]
+        assert row == [other, cell] if stay else row == [other]
+    assert [names[x] for x in ab.game_moves[ab.partition.cell("P11")] if x >= 0] == ["P22"]
+    four = build_abstraction(sc.with_options(neighbours=4))
+    assert [[names[x] for x in r if x >= 0] for r in four.moves] == ([["P11"], ["P22"]] if stay else [[], []])
+
+
 # -- thin cells, coordinates far from the origin, tiny arenas, degenerate cells
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 import re
-import resource
 from dataclasses import dataclass
 
 from reachavoid.errors import SpecError
@@ -101,41 +100,11 @@ def estimate(scenario) -> MemoryEstimate:
 
 
 def available_memory() -> int:
-    """min(MemAvailable, RLIMIT_AS soft limit, cgroup room) in bytes (what is known of them)."""
-    limits = []
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    limits.append(int(line.split()[1]) * 1024)
-    except (OSError, ValueError):
-        pass
-    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
-    if soft not in (resource.RLIM_INFINITY, -1) and soft > 0:
-        limits.append(int(soft))
-    cgroup = _cgroup_room()
-    if cgroup is not None:
-        limits.append(cgroup)
-    return min(limits) if limits else 1 << 62
+    """The default limit in bytes: :func:`reachavoid.memlimit.default_limit` of the current readings
+    (the smallest of the address-space room, the cgroup room and MemAvailable, less a margin)."""
+    from reachavoid.memlimit import default_limit, readings
 
-
-def _cgroup_room() -> int | None:
-    """Room left under a container's memory limit (cgroup v2 or v1), if one is set."""
-    for limit_file, usage_file in (
-        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
-        ("/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"),
-    ):
-        try:
-            with open(limit_file) as fh:
-                text = fh.read().strip()
-            with open(usage_file) as fh:
-                used = int(fh.read().strip())
-        except (OSError, ValueError):
-            continue
-        if text == "max" or not text.isdigit() or int(text) >= 1 << 60:
-            return None
-        return max(0, int(text) - used)
-    return None
+    return default_limit(readings())
 
 
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "m": 1e6, "mb": 1e6, "g": 1e9, "gb": 1e9,

@@ -19,13 +19,17 @@ from typing import Any
 
 from reachavoid.errors import SpecError
 
-__all__ = ["ContinuousScenario", "Point", "Polygon", "MAX_RESOLUTION"]
+__all__ = ["ContinuousScenario", "Point", "Polygon", "MAX_RESOLUTION", "MAX_STEP_CELLS"]
 
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
 
 #: The finest grid accepted (cells along the longer side): 160^4 state bits are 82 MB per set.
 MAX_RESOLUTION = 160
+#: The longest step accepted, in cell sides the faster robot covers per period (``cells_per_period``,
+#: or ``max speed * tau / h``): the attacker's stencil and the defender's moves grow as its square, and
+#: the solver keeps one state set per stencil width (docs/RESOURCES.md).
+MAX_STEP_CELLS = 16.0
 
 
 def _number(v: Any, fname: str, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -148,6 +152,7 @@ class ContinuousScenario:
         if self.tau is not None:
             set_(self, "tau", _number(self.tau, "tau", positive=True))
         set_(self, "cells_per_period", _number(self.cells_per_period, "cells_per_period", positive=True))
+        self._check_step()
         if not isinstance(self.speed_bound, str) or self.speed_bound not in ("disk", "box"):
             raise SpecError(f"must be 'disk' (|u|_2 <= v) or 'box' (|u_x|, |u_y| <= v), got {self.speed_bound!r}",
                             field="speed_bound")
@@ -176,6 +181,29 @@ class ContinuousScenario:
                                 field="defender_speeds")
             set_(self, "defender_speeds",
                  tuple(_number(v, f"defender_speeds[{k}]", positive=True) for k, v in enumerate(vs)))
+
+    def cell_side(self) -> float:
+        """h: the longer side of the domain's bounding box over ``resolution``."""
+        xs = [p[0] for p in self.domain]
+        ys = [p[1] for p in self.domain]
+        return max(max(xs) - min(xs), max(ys) - min(ys)) / self.resolution
+
+    def _check_step(self) -> None:
+        """The faster robot covers at most MAX_STEP_CELLS cell sides per period."""
+        if self.cells_per_period > MAX_STEP_CELLS:
+            raise SpecError(f"must be at most {MAX_STEP_CELLS:g} (cell sides per period; the cost grows "
+                            f"with its square), got {self.cells_per_period!r}", field="cells_per_period")
+        if self.tau is None:
+            return
+        h = self.cell_side()
+        fastest = max(self.attacker_speed, *self.speeds)
+        step = fastest * self.tau / h
+        if step > MAX_STEP_CELLS * (1 + 1e-9):
+            raise SpecError(
+                f"{self.tau:g} makes the faster robot (speed {fastest:g}) cover {step:.4g} cell sides per "
+                f"period at resolution {self.resolution} (cell side {h:.4g}); at most {MAX_STEP_CELLS:g} are "
+                f"supported: give tau <= {MAX_STEP_CELLS * h / fastest:.4g} (or a coarser resolution)",
+                field="tau")
 
     @property
     def team(self) -> bool:

@@ -67,7 +67,7 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
-    from reachavoid.resources import parse_size, require_memory
+    from reachavoid.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     sc = loaded if loaded is not None else load_spec(args.spec, max_memory=limit)
@@ -84,7 +84,10 @@ def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
         sc = sc.with_options(**changes)
     except SpecError as exc:
         raise exc.located("<command line>") from None
-    require_memory(sc, limit, source=args.spec)
+    engine = getattr(args, "engine", "auto")
+    require_memory(sc, limit, source=args.spec, engine=engine)
+    if args.command in ("synth", "simulate"):
+        require_time(sc, getattr(args, "max_time", None), source=args.spec, engine=engine)
     return sc
 
 
@@ -150,16 +153,13 @@ def _format_game(game: Any) -> str:
 
 
 def _progress(quiet: bool):
-    """A progress printer for long fixpoints (stderr, terminals only, at most 4 lines a second)."""
+    """A progress printer for long fixpoints (:mod:`reachavoid.progress`: stderr, terminals only)."""
     if quiet or not sys.stderr.isatty():
         return None
-    last = [0.0]
+    from reachavoid import progress
 
     def show(kind: str, iteration: int, nodes: int, elapsed: float) -> None:
-        if elapsed - last[0] >= 0.25:
-            last[0] = elapsed
-            sys.stderr.write(f"\r  {kind} fixpoint: iteration {iteration}, {nodes} BDD nodes, {elapsed:.1f} s ")
-            sys.stderr.flush()
+        progress.tick(f"{kind} fixpoint: iteration {iteration}, {nodes} BDD nodes")
 
     return show
 
@@ -180,6 +180,7 @@ def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
 
 def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
+    from reachavoid import progress
     from reachavoid.continuous.scenario import ContinuousScenario
     from reachavoid.outputs import update_summary, write_story
     from reachavoid.report import write_outputs
@@ -214,8 +215,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     out = _out_dir(args, sc)
     clock.add("load", time.perf_counter() - t0)
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit0)
-    if sys.stderr.isatty() and not (args.quiet or args.json):
-        sys.stderr.write("\r" + " " * 70 + "\r")
+    progress.clear()
     for k, v in res.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
@@ -534,7 +534,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         clock.add("imports", time.perf_counter() - t0)  # the parser imports what its choices need
         args = parser.parse_args(argv)
         args.clock = clock
-        return int(args.func(args))
+        from reachavoid import progress
+
+        with progress.shown(getattr(args, "quiet", False) or getattr(args, "json", False)):
+            return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)
         return 2

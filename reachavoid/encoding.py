@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from omega.symbolic import temporal as trl
 
+from reachavoid import progress
 from reachavoid.abstraction import proposition
 from reachavoid.bddops import TableBuilder, from_table, int_table_bits, require_cudd
 from reachavoid.errors import SizeLimitError
@@ -237,8 +238,9 @@ class IntegerEncoding(Encoding):
         count = 1 if bits is None else bits
         out = [self.bdd.false] * count
         with closing(_prefetched(rows, blocks)) as ready:  # closed (workers stopped) on any error
-            for p, cells, vals in ready:
+            for done, (p, cells, vals) in enumerate(ready, start=1):
                 self._add_block(out, builder, p, cells, np.asarray(vals), low, bits)
+                progress.tick(f"pair relations (games) of {self.part.size} cells: block {done} of {len(blocks)}")
         return out[0] if bits is None else tuple(out)
 
     def _add_block(self, out: list, builder: TableBuilder, p: int, cells: np.ndarray, vals: np.ndarray,

@@ -1,102 +1,24 @@
-"""Memory: estimate what a scenario needs before allocating it, and refuse what will not fit.
+"""Resources: refuse, before anything big is allocated, what will not fit the memory or the time.
 
-The estimate is a model of the peak resident memory of ``reachavoid synth``,
-fitted on grids measured here (peak RSS of the whole process, 2 cores):
-
-- ``BASE``: the interpreter, numpy, CUDD and the imports (about 160 MB);
-- ``PER_CELL`` bytes per free cell: the partition (vertices, centres,
-  adjacency), the move arrays and the encodings' per-cell arrays (measured
-  about 450 B per cell at 1024x1024 for the partition alone);
-- the truth tables the encoding builds BDDs from: ``2**w`` entries per player
-  table (``w`` bits per player) at ``TABLE_BYTES`` bytes each;
-- for the game-guided defender (``defender_moves="game"``): the games table,
-  ``GAME_PAIR_BYTES`` per (defender, attacker) pair where it is stored (up to
-  ``STORED_PAIRS`` pairs, :data:`reachavoid.games.STORE_LIMIT`), and the blocks
-  of defender rows in flight while the security relations are built
-  (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`: at most two per worker
-  thread, each one float32 pass and one truth table), ``GAME_BLOCK_BYTES`` in
-  all, whatever the size, and on grids the rows of row minima each worker keeps
-  between blocks (about three grid rows of ``4 n`` bytes each, at most
-  ``ROW_CACHE_BYTES``);
-- the explicit check (up to 10**6 pairs): ``CHECK_PAIR_BYTES`` per pair.
-
-The limit is the smallest of the memory the machine has available
-(``MemAvailable`` of ``/proc/meminfo``), the process's address-space limit
-(``ulimit -v``, ``RLIMIT_AS``) and the room left under a container's memory
-limit (cgroup ``memory.max`` or ``memory.limit_in_bytes``, less what is in
-use), unless ``--max-memory`` gives another.
+The models are :mod:`reachavoid.memmodel` (peak resident memory of ``reachavoid
+synth``) and :mod:`reachavoid.timecost` (its wall time); the default memory
+limit is :mod:`reachavoid.memlimit`'s. docs/RESOURCES.md has the rules, the
+measured points and how close the models come.
 """
 
 from __future__ import annotations
 
-import math
 import re
-from dataclasses import dataclass
 
 from reachavoid.errors import SpecError
+from reachavoid.memmodel import MemoryEstimate, estimate
 
 __all__ = ["MemoryEstimate", "estimate", "available_memory", "parse_size", "require_memory",
-           "ResourceLimitError"]
-
-BASE = 160e6
-PER_CELL = 700.0
-TABLE_BYTES = 40.0
-GAME_PAIR_BYTES = 14.0
-STORED_PAIRS = 1 << 20
-GAME_BLOCK_BYTES = 300e6
-ROW_CACHE_BYTES = 256 * 2**20  # reachavoid.games._ROW_CACHE_BYTES
-GAME_WORKERS = 2  # reachavoid.encoding.PAIRS_WORKERS
-CHECK_PAIR_BYTES = 80.0
-CHECK_PAIRS = 1_000_000
+           "ResourceLimitError", "estimate_seconds", "require_time"]
 
 
 class ResourceLimitError(SpecError):
-    """The scenario needs more memory than the limit: refused before allocating."""
-
-
-@dataclass(frozen=True)
-class MemoryEstimate:
-    """Bytes a scenario needs, by part (the model of the module docstring)."""
-
-    cells: int
-    parts: tuple[tuple[str, float], ...]
-
-    @property
-    def total(self) -> float:
-        return sum(v for _, v in self.parts)
-
-    def largest(self) -> str:
-        return max(self.parts, key=lambda kv: kv[1])[0]
-
-
-def _cells(scenario) -> tuple[int, int | None]:
-    """Free cells and, for grids, the larger side (without building the partition)."""
-    arena = scenario.arena
-    if hasattr(arena, "rows"):
-        return arena.rows * arena.cols - len(arena.obstacles), max(arena.rows, arena.cols)
-    return len(arena.polygons) - len(arena.obstacles), None
-
-
-def estimate(scenario) -> MemoryEstimate:
-    """The memory model for a scenario (module docstring)."""
-    n, side = _cells(scenario)
-    n = max(n, 1)
-    arena = scenario.arena
-    if hasattr(arena, "rows") and scenario.encoding == "integer":
-        w = max(1, math.ceil(math.log2(arena.rows))) + max(1, math.ceil(math.log2(arena.cols)))
-    else:
-        w = max(1, math.ceil(math.log2(n)))
-    parts = [("start-up", BASE), ("cells", PER_CELL * n), ("truth tables", TABLE_BYTES * 2.0**w)]
-    pairs = float(n) * n
-    if scenario.defender_moves == "game":
-        if pairs <= STORED_PAIRS:
-            parts.append(("games table", GAME_PAIR_BYTES * pairs))
-        parts.append(("game blocks", GAME_BLOCK_BYTES))
-        if side is not None:
-            parts.append(("game row cache", GAME_WORKERS * min(ROW_CACHE_BYTES, 4.0 * side * 4 * n)))
-    if pairs <= CHECK_PAIRS:
-        parts.append(("explicit check", CHECK_PAIR_BYTES * pairs))
-    return MemoryEstimate(n, tuple(parts))
+    """The scenario needs more memory or time than the limit: refused before allocating."""
 
 
 def available_memory() -> int:
@@ -124,14 +46,14 @@ def _gb(x: float) -> str:
     return f"{x / 1e9:.1f} GB" if x >= 1e9 else f"{x / 1e6:.0f} MB"
 
 
-def _largest_grid(scenario, limit: float) -> int:
+def _largest_grid(scenario, limit: float, engine: str = "auto") -> int:
     """Largest n such that an n x n grid with the same options fits in ``limit`` (0 if none)."""
     from dataclasses import replace
 
     from reachavoid.scenario import GridArena
 
     def fits(side: int) -> bool:
-        return estimate(replace(scenario, arena=GridArena(side, side))).total <= limit
+        return estimate(replace(scenario, arena=GridArena(side, side)), engine, limit).total <= limit
 
     lo, hi = 1, 4096
     if not fits(2):
@@ -142,7 +64,8 @@ def _largest_grid(scenario, limit: float) -> int:
     return lo
 
 
-def require_memory(scenario, max_memory: int | str | None = None, source: str = "<command line>") -> MemoryEstimate:
+def require_memory(scenario, max_memory: int | str | None = None, source: str = "<command line>",
+                   engine: str = "auto") -> MemoryEstimate:
     """Refuse (:class:`ResourceLimitError`) a scenario whose estimate exceeds the limit.
 
     Parameters
@@ -153,17 +76,55 @@ def require_memory(scenario, max_memory: int | str | None = None, source: str = 
         The limit (bytes, or a size such as ``"8G"``); default :func:`available_memory`.
     source
         Where the scenario comes from (for the message).
+    engine
+        The engine asked for (``synth --engine``); ``auto`` predicts the choice.
     """
+    from reachavoid.continuous.scenario import ContinuousScenario
+
     limit = available_memory() if max_memory is None else (
         parse_size(max_memory) if isinstance(max_memory, str) else int(max_memory))
-    est = estimate(scenario)
+    est = estimate(scenario, engine, limit)
     if est.total <= limit:
         return est
-    side = _largest_grid(scenario, limit)
-    fits = (f"grids up to {side}x{side} fit with defender_moves={scenario.defender_moves}"
-            if side else "nothing fits")
+    if isinstance(scenario, ContinuousScenario):
+        fits = "lower the resolution or the number of defenders"
+    else:
+        side = _largest_grid(scenario, limit, engine)
+        fits = (f"grids up to {side}x{side} fit with defender_moves={scenario.defender_moves}"
+                if side else "nothing fits")
     raise ResourceLimitError(
         f"{est.cells} cells need about {_gb(est.total)} (mostly the {est.largest()}), "
         f"more than the {_gb(limit)} limit; {fits} (raise the limit with --max-memory)",
         source=source,
     )
+
+
+def estimate_seconds(scenario, engine: str = "auto", limit: float | None = None) -> float:
+    """Estimated wall seconds of ``reachavoid synth`` (:mod:`reachavoid.timecost`), before any build."""
+    from reachavoid.timecost import estimate_seconds as seconds
+
+    return seconds(scenario, engine, limit)
+
+
+def _what_to_change(scenario) -> str:
+    from reachavoid.continuous.scenario import ContinuousScenario
+
+    if isinstance(scenario, ContinuousScenario):
+        return "a lower --resolution, fewer defenders or a larger --cells-per-period"
+    if scenario.defender_moves == "game":
+        return "a smaller arena or --defender-moves free"
+    return "a smaller arena"
+
+
+def require_time(scenario, max_time: float | None, source: str = "<command line>",
+                 engine: str = "auto") -> float:
+    """Refuse (:class:`ResourceLimitError`, one line) a scenario whose time estimate exceeds ``max_time``.
+
+    ``max_time`` is in seconds; ``None`` means no limit (the estimate is still returned).
+    """
+    est = estimate_seconds(scenario, engine)
+    if max_time is not None and est > max_time:
+        raise ResourceLimitError(
+            f"estimated {est:.3g} s, more than --max-time {max_time:g} s; use {_what_to_change(scenario)}, "
+            "or raise --max-time", source=source, field="--max-time")
+    return est

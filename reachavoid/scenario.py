@@ -127,6 +127,10 @@ def _team(value: Any, fname: str) -> tuple[tuple[str, ...], ...]:
     return out
 
 
+#: The longest controller horizon (steps of ``dt`` per transition) accepted.
+MAX_HORIZON = 400
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A reach-avoid scenario: arena, target, initial cells and the semantic options.
@@ -196,8 +200,9 @@ class Scenario:
             v = getattr(self, opt)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
                 raise SpecError(f"must be a positive number, got {v!r}", field=opt)
-        if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 2:
-            raise SpecError(f"must be an integer >= 2, got {self.horizon!r}", field="horizon")
+        if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or not 2 <= self.horizon <= MAX_HORIZON:
+            raise SpecError(f"must be an integer from 2 to {MAX_HORIZON} (controller steps per transition; "
+                            f"each transition's program grows with it), got {self.horizon!r}", field="horizon")
 
     def with_options(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again); unknown names are errors."""

@@ -36,11 +36,19 @@ def add_options(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:
+    """The spec with the command line's overrides, refused if it will not fit the memory or time limit."""
+    from reachavoid.resources import parse_size, require_memory, require_time
+
     changes = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k, None) is not None}
     try:
-        return sc.with_options(**changes)
+        sc = sc.with_options(**changes)
     except SpecError as exc:
         raise exc.located("<command line>") from None
+    source = getattr(args, "spec", "<command line>")
+    limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
+    require_memory(sc, limit, source=source)
+    require_time(sc, getattr(args, "max_time", None), source=source)
+    return sc
 
 
 def _is_point(v: Any) -> bool:

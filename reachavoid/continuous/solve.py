@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reachavoid import progress
 from reachavoid.continuous.abstraction import Abstraction
 
 __all__ = ["pack", "unpack", "shift_bits", "erode", "dilate", "Solution", "solve"]
@@ -242,6 +243,7 @@ def terminal_set(ab: Abstraction) -> np.ndarray:
     out = np.zeros((n, -(-n // 64)), np.uint64)
     step = max(1, 2_000_000 // n)
     for s in range(0, n, step):
+        progress.tick(f"terminal set (certificates): attacker cell {s} of {n}")
         rows = np.arange(s, min(n, s + step))
         out[rows] = pack(ab.cert_rows(rows))
     a, d = ab.capture_pairs()
@@ -264,6 +266,7 @@ def solve(ab: Abstraction) -> Solution:
     it = 0
     while True:
         it += 1
+        progress.tick(f"continuous fixpoint over {n} x {n} cell pairs: iteration {it}")
         xa = x.copy()
         xa[amask] = ALL
         z = erode(xa.reshape(g.ny, g.nx, -1), ab.stencil).reshape(n, -1)

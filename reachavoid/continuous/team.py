@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from reachavoid import progress
 from reachavoid.continuous.abstraction import Abstraction, Grid, build_abstraction, build_grid
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.continuous.solve import (
@@ -171,6 +172,7 @@ def solve_team(tab: TeamAbstraction) -> Solution:
     it = 0
     while True:
         it += 1
+        progress.tick(f"joint continuous fixpoint ({tab.k} defenders): iteration {it}")
         nxt = (term | (cpre_team(x, tab, plan) & base)) & x
         if np.array_equal(nxt, x):
             break

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from reachavoid import progress
 from reachavoid.errors import SpecError
 from reachavoid.scenario import Scenario
 from reachavoid.teams.model import team_of
@@ -46,7 +47,8 @@ def _defenders(team, out: Path) -> tuple[dict, list[str]]:
     t = time.perf_counter()
     _ = team.games
     built = time.perf_counter() - t
-    res = solve_team(team)
+    res = solve_team(team, progress=lambda i, nodes: progress.tick(
+        f"joint fixpoint ({team.k} defenders): iteration {i}, {nodes} BDD nodes"))
     res.timings["abstraction_and_games"] = built
     t = time.perf_counter()
     check = check_team(res)

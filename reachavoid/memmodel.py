@@ -105,10 +105,10 @@ def explicit_bytes(scenario) -> float:
 def env_nodes(scenario) -> float:
     """Predicted node count of EnvTrans: ``ENV_OPEN + ENV_DOUBLING * log2(side / 64)`` on an open
     grid plus ``ENV_OBSTACLE * obstacles ** 0.75`` (fitted on 4-neighbour grids, 32 to 128 a side)."""
-    n, side = _cells(scenario)
-    side = side if side is not None else math.sqrt(max(n, 1))
+    n, grid_side = _cells(scenario)
+    side = float(grid_side) if grid_side is not None else math.sqrt(max(n, 1))
     obstacles = len(scenario.arena.obstacles)
-    return ENV_OPEN + ENV_DOUBLING * math.log2(max(side, 2) / 64) + ENV_OBSTACLE * obstacles**0.75
+    return ENV_OPEN + ENV_DOUBLING * math.log2(max(side, 2.0) / 64) + ENV_OBSTACLE * obstacles**0.75
 
 
 def predicted_engine(scenario, engine: str = "auto", limit: float | None = None) -> str:

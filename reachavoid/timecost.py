@@ -57,8 +57,8 @@ def _grid(sc, engine: str, limit: float | None) -> float:
     from reachavoid.engine_choice import C_BDD, C_EXPLICIT, C_GATHER
     from reachavoid.memmodel import _cells, _positions, env_nodes, predicted_engine
 
-    n, side = _cells(sc)
-    side = side if side is not None else math.sqrt(max(n, 1))
+    n, grid_side = _cells(sc)
+    side = float(grid_side) if grid_side is not None else math.sqrt(max(n, 1))
     moves = sc.neighbours + (1 if sc.stay else 0)
     planes = 2 if sc.capture == "swap" else 1
     size = _positions(sc)

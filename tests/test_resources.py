@@ -13,7 +13,13 @@ from reachavoid import memlimit, resources
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
 from reachavoid.memlimit import Readings, default_limit
-from reachavoid.resources import ResourceLimitError, estimate, estimate_seconds, require_memory, require_time
+from reachavoid.resources import (
+    ResourceLimitError,
+    estimate,
+    estimate_seconds,
+    require_memory,
+    require_time,
+)
 from reachavoid.scenario import GridArena, Scenario
 
 GiB = 1 << 30

@@ -6,9 +6,10 @@ under ``/usr/bin/time -v`` (peak RSS: "Maximum resident set size"; wall time:
 or a game-guided defender (:mod:`instances`), grids with 10% obstacles, grid
 teams of two defenders, and the continuous specs at several resolutions.
 
-    python bench/memory.py                # the whole table (about 10 minutes, 2 cores)
+    python bench/memory.py                # the whole table (about 20 minutes, 2 cores; 256x256
+                                          # game-guided alone takes 10)
     python bench/memory.py --quick        # the small points only
-    python bench/memory.py --only grid-game
+    python bench/memory.py --only grid-game --skip grid-game:256
 
 Run by hand or by ``make bench``; the tests do not run it.
 """
@@ -31,7 +32,7 @@ from instances import Instance, grid_name  # noqa: E402
 #: (kind, size) points of the table; the large ones are skipped by --quick.
 POINTS = [("grid-free", n) for n in (64, 256, 512, 1024)] + \
          [("grid-game", n) for n in (32, 64, 128, 256)] + \
-         [("grid-obst", n) for n in (64, 256)] + \
+         [("grid-obst", n) for n in (64, 128)] + \
          [("grid-team", n) for n in (8, 16)] + \
          [("continuous", r) for r in (32, 64, 128)] + \
          [("continuous-team", r) for r in (16, 24)]
@@ -60,8 +61,8 @@ def write_spec(kind: str, n: int, folder: Path) -> Path:
     return path
 
 
-def measure(spec: Path, out: Path) -> tuple[float, float]:
-    """(peak RSS in bytes, wall seconds) of one synth process."""
+def measure(spec: Path, out: Path) -> tuple[float, float, float]:
+    """(peak RSS in bytes, wall seconds, CPU seconds: user + system) of one synth process."""
     cmd = ["/usr/bin/time", "-v", sys.executable, "-m", "reachavoid.cli", "synth", str(spec),
            "--no-figures", "--quiet", "--out", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT,
@@ -71,7 +72,8 @@ def measure(spec: Path, out: Path) -> tuple[float, float]:
     rss = float(re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr).group(1)) * 1024
     clock = re.search(r"Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([\d.]+)", proc.stderr)
     h, m, s = clock.groups()
-    return rss, int(h or 0) * 3600 + int(m) * 60 + float(s)
+    cpu = sum(float(re.search(rf"{k} time \(seconds\): ([\d.]+)", proc.stderr).group(1)) for k in ("User", "System"))
+    return rss, int(h or 0) * 3600 + int(m) * 60 + float(s), cpu
 
 
 def estimates(spec: Path) -> tuple[float, float]:
@@ -87,22 +89,27 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the small points")
     ap.add_argument("--only", help="only the points of this kind (e.g. grid-game)")
+    ap.add_argument("--skip", action="append", default=[], metavar="KIND:SIZE", help="leave a point out")
     args = ap.parse_args()
-    points = [p for p in POINTS if (not args.quick or p in QUICK) and (not args.only or p[0] == args.only)]
-    print("| kind | size | estimate | peak RSS | estimate / peak | est. time | wall time | time ratio |")
-    print("|---|---|---|---|---|---|---|---|")
+    points = [p for p in POINTS if (not args.quick or p in QUICK) and (not args.only or p[0] == args.only)
+              and f"{p[0]}:{p[1]}" not in args.skip]
+    print("| kind | size | estimate | peak RSS | estimate / peak | est. time | wall time | CPU time "
+          "| est. / wall | est. / CPU |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     worst_mem, worst_time = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for kind, n in points:
             spec = write_spec(kind, n, Path(tmp))
             est, est_s = estimates(spec)
-            rss, wall = measure(spec, Path(tmp) / "out")
+            rss, wall, cpu = measure(spec, Path(tmp) / "out")
             worst_mem.append(est / rss)
             worst_time.append(est_s / wall)
             print(f"| {kind} | {n} | {est / 1e6:.0f} MB | {rss / 1e6:.0f} MB | {est / rss:.2f} | "
-                  f"{est_s:.1f} s | {wall:.1f} s | {est_s / wall:.2f} |", flush=True)
+                  f"{est_s:.1f} s | {wall:.1f} s | {cpu:.1f} s | {est_s / wall:.2f} | {est_s / cpu:.2f} |",
+                  flush=True)
+    load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
     print(f"\nestimate / peak from {min(worst_mem):.2f} to {max(worst_mem):.2f}; "
-          f"time estimate / wall from {min(worst_time):.2f} to {max(worst_time):.2f}")
+          f"time estimate / wall from {min(worst_time):.2f} to {max(worst_time):.2f} (load average {load})")
     return 0
 
 

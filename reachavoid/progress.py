@@ -22,12 +22,16 @@ RATE = 4.0
 _state: dict = {"on": False, "last": 0.0, "width": 0, "t0": 0.0}
 
 
+def _now() -> float:
+    return time.perf_counter()
+
+
 @contextmanager
 def shown(quiet: bool) -> Iterator[None]:
     """Show progress lines inside the block when stderr is a terminal and not ``quiet``; clear at the end."""
     on = not quiet and sys.stderr.isatty()
     before = dict(_state)
-    _state.update(on=on, last=0.0, width=0, t0=time.perf_counter())
+    _state.update(on=on, last=0.0, width=0, t0=_now())
     try:
         yield
     finally:
@@ -39,7 +43,7 @@ def tick(text: str) -> None:
     """Show ``text`` (one short line) if the line is on and was not rewritten in the last 1/RATE s."""
     if not _state["on"]:
         return
-    now = time.perf_counter()
+    now = _now()
     if now - _state["last"] < 1.0 / RATE:
         return
     _state["last"] = now

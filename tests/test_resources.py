@@ -204,3 +204,47 @@ def test_spec_field_ranges_through_the_cli(tmp_path: Path, body: str, words: tup
     spec = tmp_path / "bad.py"
     spec.write_text(f"from reachavoid import ContinuousScenario, GridArena, Scenario\nscenario = {body}\n")
     _one_line_exit_2(_cli(["synth", str(spec), "--quiet", "--out", str(tmp_path / "out")]), *words)
+
+
+# -- the progress line -----------------------------------------------------------------------------
+
+class _Tty:
+    def __init__(self, tty: bool) -> None:
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("tty, quiet, shown", [(True, False, True), (False, False, False), (True, True, False)])
+def test_progress_line_only_on_a_terminal(monkeypatch, tty: bool, quiet: bool, shown: bool) -> None:
+    from reachavoid import progress
+
+    err = _Tty(tty)
+    clock = iter([0.0, 1.0, 1.1, 2.0, 3.0, 4.0])  # shown() start, then one reading per tick
+    monkeypatch.setattr(sys, "stderr", err)
+    monkeypatch.setattr(progress, "_now", lambda: next(clock))
+    progress.tick("outside")  # off outside shown()
+    assert err.text == ""
+    with progress.shown(quiet):
+        progress.tick("iteration 1")  # at 1.0 s
+        progress.tick("iteration 2")  # at 1.1 s: within 1/RATE of the last line, skipped
+        progress.tick("iteration 3")  # at 2.0 s
+    if not shown:
+        assert err.text == ""
+        return
+    assert "iteration 1, 1 s" in err.text and "iteration 3" in err.text and "iteration 2" not in err.text
+    assert err.text.endswith("\r") and "\n" not in err.text  # cleared, never a new line
+    progress.tick("after")
+    assert "after" not in err.text
+
+
+def test_quiet_synth_writes_nothing_to_stderr(tmp_path: Path) -> None:
+    p = _cli(["synth", "specs/continuous_two_defenders.py", "--quiet", "--out", str(tmp_path / "o")])
+    assert p.returncode == 0 and p.stderr == ""

@@ -87,7 +87,9 @@ def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
     engine = getattr(args, "engine", "auto")
     require_memory(sc, limit, source=args.spec, engine=engine)
     if args.command in ("synth", "simulate"):
-        require_time(sc, getattr(args, "max_time", None), source=args.spec, engine=engine)
+        from reachavoid import progress
+
+        progress.expect(require_time(sc, getattr(args, "max_time", None), source=args.spec, engine=engine))
     return sc
 
 

@@ -43,13 +43,13 @@ from dataclasses import dataclass
 __all__ = ["MemoryEstimate", "estimate", "explicit_bytes", "env_nodes", "predicted_engine",
            "continuous_sizes"]
 
-BASE = 80e6
+BASE = 85e6
 PER_CELL = 1600.0
 TABLE_BYTES = 40.0
 GAME_PAIR_BYTES = 14.0
 STORED_PAIRS = 1 << 20
-GAME_BLOCK_PAIR_BYTES = 15.0
-GAME_BLOCK_BYTES = 130e6
+GAME_BLOCK_PAIR_BYTES = 8.0
+GAME_BLOCK_BYTES = 170e6
 ROW_CACHE_BYTES = 256 * 2**20  # reachavoid.games._ROW_CACHE_BYTES
 GAME_WORKERS = 2  # reachavoid.encoding.PAIRS_WORKERS
 EXPLICIT_FACTOR = 1.25

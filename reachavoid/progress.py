@@ -14,12 +14,12 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["shown", "tick", "RATE"]
+__all__ = ["shown", "tick", "expect", "clear", "RATE"]
 
 #: Most rewrites of the line per second.
 RATE = 4.0
 
-_state: dict = {"on": False, "last": 0.0, "width": 0, "t0": 0.0}
+_state: dict = {"on": False, "last": 0.0, "width": 0, "t0": 0.0, "expected": None}
 
 
 def _now() -> float:
@@ -31,7 +31,7 @@ def shown(quiet: bool) -> Iterator[None]:
     """Show progress lines inside the block when stderr is a terminal and not ``quiet``; clear at the end."""
     on = not quiet and sys.stderr.isatty()
     before = dict(_state)
-    _state.update(on=on, last=0.0, width=0, t0=_now())
+    _state.update(on=on, last=0.0, width=0, t0=_now(), expected=None)
     try:
         yield
     finally:
@@ -48,10 +48,17 @@ def tick(text: str) -> None:
         return
     _state["last"] = now
     line = f"  {text}, {now - _state['t0']:.0f} s"
+    if _state["expected"] is not None:
+        line += f" (about {_state['expected']:.2g} s estimated)"
     pad = max(0, _state["width"] - len(line))
     sys.stderr.write("\r" + line + " " * pad)
     sys.stderr.flush()
     _state["width"] = len(line)
+
+
+def expect(seconds: float) -> None:
+    """The whole command's estimated time (:func:`reachavoid.resources.estimate_seconds`), shown with each line."""
+    _state["expected"] = float(seconds)
 
 
 def clear() -> None:

@@ -30,10 +30,10 @@ import math
 __all__ = ["estimate_seconds", "T_START"]
 
 T_START = 1.5
-C_CELL = 4e-5
+C_CELL = 2e-5
 ITER_PER_SIDE = 2.0
-C_GAME_PAIR = 3e-8
-C_CHECK = 2e-5
+C_GAME_PAIR = 1.5e-8
+C_CHECK = 1e-5
 C_OBSTACLE = 1e-6
 C_TEAM = 0.094
 TEAM_EXPONENT = 0.33

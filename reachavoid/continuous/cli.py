@@ -47,7 +47,9 @@ def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousSce
     source = getattr(args, "spec", "<command line>")
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     require_memory(sc, limit, source=source)
-    require_time(sc, getattr(args, "max_time", None), source=source)
+    from reachavoid import progress
+
+    progress.expect(require_time(sc, getattr(args, "max_time", None), source=source))
     return sc
 
 

@@ -538,7 +538,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.clock = clock
         from reachavoid import progress
 
-        with progress.shown(getattr(args, "quiet", False) or getattr(args, "json", False)):
+        quiet = getattr(args, "quiet", False) or getattr(args, "json", False) or args.command == "sweep"
+        with progress.shown(quiet):  # a sweep has its own progress line
             return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)

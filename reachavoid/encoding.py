@@ -241,6 +241,7 @@ class IntegerEncoding(Encoding):
             for done, (p, cells, vals) in enumerate(ready, start=1):
                 self._add_block(out, builder, p, cells, np.asarray(vals), low, bits)
                 progress.tick(f"pair relations (games) of {self.part.size} cells: block {done} of {len(blocks)}")
+        progress.clear()
         return out[0] if bits is None else tuple(out)
 
     def _add_block(self, out: list, builder: TableBuilder, p: int, cells: np.ndarray, vals: np.ndarray,

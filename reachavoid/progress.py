@@ -2,8 +2,8 @@
 
 The command line turns it on (:func:`shown`) around the work of one command;
 the stages that can take long call :func:`tick` (cheap when it is off). The
-line is rewritten in place at most ``RATE`` times a second and cleared when the
-command's work ends. It is never shown when stderr is not a terminal, nor with
+line is rewritten in place at most ``RATE`` times a second and cleared (:func:`clear`)
+when a stage that ticks ends and when the command's work ends. It is never shown when stderr is not a terminal, nor with
 ``--quiet`` or ``--json``; nothing that is printed or written depends on it.
 """
 

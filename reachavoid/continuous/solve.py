@@ -274,4 +274,5 @@ def solve(ab: Abstraction) -> Solution:
         if np.array_equal(nxt, x):
             break
         x = nxt
+    progress.clear()
     return Solution(x, term, it, time.perf_counter() - t0)

@@ -177,4 +177,5 @@ def solve_team(tab: TeamAbstraction) -> Solution:
         if np.array_equal(nxt, x):
             break
         x = nxt
+    progress.clear()
     return Solution(x, term, it, time.perf_counter() - t0)

@@ -49,6 +49,7 @@ def _defenders(team, out: Path) -> tuple[dict, list[str]]:
     built = time.perf_counter() - t
     res = solve_team(team, progress=lambda i, nodes: progress.tick(
         f"joint fixpoint ({team.k} defenders): iteration {i}, {nodes} BDD nodes"))
+    progress.clear()
     res.timings["abstraction_and_games"] = built
     t = time.perf_counter()
     check = check_team(res)

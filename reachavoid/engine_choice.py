@@ -29,7 +29,8 @@ from dataclasses import dataclass
 from reachavoid.abstraction import Abstraction
 from reachavoid.spec import GR1Spec
 
-__all__ = ["Choice", "choose", "explicit_bytes", "require_explicit_memory", "C_EXPLICIT", "C_GATHER", "C_BDD"]
+__all__ = ["Choice", "choose", "explicit_bytes", "sets_bytes", "require_explicit_memory", "C_EXPLICIT",
+           "C_GATHER", "C_BDD"]
 
 #: Seconds per bit-pair, attacker move and iteration of the explicit engine (measured).
 C_EXPLICIT = 2.4e-10
@@ -61,9 +62,13 @@ def _positions(ab: Abstraction) -> int:
 def explicit_bytes(ab: Abstraction) -> int:
     """Peak memory of the explicit engine, about: a dozen packed sets and the int16 ranks."""
     planes = 2 if ab.scenario.capture == "swap" else 1
-    size = _positions(ab)
-    n = ab.partition.size
-    return planes * (12 * size * ((size + 63) // 64) * 8 + 2 * n * n) + 4 * size * ((size + 63) // 64) * 8
+    return sets_bytes(planes, _positions(ab), ab.partition.size)
+
+
+def sets_bytes(planes: int, size: int, n: int) -> int:
+    """:func:`explicit_bytes` from the sizes: capture planes, grid positions and free cells."""
+    words = (size + 63) // 64
+    return planes * (12 * size * words * 8 + 2 * n * n) + 4 * size * words * 8
 
 
 def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:

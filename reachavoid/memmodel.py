@@ -95,11 +95,10 @@ def _positions(scenario) -> int:
 
 def explicit_bytes(scenario) -> float:
     """:func:`reachavoid.engine_choice.explicit_bytes` from the scenario's sizes (before any build)."""
+    from reachavoid.engine_choice import sets_bytes
+
     planes = 2 if scenario.capture == "swap" else 1
-    size = _positions(scenario)
-    n = _cells(scenario)[0]
-    words = (size + 63) // 64
-    return float(planes * (12 * size * words * 8 + 2 * n * n) + 4 * size * words * 8)
+    return float(sets_bytes(planes, _positions(scenario), _cells(scenario)[0]))
 
 
 def env_nodes(scenario) -> float:

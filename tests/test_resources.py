@@ -34,6 +34,11 @@ def _grid(n: int, moves: str = "free", obstacles: int = 0) -> Scenario:
                     defender=f"P{n}_1", defender_moves=moves)
 
 
+def _team(n: int) -> Scenario:
+    return Scenario(arena=GridArena(n, n), target=f"P2_{n}", attacker="P1_1", defenders=(f"P{n}_1", f"P{n}_{n}"),
+                    defender_moves="free")
+
+
 def _continuous(resolution: int, **kw) -> ContinuousScenario:
     return ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), target=(7.0, 6.0), target_radius=0.3,
                               attacker=(1.0, 1.0), defender=(9.0, 1.0), resolution=resolution, **kw)
@@ -86,6 +91,9 @@ def test_readings_of_this_process() -> None:
     (lambda n: _grid(n, "game"), (16, 32, 64, 256, 1024, 4096)),
     (lambda n: _grid(n, obstacles=n * n // 10), (16, 64, 128, 512)),
     (lambda n: _continuous(n), (8, 32, 64, 128, 160)),
+    (lambda n: _team(n), (4, 8, 16, 32)),
+    (lambda n: ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), target=(7.0, 6.0), attacker=(1.0, 1.0),
+                                  defenders=((9.0, 1.0), (9.0, 9.0)), resolution=n), (4, 8, 16, 24)),
 ])
 def test_estimates_grow_with_size(make, sizes) -> None:
     mem = [estimate(make(n)).total for n in sizes]
@@ -143,8 +151,7 @@ def test_require_time_refuses_with_one_line(sc) -> None:
 
 
 def test_require_time_on_a_team() -> None:
-    sc = Scenario(arena=GridArena(8, 8), target="P28", attacker="P11", defenders=("P81", "P88"),
-                  defender_moves="free")
+    sc = _team(8)
     est = estimate_seconds(sc)
     with pytest.raises(ResourceLimitError):
         require_time(sc, est / 2)

@@ -1,8 +1,9 @@
 """Time: what a ``reachavoid synth`` run will take, estimated before anything is built.
 
-A per-unit cost model (docs/RESOURCES.md has the measured points and how close
-it comes), in the manner of :mod:`reachavoid.engine_choice`, whose measured
-per-iteration costs it reuses:
+A per-unit cost model, fitted on the CPU time of whole ``synth`` processes
+(docs/RESOURCES.md has the measured points and how close it comes), in the
+manner of :mod:`reachavoid.engine_choice`, whose measured per-iteration costs
+it reuses:
 
 - grids: start-up and imports ``T_START``; building the cells, moves and BDDs
   and writing the outputs, ``C_CELL`` per free cell; the independent checks,
@@ -12,12 +13,15 @@ per-iteration costs it reuses:
   :func:`reachavoid.memmodel.predicted_engine` picks; with obstacles, the BDD
   work of the checks and the strategy, ``C_OBSTACLE`` per obstacle and
   predicted EnvTrans node; with a game-guided defender the games of every
-  (defender, attacker) pair, ``C_GAME_PAIR`` per pair and defender move;
+  (defender, attacker) pair, ``C_GAMES`` times the free cells to the power
+  ``GAMES_EXPONENT`` (measured from 32x32 to 256x256: the grid kernel shares
+  its row minima, so the cost grows slower than the n**2 pairs);
 - grid teams (one attacker, k defenders over BDDs): ``C_TEAM`` times the joint
   states to the power ``TEAM_EXPONENT`` (BDDs compress the joint product), per
   attacker;
 - continuous specs: start-up, imports and the region pictures
-  ``T_START_CONTINUOUS``; the terminal set, ``C_PAIR`` per cell pair; the
+  ``T_START_CONTINUOUS``, and ``T_DEFENDER`` per further defender (its region
+  picture over the joint set); the terminal set, ``C_PAIR`` per cell pair; the
   fixpoint, ``resolution / step`` iterations (the attacker's stencil reaches
   ``step`` cells a period), each ``C_WORD`` per state-set word and stencil or
   move width (plus 4 for the other set operations).
@@ -32,14 +36,16 @@ __all__ = ["estimate_seconds", "T_START"]
 T_START = 1.5
 C_CELL = 2e-5
 ITER_PER_SIDE = 2.0
-C_GAME_PAIR = 1.5e-8
+C_GAMES = 6.4e-5
+GAMES_EXPONENT = 1.28
 C_CHECK = 1e-5
 C_OBSTACLE = 5e-7
-C_TEAM = 0.094
-TEAM_EXPONENT = 0.33
-T_START_CONTINUOUS = 4.0
-C_PAIR = 3e-8
-C_WORD = 3e-8
+C_TEAM = 0.0101
+TEAM_EXPONENT = 0.45
+T_START_CONTINUOUS = 1.8
+T_DEFENDER = 2.5
+C_PAIR = 1e-8
+C_WORD = 1.5e-8
 
 
 def estimate_seconds(scenario, engine: str = "auto", limit: float | None = None) -> float:
@@ -71,7 +77,7 @@ def _grid(sc, engine: str, limit: float | None) -> float:
     t = T_START + (C_CELL + C_CHECK) * n + ITER_PER_SIDE * side * per_iter
     t += C_OBSTACLE * len(sc.arena.obstacles) * env_nodes(sc)
     if sc.defender_moves == "game":
-        t += C_GAME_PAIR * float(n) * n * moves
+        t += C_GAMES * float(n) ** GAMES_EXPONENT
     return t
 
 
@@ -91,4 +97,5 @@ def _continuous(sc) -> float:
     n, k, ra, rd = continuous_sizes(sc)
     words = float(n) ** k * (-(-n // 64))
     iterations = sc.resolution / max(ra - 1, 1)
-    return T_START_CONTINUOUS + C_PAIR * float(n) * n * k + iterations * words * (ra + rd + 4) * C_WORD
+    start = T_START_CONTINUOUS + T_DEFENDER * (k - 1)
+    return start + C_PAIR * float(n) * n * k + iterations * words * (ra + rd + 4) * C_WORD

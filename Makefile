@@ -57,6 +57,7 @@ bench: $(BENCH_STAMP)
 	$(PY) bench/continuous.py
 	$(PY) bench/continuous_vs_hj.py
 	$(PY) bench/teams.py
+	$(PY) bench/memory.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long

@@ -108,7 +108,8 @@ def main() -> int:
                   f"{est_s:.1f} s | {wall:.1f} s | {cpu:.1f} s | {est_s / wall:.2f} | {est_s / cpu:.2f} |",
                   flush=True)
     load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
-    print(f"\nestimate / peak from {min(worst_mem):.2f} to {max(worst_mem):.2f}; "
+    print(f"\nestimate / peak from {min(worst_mem):.2f} to {max(worst_mem):.2f} (the model's rule: "
+          "at least 1, at most 1.5); "
           f"time estimate / wall from {min(worst_time):.2f} to {max(worst_time):.2f} (load average {load})")
     return 0
 

@@ -90,7 +90,7 @@ def _limit_options(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
-    from reachavoid.resources import parse_size, require_memory
+    from reachavoid.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     sc = loaded if loaded is not None else load_spec(args.spec, max_memory=limit)
@@ -107,7 +107,12 @@ def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
         sc = sc.with_options(**changes)
     except SpecError as exc:
         raise exc.located("<command line>") from None
-    require_memory(sc, limit, source=args.spec)
+    engine = getattr(args, "engine", "auto")
+    require_memory(sc, limit, source=args.spec, engine=engine)
+    if args.command in ("synth", "simulate"):
+        from reachavoid import progress
+
+        progress.expect(require_time(sc, getattr(args, "max_time", None), source=args.spec, engine=engine))
     return sc
 
 
@@ -186,16 +191,13 @@ def _format_game(game: Any) -> str:
 
 
 def _progress(quiet: bool):
-    """A progress printer for long fixpoints (stderr, terminals only, at most 4 lines a second)."""
+    """A progress printer for long fixpoints (:mod:`reachavoid.progress`: stderr, terminals only)."""
     if quiet or not sys.stderr.isatty():
         return None
-    last = [0.0]
+    from reachavoid import progress
 
     def show(kind: str, iteration: int, nodes: int, elapsed: float) -> None:
-        if elapsed - last[0] >= 0.25:
-            last[0] = elapsed
-            sys.stderr.write(f"\r  {kind} fixpoint: iteration {iteration}, {nodes} BDD nodes, {elapsed:.1f} s ")
-            sys.stderr.flush()
+        progress.tick(f"{kind} fixpoint: iteration {iteration}, {nodes} BDD nodes")
 
     return show
 
@@ -251,6 +253,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
 
 def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: Any) -> list[str]:
     """Solve, check, tell the story and write every file into the staged folder; the lines to print."""
+    from reachavoid import progress
     from reachavoid.outputs import merge_summary, write_story
     from reachavoid.report import write_outputs
     from reachavoid.screen import synth_lines
@@ -260,8 +263,7 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
 
     clock = args.clock
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit)
-    if sys.stderr.isatty() and not (args.quiet or args.json):
-        sys.stderr.write("\r" + " " * 70 + "\r")
+    progress.clear()
     for k, v in res.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
@@ -577,14 +579,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         clock.add("imports", time.perf_counter() - t0)  # the parser imports what its choices need
         args = parser.parse_args(argv)
         args.clock = clock
-        if args.command == "sweep":  # its own Ctrl-C handling: settled cases are kept
-            return int(args.func(args))
+        from reachavoid import progress
+
+        if args.command == "sweep":  # its own Ctrl-C handling (settled cases are kept) and progress line
+            with progress.shown(True):
+                return int(args.func(args))
         from reachavoid.abort import guarded
         from reachavoid.timing import process_age
 
         # --max-time counts from the process's start (in-process callers: from main's)
         elapsed = process_age() if argv is None else time.perf_counter() - t_main
-        with guarded(getattr(args, "max_time", None), elapsed):
+        quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
+        with guarded(getattr(args, "max_time", None), elapsed), progress.shown(quiet):
             return int(args.func(args))
     except SpecError as exc:
         print(f"reachavoid: error: {exc}", file=sys.stderr)

@@ -253,24 +253,42 @@ def test_a_folder_that_is_not_an_output_is_not_replaced(tmp_path: Path) -> None:
     assert _snapshot(home) == before and _beside(home) == []
 
 
-def test_max_time_stops_with_one_line_and_leaves_nothing(tmp_path: Path) -> None:
+def test_max_time_refuses_an_estimate_above_it_before_anything(tmp_path: Path) -> None:
+    spec = str(_grid_spec(tmp_path, 120))  # estimated at well over 10 s
+    out = tmp_path / "out"
+    run = _run("synth", spec, "--max-time", "6", "--out", str(out))
+    assert run.returncode == 2
+    line = _one_line(run.stderr)
+    assert "more than --max-time 6 s" in line and "field '--max-time'" in line, line
+    assert not out.exists() and _beside(out) == []
+
+
+#: the CLI with the up-front refusal switched off, so that the running deadline is what stops it
+_DEADLINE_ONLY = ("import sys, reachavoid.resources as r\n"
+                  "r.require_time = lambda sc, t, **k: r.estimate_seconds(sc, engine=k.get('engine', 'auto'))\n"
+                  "from reachavoid.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+
+
+def test_max_time_stops_a_running_command_with_one_line_and_leaves_nothing(tmp_path: Path) -> None:
     spec = str(_grid_spec(tmp_path, 80))  # about 10 s or more
     out = tmp_path / "out"
-    run = _run("synth", spec, "--max-time", "0.5", "--out", str(out))
+    cmd = [sys.executable, "-c", _DEADLINE_ONLY]
+    run = subprocess.run([*cmd, "synth", spec, "--max-time", "0.5", "--out", str(out)], capture_output=True,
+                         text=True, cwd=ROOT, env=_env(), timeout=120)
     assert run.returncode == 2
     assert _one_line(run.stderr).startswith("reachavoid: error: stopped after 0.5 s (--max-time 0.5); ")
     assert not out.exists() and _beside(out) == []
-    # a deadline in the middle of the solve (start-up takes about 1 s): the old folder stays
+    # a deadline in the middle of the solve: the old folder stays
     _old_folder(out)
     before = _snapshot(out)
-    p = subprocess.Popen(_cmd("synth", spec, "--quiet", "--max-time", "4", "--out", str(out)),
+    p = subprocess.Popen([*cmd, "synth", spec, "--quiet", "--max-time", "3", "--out", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=_env())
     staged = False
     while p.poll() is None:
         staged = staged or _staging(out)
         time.sleep(0.02)
     _, err = p.communicate()
-    assert p.returncode == 2 and "(--max-time 4)" in _one_line(err)
+    assert p.returncode == 2 and "(--max-time 3)" in _one_line(err)
     assert staged and _snapshot(out) == before and _beside(out) == []
 
 

@@ -38,8 +38,7 @@ def test_the_three_notebooks_are_there() -> None:
     assert EXPECTED <= {p.name for p in NOTEBOOKS}
 
 
-@pytest.mark.parametrize("path", some_slow(sorted(NOTEBOOKS, key=lambda p: p.stem != "example1"), 1),
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_stored_without_outputs(path: Path) -> None:
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
@@ -61,7 +60,8 @@ def test_kernel_is_this_interpreter(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == [tmp_path / "probe.ipynb"]  # no kernel sockets left here
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", some_slow(sorted(NOTEBOOKS, key=lambda p: p.stem != "example1"), 1),
+                         ids=lambda p: p.stem)
 def test_notebook_runs(path: Path) -> None:
     nb = notebooks.execute_notebook(path)
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]

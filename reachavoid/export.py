@@ -311,16 +311,18 @@ class SavedStrategy:
                                 f"{self.cells[a]} -> {self.cells[an]}, defender {self.cells[d]}")
 
 
-def load_strategy(path: str | os.PathLike) -> SavedStrategy:
+def load_strategy(path: str | os.PathLike) -> Any:
     """Load a strategy saved by :func:`save_strategy` (``strategy.json`` or its folder).
+
+    A continuous ``synth`` output (``"game": "continuous"`` in strategy.json) loads as a
+    :class:`reachavoid.continuous.strategy.SavedContinuousStrategy`
+    (:mod:`reachavoid.continuous.saved`); a grid one as a :class:`SavedStrategy`.
 
     Raises
     ------
     SpecError
         The path holds no saved strategy, or the files are not what :func:`save_strategy` writes.
     """
-    import dd.cudd as cudd
-
     p = Path(path)
     if p.is_dir():
         p = p / "strategy.json"
@@ -332,12 +334,20 @@ def load_strategy(path: str | os.PathLike) -> SavedStrategy:
                         source=src) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise SpecError(f"cannot read the saved strategy: {exc}", source=src) from None
+    if isinstance(meta, dict) and meta.get("game") == "continuous":  # the robots' game
+        from reachavoid.continuous import saved
+
+        if meta.get("format") != saved.FORMAT:
+            raise SpecError(f"not a saved continuous strategy (expected format {saved.FORMAT!r})", source=src)
+        return saved.load_continuous(meta, p)
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise SpecError(f"not a saved strategy (expected format {FORMAT!r})", source=src)
     missing = [k for k in _REQUIRED if k not in meta]
     if missing or not isinstance(meta["encoding"], dict) or "order" not in meta["encoding"]:
         raise SpecError(f"a damaged saved strategy: missing {', '.join(missing) or 'encoding.order'}; "
                         "run `reachavoid synth` again", source=src)
+    import dd.cudd as cudd
+
     bdd = cudd.BDD()
     order = meta["encoding"]["order"]
     bdd.declare(*order)

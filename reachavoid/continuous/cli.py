@@ -108,7 +108,7 @@ def _anchor(v: Any) -> tuple[float, float]:
 
 
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
-    """Solve a continuous spec; write summary.json and the two region slices."""
+    """Solve a continuous spec; write the saved strategy, summary.json and the two region slices."""
     from reachavoid.staging import output_folder
     from reachavoid.viz.continuous_region import plot_region_slice, region_slice
 
@@ -122,6 +122,9 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         res = solve_continuous(sc)
         args.clock.add("solve", time.perf_counter() - t0)
         t0 = time.perf_counter()
+        from reachavoid.continuous.saved import save_continuous
+
+        save_continuous(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
         classes = {}
         for name, fixed, moving in (("region_defender.png", sc.attacker, "defender"),
                                     ("region_attacker.png", sc.defender, "attacker")):

@@ -438,6 +438,13 @@ def _cmd_next(args: argparse.Namespace) -> int:
     from reachavoid.export import load_strategy
 
     strat = load_strategy(args.dir)
+    from reachavoid.continuous.next_cli import grid_args, is_continuous
+
+    if is_continuous(strat):
+        from reachavoid.continuous.next_cli import next_command
+
+        return next_command(args, strat)
+    grid_args(args)
     try:
         ans = strat.query(args.attacker, args.defender, args.attacker_to)
     except SpecError as exc:
@@ -542,10 +549,13 @@ def _add_simulate(sub: Any) -> None:
 def _add_next(sub: Any) -> None:
     x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")
     x.add_argument("dir", metavar="DIR", help="a synth output folder, or a strategy*.json file")
-    x.add_argument("--attacker", required=True, help="the attacker's cell")
-    x.add_argument("--defender", required=True, help="the defender's cell")
-    x.add_argument("--attacker-to", dest="attacker_to", required=True, help="the attacker's new cell")
+    x.add_argument("--attacker", help="the attacker's cell (grid game)")
+    x.add_argument("--defender", help="the defender's cell (grid game)")
+    x.add_argument("--attacker-to", dest="attacker_to", help="the attacker's new cell (grid game)")
     x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
+    from reachavoid.continuous.next_cli import add_options as add_next_options
+
+    add_next_options(x)
     x.set_defaults(func=_cmd_next)
 
 

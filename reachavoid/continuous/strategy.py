@@ -173,7 +173,7 @@ class SavedContinuousStrategy:
         arena = arena_from_scenario(self.scenario)
         ctrl = DefenderController(arena.defender_speed, self.tau, norm=arena.norm, arena=arena)
         cell, aim, icpt = _parse_state(state, self.result)
-        if cell is not None:
+        if cell is not None and aim is None and icpt is None:  # the cell game (a latch keeps the last cell)
             self._check_in_cell(cell, pts[2], pts[3])
         if icpt is not None:
             icpt = self._intercept(icpt, pts)

@@ -18,13 +18,13 @@ import numpy as np
 import pytest
 
 import reachavoid
+from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.closed_loop import CertifiedDefender, arena_from_scenario
 from reachavoid.continuous.control import DefenderController, Motion
 from reachavoid.continuous.policies import ATTACKERS, StraightAttacker
 from reachavoid.continuous.result import solve_continuous
 from reachavoid.continuous.saved import save_continuous
 from reachavoid.continuous.simulate import SimSettings, simulate
-from reachavoid.continuous import geometry as geo
 from reachavoid.export import QueryError
 from reachavoid.scenario import load_spec
 

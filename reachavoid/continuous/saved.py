@@ -72,7 +72,7 @@ def save_continuous(res: Any, out: Path) -> list[Path]:
     return [meta, data]
 
 
-def _savez(tmp: Path, arrays: dict[str, np.ndarray]) -> None:
+def _savez(tmp: Path, arrays: dict[str, Any]) -> None:
     with open(tmp, "wb") as fd:  # a file object: numpy would append ".npz" to a name
         np.savez_compressed(fd, **arrays)
 

@@ -187,6 +187,48 @@ def test_bad_queries_raise_query_errors(pair) -> None:
         strat.next(xa, ya, xd, yd, state={"cell": -3, "aim": None, "intercept": None})
 
 
+def test_a_state_refuses_positions_that_do_not_continue_its_play(pair) -> None:
+    """The latch's memory is checked: the defender must be where the last command put it."""
+    res, strat, want = pair
+    starts = _starts(res, 5, 1)
+    mode = "intercept" if "intercept" in want else "move"
+    xa, ya, xd, yd = next(p for p in starts if res.defender_action(*p).mode == mode)
+    cmd = strat.next(xa, ya, xd, yd)
+    assert cmd.mode == mode
+    x, y = cmd.end
+    ok = strat.next(xa, ya, x, y, t=strat.tau, state=cmd.state)  # the attacker stayed: a legal play
+    assert ok.t == strat.tau and ok.times[0] == strat.tau
+    h = res.abstraction.grid.h  # two cell sides leave the tracked cell; 1e-6 misses the interception's point
+    moves = [(2 * h, 0.0), (-2 * h, 0.0), (0.0, 2 * h), (0.0, -2 * h)] + ([(1e-6, 0.0)] if mode == "intercept" else [])
+    tried = 0
+    for dx, dy in moves:
+        if bool(res.in_free_space(x + dx, y + dy)):
+            with pytest.raises(QueryError, match="interception put the defender|tracked cell"):
+                strat.next(xa, ya, x + dx, y + dy, t=strat.tau, state=cmd.state)
+            tried += 1
+    assert tried >= 2
+
+
+def test_a_due_capture_answers_captured(pair) -> None:
+    res, strat, want = pair
+    if "intercept" not in want:
+        pytest.skip("no interception in this scenario (the open square exercises it)")
+    xa, ya, xd, yd = next(p for p in _starts(res, 6, 1) if res.defender_action(*p).mode == "intercept")
+    state = strat.next(xa, ya, xd, yd).state
+    state["intercept"]["phase"] = "capture due"
+    cmd = strat.next(xd + 0.1, yd, xd, yd, t=5.0, state=state)
+    assert cmd.mode == "captured" and cmd.points == ((xd, yd), (xd, yd)) and cmd.times == (5.0, 5.0 + strat.tau)
+    with pytest.raises(QueryError, match="promised a capture"):
+        strat.next(*_far_point(res, xd, yd), xd, yd, t=5.0, state=state)
+
+
+def _far_point(res, x: float, y: float) -> tuple[float, float]:
+    for p in ((0.5, 0.5), (9.5, 9.5), (0.5, 9.5), (9.5, 0.5)):
+        if np.hypot(p[0] - x, p[1] - y) > 2 * res.scenario.capture_radius:
+            return p
+    raise AssertionError("no far point")
+
+
 # ---------------------------------------------------------------- the command line
 
 

@@ -32,7 +32,10 @@ A query the strategy cannot answer raises :class:`reachavoid.export.QueryError`
 (a :class:`~reachavoid.errors.SpecError`): a point outside the free space, an
 uncertified start, a malformed state, or positions that do not continue the play
 of the state (the defender not in its tracked cell or not where the interception
-put it, the attacker in no winning cell with it).
+put it, the attacker in no winning cell with it, or too far for the interception's
+dash or its promised capture). A controller failure past these checks is a
+:class:`~reachavoid.errors.ControlError`, as in the tool. Once the interception's
+promised capture is due, ``next`` at a captured pair answers ``"captured"`` (hold).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.errors import ControlError, SpecError, VerificationError
+from reachavoid.errors import SpecError, VerificationError
 
 __all__ = ["Command", "SavedContinuousStrategy"]
 
@@ -140,12 +143,16 @@ class SavedContinuousStrategy:
                                f"certified for the defender (verdict: {verdict}, margin {margin:.6g}): "
                                "there is no defender strategy there", "defender")
         defender = self._defender(state, pts)
+        if defender.intercept is not None and defender.intercept.phase == "capture due":
+            xd, yd, end = pts[2], pts[3], float(t) + self.tau  # the promised capture happened: hold
+            return Command("captured", float(t), (float(t), end), ((xd, yd), (xd, yd)), defender.cell,
+                           verdict, margin, _state_of(defender))
         from reachavoid.continuous.simulate import Observation
 
         obs = Observation(0, float(t), np.array(pts[:2]), np.array(pts[2:]))
         try:
             motion = defender(obs)
-        except (ControlError, VerificationError) as exc:
+        except VerificationError as exc:  # no attacker cell containing x_a is winning with the tracked cell
             raise _query_error(f"the positions do not continue the certified play of this state: {exc}",
                                "state") from None
         return Command(defender.actions[-1], float(t), tuple(float(v) for v in motion.times),
@@ -188,15 +195,25 @@ class SavedContinuousStrategy:
 
     def _intercept(self, s: dict[str, Any], pts: tuple[float, ...]) -> Any:
         from reachavoid.continuous.dominance import intercept_data
-        from reachavoid.continuous.intercept_control import InterceptDefender
+        from reachavoid.continuous.intercept_control import InterceptDefender, project_convex
 
+        e, prev = np.array(s["e"], float), np.array(s["prev"], float)
         d = InterceptDefender(self.scenario, self.tau, data=intercept_data(self.scenario, self.tau, s["mode"]),
-                              e=np.array(s["e"]), ell=float(s["ell"]), prev=np.array(s["prev"]), phase=s["phase"])
-        r = float(self.scenario.capture_radius)
-        if d.phase == "capture due" and math.hypot(pts[0] - pts[2], pts[1] - pts[3]) > r:
-            raise _query_error(f"the interception promised a capture by now, but the robots are "
-                               f"{math.hypot(pts[0] - pts[2], pts[1] - pts[3]):.6g} > r = {r:g} apart "
+                              e=e, ell=float(s["ell"]), prev=prev, phase=s["phase"])
+        gap, r = math.hypot(pts[0] - pts[2], pts[1] - pts[3]), float(self.scenario.capture_radius)
+        if d.phase == "capture due" and gap > r:
+            raise _query_error(f"the interception promised a capture by now, but the robots are {gap:.6g} > "
+                               f"r = {r:g} apart (did the attacker exceed its speed?)", "state")
+        if d.phase == "dash" and gap > self.scenario.defender_speed * self.tau:
+            raise _query_error(f"the interception's dash needs the attacker within v_d tau = "
+                               f"{self.scenario.defender_speed * self.tau:.6g}, it is {gap:.6g} away "
                                "(did the attacker exceed its speed?)", "state")
+        if d.phase == "approach":
+            here = project_convex(prev - d.ell * e, np.asarray(self.scenario.domain, float))
+            tol = 1e-9 * (1.0 + float(np.max(np.abs(np.asarray(self.scenario.domain, float)))))
+            if math.hypot(here[0] - pts[2], here[1] - pts[3]) > tol:
+                raise _query_error(f"the interception put the defender at ({here[0]!r}, {here[1]!r}) "
+                                   "(the previous command's end), not where it is", "state")
         return d
 
 

@@ -330,8 +330,9 @@ def load_strategy(path: str | os.PathLike) -> Any:
     try:
         meta = json.loads(p.read_text())
     except FileNotFoundError:
-        raise SpecError("no saved strategy here (run `reachavoid synth` first; it writes strategy.json)",
-                        source=src) from None
+        from reachavoid.continuous.saved import missing_reason
+
+        raise SpecError(missing_reason(p), source=src) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise SpecError(f"cannot read the saved strategy: {exc}", source=src) from None
     if isinstance(meta, dict) and meta.get("game") == "continuous":  # the robots' game

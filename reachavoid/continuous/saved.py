@@ -28,7 +28,7 @@ import numpy as np
 
 from reachavoid.errors import SpecError
 
-__all__ = ["FORMAT", "DATA_FILE", "save_continuous", "load_continuous", "result_from_files"]
+__all__ = ["FORMAT", "DATA_FILE", "save_continuous", "load_continuous", "result_from_files", "missing_reason"]
 
 #: Format tag of a continuous ``strategy.json``.
 FORMAT = "reachavoid-continuous-strategy/1"
@@ -75,6 +75,18 @@ def save_continuous(res: Any, out: Path) -> list[Path]:
 def _savez(tmp: Path, arrays: dict[str, Any]) -> None:
     with open(tmp, "wb") as fd:  # a file object: numpy would append ".npz" to a name
         np.savez_compressed(fd, **arrays)
+
+
+def missing_reason(path: Path) -> str:
+    """Why there is no ``strategy.json`` at ``path``: a team's folder (no saved strategy), or not synthesized."""
+    try:
+        summary = json.loads(path.with_name("summary.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        summary = None
+    if isinstance(summary, dict) and summary.get("game") == "continuous" and "defenders" in summary:
+        return ("a team of defenders has no saved strategy (the saved strategy and `next` play one "
+                "defender; `reachavoid query` answers the team's verdicts)")
+    return "no saved strategy here (run `reachavoid synth` first; it writes strategy.json)"
 
 
 def load_continuous(meta: dict[str, Any], path: Path) -> Any:

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from reachavoid.cli_limits import add_limit_options
 from reachavoid.errors import ReachAvoidError, SizeLimitError, SpecError
 from reachavoid.scenario import OPTIONS, Scenario, load_spec
 
@@ -64,29 +65,7 @@ def _semantic_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--neighbours", type=int, choices=OPTIONS["neighbours"])
     g.add_argument("--stay", action=argparse.BooleanOptionalAction, default=None)
     g.add_argument("--game-stay", dest="game_stay", action=argparse.BooleanOptionalAction, default=None)
-    _limit_options(p)
-
-
-def _seconds(text: str) -> float:
-    import math
-
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
-    return v
-
-
-def _limit_options(p: argparse.ArgumentParser) -> None:
-    """``--max-memory`` and ``--max-time``, for every command that solves."""
-    p.add_argument("--max-memory", metavar="SIZE",
-                   help="refuse scenarios estimated to need more (e.g. 8G; default: the smallest of "
-                        "the available memory, `ulimit -v` and a cgroup memory limit)")
-    p.add_argument("--max-time", dest="max_time", metavar="SECONDS", type=_seconds,
-                   help="stop (exit 2, nothing written) when the command has run this long, "
-                        "start-up included (default: no limit)")
+    add_limit_options(p)
 
 
 def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
@@ -516,7 +495,7 @@ def _add_query(sub: Any) -> None:
     q.add_argument("--defender-at", dest="defender_at", metavar="X,Y", help="one defender start")
     q.add_argument("--json", action="store_true", help="print the answer as JSON")
     add_options(q)
-    _limit_options(q)
+    add_limit_options(q)
     q.set_defaults(func=_cmd_query)
 
 

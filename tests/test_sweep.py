@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import argparse
 import io
 import json
 import os
@@ -469,3 +470,27 @@ def test_timeout_kills_retries_then_records_failed(tmp_path: Path, running: str,
     assert captured.err.count("timed out after 0.2 s; retrying") == 2
     assert captured.err.count("timed out after 0.2 s; recorded as failed") == 2
     assert not _case_processes(os.getpid())  # the killed attempts left no process behind
+
+
+@pytest.mark.parametrize("text", [SIX, CONTINUOUS], ids=["grid", "continuous"])
+@pytest.mark.parametrize(("flag", "value", "needle"), [("--max-memory", "1M", "--max-memory"),
+                                                       ("--max-time", "0.001", "--max-time")])
+def test_case_limits_refuse_the_sweep_before_it_starts(tmp_path: Path, text: str, flag: str, value: str,
+                                                       needle: str, capsys) -> None:
+    """--max-memory and --max-time bound each case: one line naming the case, no cluster, no folder."""
+    path = _file(tmp_path, text)
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), flag, value] + LOCAL) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{path} case 0 (" in err[0] and needle in err[0], err
+    assert not out.exists()
+
+
+def test_max_time_is_the_default_task_timeout() -> None:
+    from reachavoid.sweep.command import _settings
+
+    args = argparse.Namespace(retries=2, task_timeout=None, workers=None, scheduler=None,
+                              retry_failed=False, max_time=7.5)
+    assert _settings(args).task_timeout == 7.5
+    args.task_timeout = 3.0
+    assert _settings(args).task_timeout == 3.0

@@ -56,6 +56,9 @@ def add_parser(sub: Any) -> None:
     w.add_argument("--dashboard", default=":8787", metavar="ADDRESS",
                    help="dashboard address of the local cluster (default :8787; :0 for any free port)")
     w.add_argument("--quiet", action="store_true", help="no progress line")
+    from reachavoid.cli_limits import add_limit_options
+
+    add_limit_options(w, per_case=True)
     w.set_defaults(func=cmd_sweep)
 
 
@@ -68,7 +71,21 @@ def _settings(args: argparse.Namespace) -> RunSettings:
     if args.workers is not None and (args.workers < 1 or args.scheduler):
         why = "applies to the local cluster only" if args.scheduler else f"must be >= 1, got {args.workers}"
         raise SpecError(why, source="<command line>", field="--workers")
-    return RunSettings(args.retries, args.task_timeout, args.retry_failed)
+    timeout = args.task_timeout if args.task_timeout is not None else getattr(args, "max_time", None)
+    return RunSettings(args.retries, timeout, args.retry_failed)
+
+
+def _check_limits(args: argparse.Namespace, sweep: Sweep) -> None:
+    """Every case's memory and time estimates against ``--max-memory`` / ``--max-time``,
+    before any cluster starts (one line naming the first case that does not fit)."""
+    from reachavoid.resources import parse_size, require_memory, require_time
+
+    limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
+    for case in sweep.cases:
+        sc = sweep.scenario(case)
+        where = f"{args.sweep} case {case.index} ({case.label()})"
+        require_memory(sc, limit, source=where)
+        require_time(sc, getattr(args, "max_time", None), source=where)
 
 
 def _plot_pairs(args: argparse.Namespace, sweep: Sweep) -> list[tuple[str, str | None]]:
@@ -123,6 +140,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run the sweep of ``args.sweep`` into ``args.out``; see the module docstring."""
     settings = _settings(args)
     sweep = load_sweep(args.sweep)
+    _check_limits(args, sweep)
     pairs = _plot_pairs(args, sweep)
     root = Path(args.out) if args.out else Path("build") / "sweeps" / sweep.name
     if root.exists() and not root.is_dir():

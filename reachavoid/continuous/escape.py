@@ -40,7 +40,7 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 
-__all__ = ["escape_paths", "best_escape", "polyline_margin", "escape_margin", "attacker_wins", "AIMS"]
+__all__ = ["escape_paths", "best_escape", "best_team_escape", "polyline_margin", "escape_margin", "attacker_wins", "AIMS"]
 
 #: Points on the rim of a disk target that the attacker's straight runs also try.
 AIMS = 32
@@ -278,20 +278,43 @@ def best_escape(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray
     free path to T exists.
     """
     xa, ya, xd, yd = (a.ravel() for a in np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd))))
-    paths, found = escape_paths(sc, xa, ya)
-    v_d = sc.defender_speed * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
-    dpos = np.stack([xd, yd], -1)
-    m = np.where(found, polyline_margin(paths, dpos, sc.attacker_speed, v_d, sc.capture_radius), -np.inf)
+    return best_team_escape(sc, xa, ya, [(xd, yd, sc.defender_speed)])
+
+
+def _reach_speed(sc: Any, v: float) -> float:
+    """The Euclidean speed bounding a defender's reach (sqrt(2) v under the box bound)."""
+    return v * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
+
+
+def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, float]]
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The best run per start against several defenders (xd_i, yd_i, v_i): paths (n, K, 2), m (n,).
+
+    All coordinates are arrays of the same size (flattened).
+
+    One run for all defenders (the attacker's run is open-loop): m = min over i of the
+    run's margin against defender i (docs/SEMANTICS.md, "Several defenders in the
+    continuous game"), maximised over the same candidate runs as :func:`best_escape`.
+    """
+    xa, ya = np.asarray(xa, float).ravel(), np.asarray(ya, float).ravel()
+    dps = [(np.stack([np.asarray(x, float).ravel(), np.asarray(y, float).ravel()], -1), _reach_speed(sc, v))
+           for x, y, v in defenders]
+    uniq, inv = np.unique(np.stack([xa, ya], -1), axis=0, return_inverse=True)
+    paths, found = escape_paths(sc, uniq[:, 0], uniq[:, 1])  # a slice repeats one attacker start
+    paths, found = paths[inv.ravel()], found[inv.ravel()]
+    r, v_a = sc.capture_radius, sc.attacker_speed
+    m = np.min([polyline_margin(paths, dp, v_a, v, r) for dp, v in dps], axis=0)
+    m = np.where(found, m, -np.inf)
     best = np.full(len(m), -1)
     start = np.stack([xa, ya], -1)
     outside = np.any(paths[:, -1] != start, -1)  # a start inside T enters at t = 0: nothing is better
     obs = geo.obstacle_union(sc)
     aims = _aim_points(geo.target_shape(sc), geo.slack(sc) / 2)
     todo = np.nonzero(outside & (m < geo.slack(sc)))[0]  # the others are claimed by the first run already
-    st, dp, mt, bt = start[todo], dpos[todo], m[todo], best[todo]
+    st, mt, bt = start[todo], m[todo], best[todo]
     for j, aim in enumerate(aims):
         end = np.broadcast_to(aim, st.shape)
-        mc = _leg_margin(st, end, dp, v_d / sc.attacker_speed, sc.capture_radius)
+        mc = np.min([_leg_margin(st, end, dp[todo], v / v_a, r) for dp, v in dps], axis=0)
         better = (mc > mt) & _bbox_clear(st, end, obs)
         bt = np.where(better, j, bt)
         mt = np.where(better, mc, mt)

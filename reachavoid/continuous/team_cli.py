@@ -2,7 +2,8 @@
 
 ``query --pairs IN.csv`` reads the header ``xa,ya,xd1,yd1,xd2,yd2,...`` (one
 column pair per defender, in the spec's order; ``xd,yd`` may name the first) and
-writes the same columns plus ``defender_wins``. ``--attacker-at X,Y
+writes the same columns plus ``defender_wins``, ``winner`` and ``margin`` (the
+three-valued verdict, :meth:`TeamResult.winner`). ``--attacker-at X,Y
 --defender-at X1,Y1,X2,Y2,...`` does one start.
 """
 
@@ -75,18 +76,52 @@ class TeamSlice:
 
         return in_free_space(self.res.scenario, x, y)
 
-    def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-        """Certified team wins with defender ``moving`` at (xd, yd), the others at their starts."""
+    def _starts(self, xd: Any, yd: Any) -> list[Any]:
         xy: list[Any] = [c for p in self.res.scenario.defenders for c in p]
         xy[2 * self.moving], xy[2 * self.moving + 1] = xd, yd
-        return self.res.defender_wins(xa, ya, *xy)
+        return xy
+
+    def defender_wins(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
+        """Certified team wins with defender ``moving`` at (xd, yd), the others at their starts."""
+        return self.res.defender_wins(xa, ya, *self._starts(xd, yd))
+
+    def winner(self, xa: Any, ya: Any, xd: Any, yd: Any) -> Any:
+        """The three-valued verdict with defender ``moving`` at (xd, yd), the others at their starts."""
+        return self.res.winner(xa, ya, *self._starts(xd, yd))
+
+    def others(self) -> tuple[tuple[float, float], ...]:
+        """The start points of the defenders held fixed."""
+        return tuple(p for i, p in enumerate(self.res.scenario.defenders) if i != self.moving)
+
+
+def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
+    """One region picture per defender moving (the others fixed), one with the attacker moving; class counts."""
+    from reachavoid.continuous.cli import _slice_counts
+    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
+
+    sc, classes = res.scenario, {}
+    def named(idx: list[int]) -> str:
+        return "defender" + ("s " if len(idx) > 1 else " ") + ", ".join(str(j + 1) for j in idx)
+
+    views = [(f"region_defender{i + 1}.png", TeamSlice(res, i), sc.attacker, "defender",
+              f"{sc.name}: defender {i + 1} moving, {named([j for j in range(res.k) if j != i])} "
+              "fixed (squares)") for i in range(res.k)]
+    views.append(("region_attacker.png", TeamSlice(res, 0), sc.defenders[0], "attacker",
+                  f"{sc.name}: attacker moving, defender 1 fixed (dot)"
+                  + (f", {named(list(range(1, res.k)))} (squares)" if res.k > 1 else "")))
+    for name, view, fixed, moving, title in views:
+        values = region_slice(view, fixed, moving)
+        classes[name[len("region_"):-len(".png")] + "_slice"] = _slice_counts(values[2])
+        others = view.others() if moving == "defender" else sc.defenders[1:]
+        plot_region_slice(view, fixed, moving, folder / name, values=values, title=title, others=others)
+    return classes
 
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
     from reachavoid.continuous.cli import out_path, print_summary, write_summary
+    from reachavoid.continuous.verdict import obstructions
     from reachavoid.staging import output_folder
-    from reachavoid.viz.continuous_region import plot_region_slice
 
     if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
         raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
@@ -99,16 +134,19 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
             raise exc.located(args.spec) from None
         args.clock.add("solve", time.perf_counter() - t0)
         t0 = time.perf_counter()
-        for i in range(res.k):
-            plot_region_slice(TeamSlice(res, i), sc.attacker, "defender", st.dir / f"region_defender{i + 1}.png")
-        plot_region_slice(TeamSlice(res, 0), sc.defenders[0], "attacker", st.dir / "region_attacker.png")
+        classes = _pictures(res, st.dir)
         args.clock.add("outputs", time.perf_counter() - t0)
-        data = write_summary(args, summary(res), st)
+        data = write_summary(args, {**summary(res), "classes": classes,
+                                    "obstructions": obstructions(res._single())}, st)
     p = res.parameters()
-    return print_summary(args, data, st.out, "CERTIFIED: the defenders win",
-                         f"{res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
-                         f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
-                         f"{p['iterations']} iterations")
+    lines = [f"{res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
+             f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
+             f"{p['iterations']} iterations"]
+    for name, c in classes.items():
+        lines.append(f"{name.replace('_', ' ')}: {c['defender']} certified defender, {c['attacker']} "
+                     f"certified attacker, {c['unknown']} no claim")
+    lines += data["obstructions"]
+    return print_summary(args, data, st.out, "CERTIFIED: the defenders win", "\n  ".join(lines))
 
 
 def _solve(args: argparse.Namespace, sc: ContinuousScenario) -> TeamResult:
@@ -163,15 +201,19 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
         from reachavoid.staging import output_file
 
         with output_file(args.out) as st:
-            win = _solve(args, sc).defender_wins(*pts.T)
-            write_pairs(st.path, header(k), pts, win)
-        print(f"{sc.name}: {int(win.sum())} of {len(win)} starts certified ({k} defenders); wrote {st.out}")
+            ver = _solve(args, sc).winner(*pts.T)
+            write_pairs(st.path, header(k), pts, ver)
+        c = ver.counts()
+        print(f"{sc.name}: {c['defender']} of {len(pts)} starts certified for the defenders ({k}), "
+              f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
         return 0
-    win = _solve(args, sc).defender_wins(*pts.T)
-    data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(win[0])}
+    ver = _solve(args, sc).winner(*pts.T)
+    data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(ver.code[0] == 1),
+            "winner": str(ver.names()[0]), "margin": float(ver.margin[0])}
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         print(f"defender_wins: {data['defender_wins']}")
+        print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
     return 0

@@ -30,7 +30,9 @@ TEAM_GUARANTEE = (
     "defender, |x_a - x_di| <= r, before or at the instant the attacker enters the target), provided "
     "they observe all positions at the instants k*tau and each plays its entry of defender_moves as "
     "for one defender (a 'move' reaches the chosen box within the period on a straight segment; a "
-    "'guard' goes straight to the aim at its full speed and stays). A 0 claims nothing."
+    "'guard' goes straight to the aim at its full speed and stays). A 0 claims nothing. "
+    "If winner(...) is 'attacker', the attacker wins by running its escape path "
+    "(escape.best_team_escape) at full speed against every team with speeds <= v_di; 'unknown' claims nothing."
 )
 
 
@@ -105,6 +107,16 @@ class TeamResult:
     def defender_wins(self, xa: Any, ya: Any, *xy: Any) -> np.ndarray:
         """Certified defender-team wins (vectorized)."""
         return self.game_wins(xa, ya, *xy) | self.start_certificate(xa, ya, *xy)
+
+    def winner(self, xa: Any, ya: Any, *xy: Any) -> Any:
+        """Three-valued verdict (vectorized): a :class:`reachavoid.continuous.verdict.Verdict`.
+
+        DEFENDER (1): :meth:`defender_wins`; ATTACKER (2): one escape run beats every
+        defender's reach with margin >= slack; UNKNOWN (0): no claim.
+        """
+        from reachavoid.continuous.verdict import classify_team
+
+        return classify_team(self, xa, ya, *xy)
 
     def defender_moves(self, a: int, ds: tuple[int, ...]) -> tuple[Action, ...]:
         """One action per defender at a winning joint state (ValueError if it is not winning)."""

@@ -27,7 +27,7 @@ from reachavoid.continuous import escape
 from reachavoid.continuous import geometry as geo
 from reachavoid.errors import VerificationError
 
-__all__ = ["UNKNOWN", "DEFENDER", "ATTACKER", "NAMES", "Verdict", "classify", "obstructions"]
+__all__ = ["UNKNOWN", "DEFENDER", "ATTACKER", "NAMES", "Verdict", "classify", "classify_team", "obstructions"]
 
 UNKNOWN, DEFENDER, ATTACKER = 0, 1, 2
 #: The class names by code.
@@ -66,20 +66,54 @@ def _defender_margin(res: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, y
     return np.where(dist <= r - delta, r - dist, out)
 
 
+def _combine(dwin: np.ndarray, awin: np.ndarray, m: np.ndarray, dmargin: Any, where: Any) -> Verdict:
+    """The verdict from both sides' claims; a double claim raises (``where(k)`` names pair k)."""
+    both = dwin & awin
+    if both.any():
+        k = np.unravel_index(int(np.argmax(both)), both.shape)
+        raise VerificationError(f"the start {where(k)} is claimed by both sides (escape margin {m[k]:.6g}): "
+                                "one of the certificates is refuted")
+    code = np.where(dwin, DEFENDER, np.where(awin, ATTACKER, UNKNOWN)).astype(np.int8)
+    margin = np.where(dwin, dmargin() if dwin.any() else m, m)
+    return Verdict(code, margin)
+
+
 def classify(res: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> Verdict:
     """The three-valued verdict for start pairs (vectorized; module docstring)."""
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
     dwin = np.asarray(res.defender_wins(xa, ya, xd, yd), bool)
     awin, m = escape.attacker_wins(res.scenario, xa, ya, xd, yd)
-    both = dwin & awin
-    if both.any():
-        k = np.unravel_index(int(np.argmax(both)), both.shape)
-        raise VerificationError(
-            f"the pair ({xa[k]:g}, {ya[k]:g}) / ({xd[k]:g}, {yd[k]:g}) is claimed by both sides "
-            f"(escape margin {m[k]:.6g}): one of the certificates is refuted")
-    code = np.where(dwin, DEFENDER, np.where(awin, ATTACKER, UNKNOWN)).astype(np.int8)
-    margin = np.where(dwin, _defender_margin(res, xa, ya, xd, yd), m)
-    return Verdict(code, margin)
+    return _combine(dwin, awin, m, lambda: _defender_margin(res, xa, ya, xd, yd),
+                    lambda k: f"({xa[k]:g}, {ya[k]:g}) / ({xd[k]:g}, {yd[k]:g})")
+
+
+def classify_team(res: Any, xa: Any, ya: Any, *xy: Any) -> Verdict:
+    """The three-valued verdict for a team's starts ``xa, ya, xd1, yd1, ..., xdk, ydk`` (broadcast).
+
+    ``defender`` when ``res.defender_wins`` holds (margin: the largest of the single-defender
+    margins of the defenders, each against the attacker alone); ``attacker`` when one run beats
+    every defender's reach with margin >= delta (:func:`escape.best_team_escape`; margin: the
+    least over the defenders); else ``unknown``.
+    """
+    from types import SimpleNamespace
+
+    from reachavoid.continuous.team import proxy
+
+    pts = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, *xy)))
+    sc, k = res.scenario, len(xy) // 2
+    shape = pts[0].shape
+    dwin = np.asarray(res.defender_wins(*pts), bool)
+    defs = [(pts[2 + 2 * i], pts[3 + 2 * i], sc.speeds[i]) for i in range(k)]
+    m = escape.best_team_escape(sc, pts[0], pts[1], defs)[1].reshape(shape)
+    free = np.all([geo.in_free_space(sc, pts[2 * j], pts[2 * j + 1]) for j in range(k + 1)], axis=0)
+    awin = (m >= geo.slack(sc)) & free
+
+    def dmargin() -> np.ndarray:
+        one = [SimpleNamespace(scenario=proxy(sc, i, res.team.tau)) for i in range(k)]
+        return np.max([_defender_margin(one[i], pts[0], pts[1], *defs[i][:2]) for i in range(k)], axis=0)
+
+    return _combine(dwin, awin, m, dmargin,
+                    lambda j: "(" + ", ".join(f"{p[j]:g}" for p in pts) + ")")
 
 
 def obstructions(res: Any) -> list[str]:

@@ -4,7 +4,7 @@ Two slices of the 4-D set of start pairs: the defender positions against a fixed
 attacker start, and the attacker positions against a fixed defender start, each
 coloured by the three-valued verdict (``ContinuousResult.winner``): certified
 defender (blue), certified attacker (red), no claim (grey). A result without
-``winner`` (a team's slice) has only the first and the last. Only consumes a
+``winner`` has only the first and the last. Only consumes a
 :class:`reachavoid.continuous.result.ContinuousResult`.
 """
 
@@ -55,10 +55,13 @@ def region_slice(res: Any, fixed: tuple[float, float], moving: str, samples: int
 
 def plot_region_slice(res: Any, fixed: tuple[float, float], moving: str,
                       path: str | Path | None = None, samples: int = SAMPLES,
-                      values: tuple | None = None) -> Figure:
+                      values: tuple | None = None, title: str | None = None,
+                      others: tuple = ()) -> Figure:
     """Draw one slice in the three colours of :data:`CLASS_COLOURS`, with a legend.
 
-    ``values``: the slice of :func:`region_slice` if already computed.
+    ``values``: the slice of :func:`region_slice` if already computed; ``title``
+    replaces the first title line; ``others``: further robots held fixed, drawn as
+    defender markers (a team's other defenders).
     """
     sc = res.scenario
     xs, ys, val = values if values is not None else region_slice(res, fixed, moving, samples)
@@ -80,10 +83,13 @@ def plot_region_slice(res: Any, fixed: tuple[float, float], moving: str,
                             facecolor=TARGET, edgecolor=TARGET_EDGE))
     colour = ATTACKER if moving == "defender" else DEFENDER
     ax.plot([fixed[0]], [fixed[1]], "o", color=colour, ms=8, mec="black")
+    for pt in others:
+        ax.plot([pt[0]], [pt[1]], "s", color=DEFENDER, ms=8, mec="black")
     who = "attacker" if moving == "defender" else "defender"
-    ax.set_title(f"{sc.name}: {moving} starts by verdict\n"
-                 f"{who} at ({fixed[0]:.2f}, {fixed[1]:.2f}); v_a={sc.attacker_speed:g}, "
-                 f"v_d={sc.defender_speed:g}, r={sc.capture_radius:g}", fontsize=9)
+    speeds = "v_d=" + "/".join(f"{v:g}" for v in getattr(sc, "speeds", (sc.defender_speed,)))
+    ax.set_title((title or f"{sc.name}: {moving} starts by verdict") + "\n"
+                 + (f"{who} at ({fixed[0]:.2f}, {fixed[1]:.2f}); " if title is None else "")
+                 + f"v_a={sc.attacker_speed:g}, {speeds}, r={sc.capture_radius:g}", fontsize=9)
     ax.set_aspect("equal")
     if path is not None:
         save(fig, path)

@@ -7,7 +7,8 @@ whose straight run escapes by the independent oracle ``tests/continuous_oracle.p
 (golden-section search, margin 1e-7); ``claimed``: the share of those the tool
 certifies for the attacker; ``unknown``: the share of all pairs with no claim.
 
-Usage: ``python bench/continuous_verdict.py``.
+Usage: ``python bench/continuous_verdict.py [--tau T]`` (default: the tool's period,
+4 cells per period; ``--tau 0.05`` lets the interception certificate apply).
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ from reachavoid.continuous.result import solve_continuous  # noqa: E402
 from reachavoid.continuous.scenario import ContinuousScenario  # noqa: E402
 
 
-def row(vd: float) -> str:
+def row(vd: float, tau: float | None) -> str:
     sc = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), target=(7.0, 6.0), target_radius=0.3,
                             attacker=(1.0, 1.0), defender=(9.0, 1.0), capture_radius=0.6,
-                            defender_speed=vd, resolution=64)
+                            defender_speed=vd, resolution=64, tau=tau)
     t0 = time.perf_counter()
     res = solve_continuous(sc)
     P = np.random.default_rng(20000).uniform(0.0, 10.0, (20000, 4))
@@ -44,10 +45,16 @@ def row(vd: float) -> str:
 
 
 def main() -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tau", type=float, default=None, help="the sampling period (default: the tool's)")
+    tau = ap.parse_args().tau
+    print(f"tau = {tau if tau is not None else 'default'}")
     print("| v_d/v_a | defender | attacker | unknown | sure escapes | claimed | unknown share | solve+answer (s) |")
     print("|---|---|---|---|---|---|---|---|")
     for vd in (0.8, 1.0, 1.25, 1.5):
-        print(row(vd), flush=True)
+        print(row(vd, tau), flush=True)
 
 
 if __name__ == "__main__":

@@ -187,3 +187,16 @@ def test_team_query_columns_and_synth_lines(tmp_path, capsys) -> None:
                                                              "attacker_slice"}
     for c in data["classes"].values():
         assert set(c) == {"defender", "attacker", "unknown"}
+
+
+def test_team_obstruction_lines_are_the_single_defenders() -> None:
+    """What rules out a defender certificate concerns the shared cells, period and target: the same lines."""
+    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.verdict import obstructions
+
+    for kw, want in ((dict(capture_radius=1.5), []), (dict(target_radius=0.9, resolution=8), ["target_radius"]),
+                     (dict(capture_radius=1.5, tau=40.0), ["lower tau"])):
+        res = solve_team_continuous(_sc(**kw))
+        lines = obstructions(res._single())
+        assert lines == obstructions(solve_continuous(proxy(res.scenario, 0, res.team.tau)))
+        assert all(any(w in line for line in lines) for w in want) and bool(lines) == bool(want)

@@ -18,7 +18,10 @@ between samples, is > 0 (Theorem E: the defender's reach is the disk of radius v
 or without obstacles). Coarse samples (48 a leg) rank the runs; the best 4 of each pair
 are checked with 4,000 samples a leg. Also counted: tool defender claims (up to 300 a
 scenario) that the search shows to be attacker wins (a soundness failure; must be 0), and the share of the tool's
-attacker claims (up to 200 a scenario) that the search confirms.
+attacker claims (up to 200 a scenario) that the search confirms, and how many of
+the others are not confirmed either when the tool's own run (``escape.best_escape``) is
+re-checked here (free legs by the clipping test against the obstacles shrunk by 1e-9,
+since visibility-graph runs touch obstacle vertices; margin by 20,000 samples a leg).
 
 Usage: ``python bench/continuous_unknown.py [--scenarios N] [--pairs N] [--seed S]``.
 """
@@ -75,12 +78,12 @@ def random_scenario(rng: np.random.Generator, n_obs: int, polygon_target: bool, 
 
 
 # -- the independent search ---------------------------------------------------------------
-def _halfplanes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Outward normals n and offsets c of a convex polygon: inside is n.x <= c (grown by GROW)."""
+def _halfplanes(poly: np.ndarray, grow: float = GROW) -> tuple[np.ndarray, np.ndarray]:
+    """Outward normals n and offsets c of a convex polygon: inside is n.x <= c (grown by ``grow``)."""
     poly = poly if _area(poly) > 0 else poly[::-1]
     e = np.roll(poly, -1, 0) - poly
     n = np.column_stack([e[:, 1], -e[:, 0]]) / np.hypot(e[:, 0], e[:, 1])[:, None]
-    return n, np.sum(n * poly, 1) + GROW
+    return n, np.sum(n * poly, 1) + grow
 
 
 def _area(p: np.ndarray) -> float:
@@ -172,6 +175,19 @@ def independent_wins(sc: ContinuousScenario, P: np.ndarray, rng: np.random.Gener
     return out
 
 
+def rechecked(sc: ContinuousScenario, P: np.ndarray) -> np.ndarray:
+    """The tool's own escape runs for pairs (n, 4), re-checked here: free legs and a sampled margin > 0."""
+    from reachavoid.continuous.escape import best_escape
+
+    if len(P) == 0:
+        return np.zeros(0, bool)
+    planes = [_halfplanes(np.asarray(o, float), -GROW) for o in sc.obstacles]  # runs touch vertices
+    paths, _ = best_escape(sc, *P.T)
+    free = np.all(legs_free(paths[:, :-1], paths[:, 1:], planes), axis=1)
+    k = sc.defender_speed / sc.attacker_speed
+    return free & (run_margin(paths, P[:, 2:], k, sc.capture_radius, 20000) > 0)
+
+
 def free_pairs(sc: ContinuousScenario, n: int, rng: np.random.Generator) -> np.ndarray:
     P = rng.uniform(0.0, 10.0, (3 * n, 4))
     ok = geo.in_free_space(sc, P[:, 0], P[:, 1]) & geo.in_free_space(sc, P[:, 2], P[:, 3])
@@ -181,7 +197,7 @@ def free_pairs(sc: ContinuousScenario, n: int, rng: np.random.Generator) -> np.n
 def measure(n_obs: int, polygon_target: bool, vd: float, args: argparse.Namespace) -> str:
     rng = np.random.default_rng([args.seed, n_obs, int(polygon_target), int(100 * vd)])
     tot = np.zeros(3, int)
-    found_unknown = found_defender = confirmed = checked = 0
+    found_unknown = found_defender = confirmed = rerun = checked = 0
     t0 = time.perf_counter()
     for _ in range(args.scenarios):
         sc = random_scenario(rng, n_obs, polygon_target, vd)
@@ -194,13 +210,15 @@ def measure(n_obs: int, polygon_target: bool, vd: float, args: argparse.Namespac
         found_unknown += int(np.sum(wins & (v.code[look] == 0)))
         found_defender += int(np.sum(wins & (v.code[look] == 1)))
         att = np.nonzero(v.code == 2)[0][:200]
-        confirmed += int(independent_wins(sc, P[att], rng).sum())
+        own = independent_wins(sc, P[att], rng)
+        confirmed += int(own.sum())
+        rerun += int(rechecked(sc, P[att[~own]]).sum())
         checked += len(att)
     n = tot.sum()
     kind = f"{n_obs} obstacle{'s' if n_obs != 1 else ''}, {'triangle' if polygon_target else 'disk'}"
     return (f"| {kind} | {vd:g} | {100 * tot[1] / n:.1f}% | {100 * tot[2] / n:.1f}% | {100 * tot[0] / n:.1f}% | "
             f"{100 * found_unknown / max(tot[0], 1):.1f}% | {found_defender} | "
-            f"{100 * confirmed / max(checked, 1):.1f}% | {time.perf_counter() - t0:.0f} |")
+            f"{100 * confirmed / max(checked, 1):.1f}% / {checked - confirmed - rerun} | {time.perf_counter() - t0:.0f} |")
 
 
 def main() -> None:
@@ -212,7 +230,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"{args.scenarios} scenarios x {args.pairs} pairs per row, resolution 48, default period")
     print("| kind | v_d/v_a | defender | attacker | unknown | unknown shown attacker wins | "
-          "defender claims refuted | attacker claims confirmed | s |")
+          "defender claims refuted | attacker claims confirmed / not confirmed by either check | s |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n_obs in (0, 1, 3):
         for poly in (False, True):

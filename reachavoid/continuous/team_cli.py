@@ -94,6 +94,10 @@ class TeamSlice:
         return tuple(p for i, p in enumerate(self.res.scenario.defenders) if i != self.moving)
 
 
+#: Sample points per axis of a team's region slice (fewer than one defender's: each point costs k guards).
+TEAM_SAMPLES = 160
+
+
 def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
     """One region picture per defender moving (the others fixed), one with the attacker moving; class counts."""
     from reachavoid.continuous.cli import _slice_counts
@@ -110,7 +114,7 @@ def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
                   f"{sc.name}: attacker moving, defender 1 fixed (dot)"
                   + (f", {named(list(range(1, res.k)))} (squares)" if res.k > 1 else "")))
     for name, view, fixed, moving, title in views:
-        values = region_slice(view, fixed, moving)
+        values = region_slice(view, fixed, moving, samples=TEAM_SAMPLES)
         classes[name[len("region_"):-len(".png")] + "_slice"] = _slice_counts(values[2])
         others = view.others() if moving == "defender" else sc.defenders[1:]
         plot_region_slice(view, fixed, moving, folder / name, values=values, title=title, others=others)

@@ -195,7 +195,7 @@ def test_team_obstruction_lines_are_the_single_defenders() -> None:
     from reachavoid.continuous.verdict import obstructions
 
     for kw, want in ((dict(capture_radius=1.5), []), (dict(target_radius=0.9, resolution=8), ["target_radius"]),
-                     (dict(capture_radius=1.5, tau=40.0), ["lower tau"])):
+                     (dict(capture_radius=1.5, tau=13.0), ["lower tau"])):
         res = solve_team_continuous(_sc(**kw))
         lines = obstructions(res._single())
         assert lines == obstructions(solve_continuous(proxy(res.scenario, 0, res.team.tau)))

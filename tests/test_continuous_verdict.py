@@ -169,7 +169,7 @@ def test_obstruction_lines_name_the_parameter() -> None:
     assert len(lines) == 1 and "target_radius" in lines[0]
     coarse = obstructions(solve_continuous(_scenario(1.0, res=8)))
     assert any("resolution to at least 24" in line for line in coarse)
-    long = obstructions(solve_continuous(_scenario(1.0, res=12, tau=40.0)))
+    long = obstructions(solve_continuous(_scenario(1.0, res=12, tau=13.0)))
     assert any("lower tau" in line for line in long)
 
 

@@ -271,14 +271,28 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
     for k, v in story.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
-    extra, files = write_outputs(res, report, st.dir, figures=args.figures)
-    more, files2 = write_story(res, story, st.dir, figures=args.figures)
+    with _dot_batch(args.figures) as dots:  # the automata's `dot` runs while the rest is written
+        more, files2 = write_story(res, story, st.dir, figures=args.figures, dots=dots)
+        extra, files = write_outputs(res, report, st.dir, figures=args.figures, dots=dots)
+        if dots is not None:
+            dots.finish()
     clock.add("outputs", time.perf_counter() - t0)
     stages, total = clock.stages()
     data = st.write_last("summary.json", merge_summary(res, report, extra, more, {**stages, "total": total}))
     if args.json:
         return [json.dumps(data, indent=2)]
     return synth_lines(res, report, data, stages, total, st.out, [Path(f) for f in data["files"]])
+
+
+def _dot_batch(figures: bool) -> Any:
+    """A :class:`reachavoid.viz.automaton.DotBatch` when figures are drawn (else no graphviz import)."""
+    if not figures:
+        from contextlib import nullcontext
+
+        return nullcontext()
+    from reachavoid.viz.automaton import DotBatch
+
+    return DotBatch()
 
 
 def _cmd_query(args: argparse.Namespace) -> int:
@@ -490,14 +504,14 @@ def _add_synth(sub: Any) -> None:
                    help="when unrealizable, search the nearest reading in which the defender wins "
                         "(default: for arenas of up to 400 cells)")
     _semantic_options(y)
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     add_options(y)
     y.set_defaults(func=_cmd_synth)
 
 
 def _add_query(sub: Any) -> None:
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     q = sub.add_parser("query", help="certified defender wins for start pairs (continuous specs)")
     q.add_argument("spec", help="a continuous spec file, e.g. specs/continuous_open.py")
@@ -520,7 +534,7 @@ def _add_matrix(sub: Any) -> None:
 
 
 def _add_simulate(sub: Any) -> None:
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")

@@ -103,6 +103,12 @@ def _ties(vals: np.ndarray, best: np.ndarray) -> np.ndarray:
     return (vals == best) | (finite & close)
 
 
+def _cells(x: np.ndarray, n: int) -> np.ndarray:
+    """The distinct cells (integers in ``0..n-1``) of ``x``, ascending: ``np.unique(x)`` without
+    its import of ``numpy.ma`` (20-40 ms of a command's start)."""
+    return np.flatnonzero(np.bincount(x.ravel(), minlength=n))
+
+
 def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     """Values and security masks of the games at all pairs (d, a), d in ``d_idx``.
 
@@ -114,7 +120,7 @@ def _block(centres, moves, target, d_idx, with_minimax: bool = True):
     n, k = moves.shape
     rows = moves[d_idx]  # (nd, K)
     rv = rows >= 0
-    need = np.unique(rows[rv])
+    need = _cells(rows[rv], n)
     if need.size == 0:  # no defender of the block has a move: no rows, no security moves
         none = np.full((len(d_idx), n), -np.inf)
         minimax = np.where((moves >= 0).any(axis=1)[None, :], -np.inf, np.inf) * np.ones((len(d_idx), 1))
@@ -307,7 +313,7 @@ def _fast_bits(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
     n, k = fp.moves.shape
     rows = fp.moves[d_idx]
     rv = rows >= 0
-    need = np.unique(rows[rv])
+    need = _cells(rows[rv], n)
     pos = np.zeros(n, dtype=np.int64)
     pos[need] = np.arange(need.size)
     rmin = _rmin_cached(fp, need)
@@ -430,7 +436,7 @@ def _grid_bits(gk: _GridKernel, d_idx: np.ndarray) -> np.ndarray:
     fp = gk.fp
     k = fp.moves.shape[1]
     rows = fp.moves[d_idx]
-    cache = gk.rows(np.unique(rows[rows >= 0]))
+    cache = gk.rows(_cells(rows[rows >= 0], fp.moves.shape[0]))
     c2 = np.float32((1 - fp.delta) ** 2)
     out = np.zeros((d_idx.size, fp.moves.shape[0]), dtype=np.uint16)
     redo_i: list[np.ndarray] = []

@@ -44,23 +44,28 @@ class _Files:
 _NO_FIGURES = "figures were not asked for (--no-figures)"
 
 
-def _draw(files: _Files, key: str, out: Path, stem: str, dot: str) -> None:
-    from reachavoid import viz
+def _draw(files: _Files, key: str, out: Path, stem: str, dot: str, dots: Any) -> None:
+    from reachavoid.viz.automaton import render_dot
 
     p = out / f"{stem}.dot"
     atomic_write(p, dot)
     files.note(f"{key}_dot", p)
     png = out / f"{stem}.png"
-    viz.render_dot(dot, png)
+    if dots is not None:
+        dots.add(dot, png)
+    else:
+        render_dot(dot, png)
     files.note(f"{key}_png", png)
 
 
 def write_story(res: SynthesisResult, story: Story, out: Path,
-                figures: bool = True) -> tuple[dict[str, Any], list[Path]]:
+                figures: bool = True, dots: Any = None) -> tuple[dict[str, Any], list[Path]]:
     """Write the story's automata and the saved strategies; returns (summary additions, files).
 
     With ``figures`` False the automata are not drawn (``--no-figures``), and
-    matplotlib is never imported.
+    graphviz is never imported. ``dots``, a :class:`reachavoid.viz.automaton.DotBatch`,
+    gets the PNG renders (written when the caller finishes it); without it they are
+    rendered here.
     """
     from reachavoid.export import save_strategy
 
@@ -78,10 +83,10 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
     if story.counter is not None and not figures:
         files.note("counter_png", None, _NO_FIGURES)
     elif story.counter is not None:
-        from reachavoid.viz.counter import counter_automaton_dot  # matplotlib: only to draw
+        from reachavoid.viz.counter import counter_automaton_dot  # graphviz: only to draw
 
         dot = counter_automaton_dot(story.counter, title=f"{name}: the attacker's counterstrategy (it wins)")
-        _draw(files, "counter", out, "strategy_counter", dot)
+        _draw(files, "counter", out, "strategy_counter", dot, dots)
     else:
         files.note("counter_png", None, story.counter_skip or "no counterstrategy")
     near = story.nearest
@@ -100,7 +105,7 @@ def write_story(res: SynthesisResult, story: Story, out: Path,
 
             dot = automaton_dot(story.nearest_automaton,
                                 title=f"{name} under {reading}: defender automaton (Fig. 3)")
-            _draw(files, "nearest", out, "strategy_nearest", dot)
+            _draw(files, "nearest", out, "strategy_nearest", dot, dots)
         else:
             files.note("nearest_png", None, story.nearest_automaton_skip or "not enumerated")
         for p in save_strategy(near.result, out, "strategy_nearest"):

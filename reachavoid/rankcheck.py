@@ -434,7 +434,7 @@ def _irregular(rd: _Round, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
 def _block_value(rd: _Round, q: _Values, lo: int, hi: int, ws: _Scratch, window: _Window) -> np.ndarray:
     """``V`` on every state with attacker cell in ``lo..hi-1``: shape ``(P, hi - lo, N)``."""
     moves = rd.moves[lo:hi]
-    need = np.unique(moves[moves >= 0])
+    need = np.flatnonzero(np.bincount(moves[moves >= 0], minlength=rd.n))  # np.unique imports numpy.ma
     pos = np.full(rd.n + 1, -1, dtype=np.intp)
     pos[need] = np.arange(len(need))
     slot = pos[moves]  # -1 (an empty slot) reads the last row

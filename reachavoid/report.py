@@ -26,7 +26,7 @@ __all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DR
 WINNING_LIST_LIMIT = 10_000
 #: Automata enumerated and drawn up to this many states.
 DRAW_LIMIT = 400
-#: winning_region.png is drawn up to this many cells (above, matplotlib takes 1-3 s).
+#: winning_region.png is drawn up to this many cells (with labels in every cell).
 REGION_LIMIT = 100
 #: games.csv is written by ``synth`` up to this many games (about 1 s); larger
 #: tables only on request, with ``reachavoid games --table``.
@@ -91,10 +91,13 @@ def _solved(objective: str) -> str:
 
 
 def write_outputs(
-    res: SynthesisResult, report: CheckReport, out: Path, figures: bool = True
+    res: SynthesisResult, report: CheckReport, out: Path, figures: bool = True, dots: Any = None
 ) -> tuple[dict, list[Path]]:
     """Write spec.txt, games.csv and, with ``figures``, strategy.dot/.png and winning_region.png
     into the folder ``out``; returns (summary.json's additions, the files written).
+
+    ``dots``, a :class:`reachavoid.viz.automaton.DotBatch`, gets the PNG renders
+    (they are written when the caller finishes it); without it they are rendered here.
 
     The additions hold ``outputs``: each output's file name (relative to the
     folder) or ``"not written: <reason>"``. summary.json itself is written by
@@ -129,7 +132,7 @@ def write_outputs(
                  f"writes up to {CSV_LIMIT})")
     extra["strategy_states"] = None
     if res.realizable:
-        _automaton(res, out, note, extra, figures)
+        _automaton(res, out, note, extra, figures, dots)
     elif res.counter is not None:  # (omega's generic engine gives no counterstrategy)
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
@@ -140,7 +143,7 @@ def write_outputs(
 _NO_FIGURES = "figures were not asked for (--no-figures)"
 
 
-def _automaton(res: SynthesisResult, out: Path, note, extra: dict, figures: bool) -> None:
+def _automaton(res: SynthesisResult, out: Path, note, extra: dict, figures: bool, dots: Any) -> None:
     """strategy.dot and strategy.png: enumerated only to be drawn, and only up to DRAW_LIMIT states."""
     why = _NO_FIGURES if not figures else (
         f"engine {res.engine!r} keeps no strategy to enumerate" if res.strategy is None else None)
@@ -154,15 +157,18 @@ def _automaton(res: SynthesisResult, out: Path, note, extra: dict, figures: bool
         note("strategy_dot", None, str(exc))
         note("strategy_png", None, str(exc))
         return
-    from reachavoid import viz  # only where a figure is drawn (matplotlib: 0.6 s)
+    from reachavoid.viz.automaton import automaton_dot, render_dot  # only where a figure is drawn
 
     extra["strategy_states"] = auto.size
     p = out / "strategy.dot"
-    dot = viz.automaton_dot(auto, title=f"{res.scenario.name}: defender automaton")
+    dot = automaton_dot(auto, title=f"{res.scenario.name}: defender automaton")
     atomic_write(p, dot)
     note("strategy_dot", p)
     p = out / "strategy.png"
-    viz.render_dot(dot, p)
+    if dots is not None:
+        dots.add(dot, p)
+    else:
+        render_dot(dot, p)
     note("strategy_png", p)
 
 
@@ -176,11 +182,11 @@ def _region(res: SynthesisResult, out: Path, note, figures: bool) -> None:
         note("winning_region", None, f"{size} cells: the picture is drawn up to {REGION_LIMIT} cells "
              "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
         return
-    from reachavoid import viz
+    from reachavoid.viz.raster import winning_region_png  # Pillow: no matplotlib to import
 
     try:
         p = out / "winning_region.png"
-        viz.save(viz.plot_winning_region(res), p)
+        winning_region_png(res, p)
         note("winning_region", p)
     except SizeLimitError as exc:
         note("winning_region", None, str(exc))

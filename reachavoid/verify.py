@@ -151,7 +151,7 @@ def _acyclic(n_nodes: int, src: np.ndarray, dst: np.ndarray) -> bool:
         if (hi > lo).any():
             idx = np.concatenate([np.arange(x, y) for x, y in zip(lo, hi) if y > x])
             np.subtract.at(indeg, dst[idx], 1)
-            cand = np.unique(dst[idx])
+            cand = np.flatnonzero(np.bincount(dst[idx], minlength=n_nodes))  # np.unique imports numpy.ma
             frontier = cand[(indeg[cand] == 0) & alive[cand]]
         else:
             frontier = np.zeros(0, dtype=np.int64)

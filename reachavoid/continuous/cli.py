@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from reachavoid.continuous.options import add_options
 from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
@@ -25,15 +26,6 @@ __all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary", "w
            "print_summary", "out_path", "write_pairs"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
-
-
-def add_options(p: argparse.ArgumentParser) -> None:
-    """The overrides of a continuous spec's abstraction."""
-    g = p.add_argument_group("continuous game (specs binding ContinuousScenario)")
-    g.add_argument("--resolution", type=int, help="cells along the longer side of the domain")
-    g.add_argument("--tau", type=float, help="the sampling period (default: chosen by the tool)")
-    g.add_argument("--cells-per-period", dest="cells_per_period", type=float,
-                   help="the automatic period: cell sides the faster robot covers per period")
 
 
 def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:

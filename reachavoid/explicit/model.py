@@ -184,5 +184,6 @@ def _adjacent(ab: Abstraction) -> np.ndarray:
     keep = (d >= 0) & (d != a)
     a, d = a[keep], d[keep]
     back = (table[d] == a[:, None]).any(axis=1)
-    pairs = np.unique(np.stack([a[back], d[back]], axis=1), axis=0)
+    # (return_counts: np.unique's plain path imports numpy.ma, 20-40 ms of a command's start)
+    pairs = np.unique(np.stack([a[back], d[back]], axis=1), axis=0, return_counts=True)[0]
     return pairs.astype(np.int64)

@@ -1,54 +1,76 @@
 """Figures of every stage: partition (Fig. 2), matrix games (section 3.1), winning regions,
 the synthesized automaton (Fig. 3) and closed-loop trajectories (Fig. 4).
 
-This is the only package of reachavoid that imports :mod:`matplotlib` and
-:mod:`graphviz`. It only *consumes* results: nothing here computes a game, a
-strategy or a trajectory. Figures are :class:`matplotlib.figure.Figure` objects
-on the Agg canvas, made without :mod:`matplotlib.pyplot` (no global figure
-registry, no interactive backend, nothing is ever shown); every function
-returns its figure (or DOT source) and, given ``path``, also writes it there
-atomically (a temporary file in the same directory, then :func:`os.replace`),
-so an interrupted run never leaves a half-written image.
+This is the only package of reachavoid that imports :mod:`matplotlib`,
+:mod:`PIL` and :mod:`graphviz`. It only *consumes* results: nothing here
+computes a game, a strategy or a trajectory. Figures are
+:class:`matplotlib.figure.Figure` objects on the Agg canvas, made without
+:mod:`matplotlib.pyplot` (no global figure registry, no interactive backend,
+nothing is ever shown); every function returns its figure (or DOT source) and,
+given ``path``, also writes it there atomically (a temporary file in the same
+directory, then :func:`os.replace`), so an interrupted run never leaves a
+half-written image. The commands' fixed pictures (synth's winning_region.png,
+simulate's GIF) are drawn with Pillow directly (:mod:`reachavoid.viz.raster`).
+
+The names below are loaded on first use (importing matplotlib costs 0.5 s,
+which the DOT automata and the Pillow pictures do not need).
 
 Colours are fixed across figures: the attacker is red, the defender blue, the
 target gold, obstacles grey and hatched.
 
 Submodules, by topic:
 
-- :mod:`reachavoid.viz._common`: colours, atomic saving, figure and axes set-up,
-  cells, labels and legends shared by the figures;
+- :mod:`reachavoid.viz._light`: colours and atomic files (no matplotlib);
+- :mod:`reachavoid.viz._common`: figure and axes set-up, cells, labels and
+  legends shared by the matplotlib figures;
 - :mod:`reachavoid.viz.regions`: :func:`plot_partition`, :func:`plot_winning_region`,
   :func:`compare_regions`;
 - :mod:`reachavoid.viz.games`: :func:`plot_game`;
 - :mod:`reachavoid.viz.automaton`: :func:`automaton_dot` (with the SCC summary),
-  :func:`render_dot`;
-- :mod:`reachavoid.viz.trajectory`: :func:`plot_trajectory`, :func:`animate_trajectory`.
+  :func:`render_dot`, :func:`render_dots` and :class:`DotBatch` (several at once);
+- :mod:`reachavoid.viz.trajectory`: :func:`plot_trajectory`, :func:`animate_trajectory`;
+- :mod:`reachavoid.viz.raster`: :func:`winning_region_png`, :func:`trajectory_gif` (Pillow).
 """
 
 from __future__ import annotations
 
-from reachavoid.errors import RenderError
-from reachavoid.viz._common import ATTACKER, DEFENDER, LABEL_LIMIT, save
-from reachavoid.viz._common import _atomic as _atomic
-from reachavoid.viz.automaton import SUMMARY_LIMIT, automaton_dot, render_dot
-from reachavoid.viz.games import plot_game
-from reachavoid.viz.regions import compare_regions, plot_partition, plot_winning_region
-from reachavoid.viz.trajectory import TrajectoryLike, animate_trajectory, plot_trajectory
+import importlib
+from typing import Any
 
-__all__ = [
-    "ATTACKER",
-    "DEFENDER",
-    "LABEL_LIMIT",
-    "SUMMARY_LIMIT",
-    "RenderError",
-    "TrajectoryLike",
-    "animate_trajectory",
-    "automaton_dot",
-    "compare_regions",
-    "plot_game",
-    "plot_partition",
-    "plot_trajectory",
-    "plot_winning_region",
-    "render_dot",
-    "save",
-]
+from reachavoid.errors import RenderError
+
+_WHERE = {
+    "ATTACKER": "_light",
+    "DEFENDER": "_light",
+    "LABEL_LIMIT": "_light",
+    "_atomic": "_light",
+    "save": "_common",
+    "SUMMARY_LIMIT": "automaton",
+    "automaton_dot": "automaton",
+    "render_dot": "automaton",
+    "render_dots": "automaton",
+    "DotBatch": "automaton",
+    "plot_game": "games",
+    "compare_regions": "regions",
+    "plot_partition": "regions",
+    "plot_winning_region": "regions",
+    "TrajectoryLike": "trajectory",
+    "animate_trajectory": "trajectory",
+    "plot_trajectory": "trajectory",
+    "trajectory_gif": "raster",
+    "winning_region_png": "raster",
+}
+
+__all__ = sorted([*(k for k in _WHERE if not k.startswith("_")), "RenderError"])
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_WHERE})

@@ -12,7 +12,6 @@ target gold, obstacles grey and hatched.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,31 +26,21 @@ from matplotlib.patches import Patch, Polygon
 
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
-
-#: Colour of the attacker (lines, markers, "attacker wins" cells).
-ATTACKER = "#d62728"
-#: Colour of the defender.
-DEFENDER = "#1f77b4"
-TARGET = "#ffcc33"
-TARGET_EDGE = "#b8860b"
-OBSTACLE = "#9e9e9e"
-CELL = "#f4f4f4"
-EDGE = "#606060"
-#: Partitions with more cells than this are drawn without per-cell labels.
-LABEL_LIMIT = 400
-
-PathLike = str | os.PathLike[str]
+from reachavoid.viz._light import (  # noqa: F401  (re-exported: the figures import them from here)
+    ATTACKER,
+    CELL,
+    DEFENDER,
+    EDGE,
+    LABEL_LIMIT,
+    OBSTACLE,
+    TARGET,
+    TARGET_EDGE,
+    PathLike,
+    _atomic,
+)
 
 
 # ---------------------------------------------------------------- files
-
-
-def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
-    """Call ``write(tmp)`` for a temporary file next to ``path``, then rename it to ``path``
-    (:func:`reachavoid.staging.atomic_file`: an error names ``path``)."""
-    from reachavoid.staging import atomic_file
-
-    return atomic_file(path, lambda tmp: write(str(tmp)))
 
 
 def save(fig: Figure, path: PathLike, dpi: int = 150) -> Path:

@@ -10,17 +10,17 @@ from __future__ import annotations
 import html
 import subprocess
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import graphviz
-import networkx as nx
 
 from reachavoid.automaton import Automaton
 from reachavoid.errors import RenderError
-from reachavoid.viz._common import ATTACKER, DEFENDER, PathLike, _atomic
+from reachavoid.viz._light import ATTACKER, DEFENDER, PathLike, _atomic
 
-__all__ = ["SUMMARY_LIMIT", "SUMMARY_NODES", "automaton_dot", "render_dot"]
+__all__ = ["SUMMARY_LIMIT", "SUMMARY_NODES", "automaton_dot", "render_dot", "render_dots", "DotBatch"]
 
 #: Automata with more states than this are drawn as a summary (condensed SCCs).
 SUMMARY_LIMIT = 60
@@ -123,6 +123,8 @@ def _summary_groups(automaton: Automaton) -> tuple[dict[int, str], dict[str, lis
     Returns the group of every state, the members of every group, and the BFS
     depth (steps from an initial state) of every state.
     """
+    import networkx as nx  # only for the summaries of large automata
+
     graph = nx.DiGraph()
     graph.add_nodes_from(range(automaton.size))
     graph.add_edges_from((s, t) for s, _, t in automaton.edges)
@@ -212,25 +214,93 @@ def render_dot(dot_source: str, png_path: PathLike, fmt: str | None = None) -> P
 
     The output format follows the suffix of ``png_path`` (png, svg, pdf) unless ``fmt`` is given.
     """
-    out_fmt = fmt or Path(png_path).suffix.lstrip(".").lower() or "png"
+    return render_dots([(dot_source, png_path)], fmt)[0]
 
-    def write(tmp: str) -> None:
+
+def render_dots(jobs: Sequence[tuple[str, PathLike]], fmt: str | None = None) -> list[Path]:
+    """Render several DOT sources at once: one ``dot`` process each, all started before any is
+    awaited (each file written atomically, as by :func:`render_dot`); returns the paths."""
+    with DotBatch() as batch:
+        for src, path in jobs:
+            batch.add(src, path, fmt)
+        return batch.finish()
+
+
+class DotBatch:
+    """DOT renders started now and awaited later, so that ``dot`` runs while Python goes on.
+
+    :meth:`add` starts one ``dot`` process; :meth:`finish` waits for every one and
+    then writes their files atomically (none is written if one failed: the first
+    failure is raised, a :class:`RenderError`). Leaving the ``with`` block kills
+    the processes still running (an error, an interrupt, or no :meth:`finish`).
+    """
+
+    def __init__(self) -> None:
+        self._jobs: list[tuple[subprocess.Popen[bytes], Path, str]] = []
+
+    def add(self, dot_source: str, path: PathLike, fmt: str | None = None) -> Path:
+        """Start rendering ``dot_source`` into ``path`` (format: ``fmt``, else the suffix)."""
+        out_fmt = fmt or Path(path).suffix.lstrip(".").lower() or "png"
+        self._jobs.append((_start_dot(dot_source, out_fmt), Path(path), out_fmt))
+        return Path(path)
+
+    def finish(self) -> list[Path]:
+        """Wait for every render and write the files; returns their paths."""
+        jobs, self._jobs = self._jobs, []
         try:
-            proc = subprocess.run(
-                ["dot", f"-T{out_fmt}", "-o", tmp],
-                input=dot_source.encode(),
-                capture_output=True,
-                timeout=120,
-                check=False,
-            )
-        except FileNotFoundError:
-            raise RenderError(
-                "the graphviz `dot` binary is not on PATH (Debian: apt-get install graphviz)"
-            ) from None
-        if proc.returncode != 0:
-            msg = proc.stderr.decode(errors="replace").strip().splitlines()
-            raise RenderError(
-                f"dot -T{out_fmt} failed: {msg[0] if msg else f'exit {proc.returncode}'}"
-            )
+            done = [_finish_dot(proc, out_fmt) for proc, _, out_fmt in jobs]
+        finally:
+            _kill(jobs)
+        failed = [d for d in done if isinstance(d, RenderError)]
+        if failed:
+            raise failed[0]
+        return [_atomic(path, lambda tmp, data=data: Path(tmp).write_bytes(data))
+                for (_, path, _), data in zip(jobs, done)]
 
-    return _atomic(png_path, write)
+    def __enter__(self) -> DotBatch:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        jobs, self._jobs = self._jobs, []
+        _kill(jobs)
+
+
+def _kill(jobs: list[tuple[subprocess.Popen[bytes], Path, str]]) -> None:
+    for proc, _, _ in jobs:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for stream in (proc.stdout, proc.stderr):
+            if stream is not None:
+                stream.close()
+
+
+def _start_dot(dot_source: str, out_fmt: str) -> subprocess.Popen[bytes]:
+    """A ``dot -T<fmt>`` process that has been given all its input (its output is read later)."""
+    try:
+        proc = subprocess.Popen(["dot", f"-T{out_fmt}"], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    except FileNotFoundError:
+        raise RenderError(
+            "the graphviz `dot` binary is not on PATH (Debian: apt-get install graphviz)"
+        ) from None
+    assert proc.stdin is not None
+    try:
+        proc.stdin.write(dot_source.encode())
+    except BrokenPipeError:  # dot stopped reading (a syntax error): its stderr says why
+        pass
+    try:
+        proc.stdin.close()
+    except BrokenPipeError:
+        pass
+    proc.stdin = None  # all given: communicate() only reads the output
+    return proc
+
+
+def _finish_dot(proc: subprocess.Popen[bytes], out_fmt: str) -> bytes | RenderError:
+    """The picture a started ``dot`` wrote, or the error saying why it failed."""
+    out, err = proc.communicate(timeout=120)
+    if proc.returncode != 0:
+        msg = err.decode(errors="replace").strip().splitlines()
+        return RenderError(f"dot -T{out_fmt} failed: {msg[0] if msg else f'exit {proc.returncode}'}")
+    return out

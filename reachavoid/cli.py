@@ -374,7 +374,7 @@ def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
     base = _scenario(args, loaded)
     runs = _runs(args, base)
     with output_folder(_out_path(args, base.name)) as st:
-        results = [_simulate_run(args, base, run, st.dir, gif=k == 0) for k, run in enumerate(runs)]
+        results = [_simulate_run(args, base, run, st.dir, gif=args.gif and k == 0) for k, run in enumerate(runs)]
     if args.json:
         _print_json(results if len(results) > 1 else results[0])
         return 0
@@ -545,6 +545,9 @@ def _add_simulate(sub: Any) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")
+    s.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
+                   help="also write the first run's animation <name>.gif (default; --no-gif: only the "
+                        "still <name>.png and <name>.json)")
     s.add_argument("--allow-fallback", action="store_true",
                    help="simulate from a state the defender loses: its moves then come from a "
                         "chasing fallback, not from the strategy (labelled as such)")

@@ -85,3 +85,43 @@ def test_synth_with_omega_engine_on_an_unrealizable_spec(tmp_path, capsys) -> No
     assert main(["synth", "specs/example1.py", "--engine", "omega", "--no-figures", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "UNREALIZABLE" in out and "counterstrategy" in out  # W alone certifies the attacker's side here
+
+
+def test_synth_with_figures_loads_no_matplotlib(tmp_path) -> None:
+    """Example 1's pictures: the automata by graphviz, winning_region.png by Pillow."""
+    out = tmp_path / "ex1"
+    code = (
+        "from reachavoid.cli import main\n"
+        f"assert main(['synth', 'specs/example1.py', '--quiet', '--out', {str(out)!r}]) == 0"
+    )
+    loaded = _loaded(code)
+    assert "matplotlib" not in loaded
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("winning_region", "counter_png", "nearest_png"):
+        assert (out / summary["outputs"][key]).stat().st_size > 0, key
+
+
+def test_simulate_no_gif_writes_no_animation(tmp_path) -> None:
+    from reachavoid.cli import main
+
+    out = tmp_path / "sim"
+    assert main(["simulate", "specs/example1.py", "--objective", "reach-avoid", "--no-stay", "--no-gif",
+                 "--attacker-path", "P11,P12", "--out", str(out)]) == 0
+    data = json.loads((out / "sim.json").read_text())
+    assert data["files"] == ["sim.json", "sim.png"] and not list(out.glob("*.gif"))
+
+
+def test_continuous_synth_no_figures_draws_no_region(tmp_path) -> None:
+    """--no-figures skips the region pictures (their counts stay in summary.json), without matplotlib."""
+    out = tmp_path / "c"
+    code = (
+        "from reachavoid.cli import main\n"
+        f"assert main(['synth', 'specs/continuous_open.py', '--quiet', '--no-figures', '--resolution', '8', "
+        f"'--out', {str(out)!r}]) == 0"
+    )
+    assert "matplotlib" not in _loaded(code)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["files"] == ["summary.json"]
+    for key in ("region_defender", "region_attacker"):
+        assert summary["outputs"][key] == "not written: figures were not asked for (--no-figures)"
+    assert {"defender_slice", "attacker_slice"} <= set(summary["classes"])

@@ -409,3 +409,60 @@ def test_save_is_atomic(tmp_path: Path, example1: Scenario, part: Partition) -> 
     viz.save(viz.plot_partition(part, example1), out)
     assert out.read_bytes()[:8] == PNG
     assert out.stat().st_mode & 0o044  # readable like any other file, not mkstemp's 0600
+
+
+# ------------------------------------------------------------------ Pillow pictures and DOT batches
+
+
+def _near(img: Image.Image, colour: tuple[int, ...], tol: int) -> int:
+    """How many pixels are within ``tol`` of ``colour`` in every channel."""
+    a = np.asarray(img.convert("RGB")).astype(int)
+    return int((np.abs(a - np.array(colour[:3])).max(axis=2) <= tol).sum())
+
+
+def test_winning_region_png_colours_each_cell_by_its_fraction(tmp_path: Path, won: SynthesisResult) -> None:
+    """The Pillow picture uses the colours of plot_winning_region (matplotlib's own colour map
+    computes them here), one cell's area per attacker cell of each fraction."""
+    from matplotlib.colors import LinearSegmentedColormap
+
+    from reachavoid.viz.raster import winning_region_png
+
+    cmap = LinearSegmentedColormap.from_list("ad", ["#ef8a62", "#f7f7f7", "#67a9cf"])
+    out = winning_region_png(won, tmp_path / "w.png")
+    assert out.read_bytes()[:8] == PNG and no_temporaries(tmp_path)
+    with Image.open(out) as im:
+        img = im.convert("RGB")
+    fractions = won.winning_mask().mean(axis=1)
+    values, cells = np.unique(fractions, return_counts=True)
+    assert len(values) >= 2  # else the check below compares nothing
+    area = []
+    for v, k in zip(values, cells):
+        rgb = tuple(int(round(255 * c)) for c in cmap(float(v))[:3])
+        area.append(_near(img, rgb, 2) / k)  # pixels per cell of this colour (the colour bar adds a few)
+    assert min(area) > 0.7 * max(area), area
+
+
+def test_trajectory_gif_draws_both_robots(tmp_path: Path, fake: FakeTrajectory, part: Partition,
+                                          example1: Scenario) -> None:
+    out = viz.animate_trajectory(fake, part, tmp_path / "t.gif", example1, fps=10)
+    with Image.open(out) as im:
+        n = im.n_frames
+        assert n == len(fake.attacker_xy)  # one frame per sample (fewer than max_frames)
+        first = im.convert("RGB")
+        im.seek(n - 1)
+        last = im.convert("RGB")
+        assert im.info["duration"] >= 500  # the last frame is held
+    red, blue = (214, 39, 40), (31, 119, 180)
+    assert _near(last, red, 40) > _near(first, red, 40) > 0  # the attacker's trail grows
+    assert _near(last, blue, 40) > 0
+
+
+@needs_dot
+def test_render_dots_writes_all_or_raises(automaton: Automaton, tmp_path: Path) -> None:
+    src = viz.automaton_dot(automaton)
+    paths = viz.render_dots([(src, tmp_path / "a.png"), (src, tmp_path / "b.svg")])
+    assert paths[0].read_bytes()[:8] == PNG and "<svg" in paths[1].read_text()
+    with pytest.raises(viz.RenderError, match="dot -Tpng failed"):
+        viz.render_dots([(src, tmp_path / "c.png"), ("digraph { a -> }", tmp_path / "d.png")])
+    assert not (tmp_path / "c.png").exists() and not (tmp_path / "d.png").exists()
+    assert no_temporaries(tmp_path)

@@ -102,7 +102,6 @@ def _anchor(v: Any) -> tuple[float, float]:
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Solve a continuous spec; write summary.json and the two region slices."""
     from reachavoid.staging import output_folder
-    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
 
     if spec.team:
         from reachavoid.continuous import team_cli
@@ -114,14 +113,9 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         res = solve_continuous(sc)
         args.clock.add("solve", time.perf_counter() - t0)
         t0 = time.perf_counter()
-        classes = {}
-        for name, fixed, moving in (("region_defender.png", sc.attacker, "defender"),
-                                    ("region_attacker.png", sc.defender, "attacker")):
-            values = region_slice(res, _anchor(fixed), moving)
-            classes[f"{moving}_slice"] = _slice_counts(values[2])
-            plot_region_slice(res, _anchor(fixed), moving, st.dir / name, values=values)
+        classes, outputs = _region_slices(res, st.dir, getattr(args, "figures", True))
         args.clock.add("outputs", time.perf_counter() - t0)
-        data = write_summary(args, summary(res, classes), st)
+        data = write_summary(args, {**summary(res, classes), "outputs": outputs}, st)
     p = res.parameters()
     lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
@@ -130,6 +124,25 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
                      f"certified attacker, {c['unknown']} no claim")
     lines += data["obstructions"]
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
+
+
+def _region_slices(res: ContinuousResult, folder: Path, figures: bool) -> tuple[dict, dict[str, str]]:
+    """Both slices' verdict counts (summary.json's ``*_slice``), and their pictures unless
+    ``--no-figures``; returns (counts, summary.json's ``outputs``: a file name or why not)."""
+    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
+
+    sc = res.scenario
+    classes, outputs = {}, {}
+    for key, fixed, moving in (("region_defender", sc.attacker, "defender"),
+                               ("region_attacker", sc.defender, "attacker")):
+        values = region_slice(res, _anchor(fixed), moving)
+        classes[f"{moving}_slice"] = _slice_counts(values[2])
+        if figures:
+            plot_region_slice(res, _anchor(fixed), moving, folder / f"{key}.png", values=values)
+            outputs[key] = f"{key}.png"
+        else:
+            outputs[key] = "not written: figures were not asked for (--no-figures)"
+    return classes, outputs
 
 
 def out_path(args: argparse.Namespace, name: str) -> Path:
@@ -315,7 +328,7 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
             raise SpecError(f"the start pair ({xa[0]:g}, {xa[1]:g}) / ({xd[0]:g}, {xd[1]:g}) is not a "
                             "certified defender win, so there is no strategy to simulate; --allow-fallback "
                             "plays a chasing defender instead (labelled)", source=args.spec, field="defender")
-        results = simulate_spec(res, st.dir, policies, seed=args.seed)
+        results = simulate_spec(res, st.dir, policies, seed=args.seed, gif=getattr(args, "gif", True))
     if args.json:
         json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -1,4 +1,4 @@
-"""The pieces of the figures that need no matplotlib: colours and atomic files.
+"""The pieces of the figures that need no matplotlib: colours, atomic files, trajectory captions.
 
 :mod:`reachavoid.viz._common` re-exports them; the DOT automata
 (:mod:`reachavoid.viz.automaton`) and the Pillow pictures
@@ -11,9 +11,12 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+from reachavoid.scenario import Scenario
 
 __all__ = ["ATTACKER", "DEFENDER", "TARGET", "TARGET_EDGE", "OBSTACLE", "CELL", "EDGE", "LABEL_LIMIT",
-           "PathLike", "_atomic"]
+           "PathLike", "_atomic", "_outcome_text", "_traj_scenario"]
 
 #: Colour of the attacker (lines, markers, "attacker wins" cells).
 ATTACKER = "#d62728"
@@ -36,3 +39,23 @@ def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
     from reachavoid.staging import atomic_file
 
     return atomic_file(path, lambda tmp: write(str(tmp)))
+
+
+def _outcome_text(traj: Any) -> str:
+    """A trajectory's outcome, with its count of plan violations."""
+    out = getattr(traj, "outcome", None)
+    text = str(getattr(out, "value", out))
+    violations = getattr(traj, "plan_violations", None)
+    n = len(violations) if isinstance(violations, (list, tuple)) else violations
+    if n:
+        text += f" ({n} plan violation{'s' * (n != 1)})"
+    return text
+
+
+def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | None, str]:
+    """The scenario to draw (target) and the name for the title."""
+    if scenario is None and isinstance(getattr(traj, "scenario", None), Scenario):
+        scenario = traj.scenario
+    raw = getattr(traj, "scenario", None)
+    name = scenario.name if scenario is not None else (str(raw) if raw else "trajectory")
+    return scenario, name

@@ -11,16 +11,14 @@ defender (blue), certified attacker (red), no claim (grey). A result without
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import ListedColormap
-from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Patch
-from matplotlib.patches import Polygon as MplPolygon
 
-from reachavoid.viz._common import ATTACKER, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE, save
+from reachavoid.viz._light import ATTACKER, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["region_slice", "plot_region_slice", "SAMPLES", "CLASS_COLOURS", "CLASS_LABELS"]
 
@@ -58,8 +56,17 @@ def plot_region_slice(res: Any, fixed: tuple[float, float], moving: str,
                       values: tuple | None = None) -> Figure:
     """Draw one slice in the three colours of :data:`CLASS_COLOURS`, with a legend.
 
-    ``values``: the slice of :func:`region_slice` if already computed.
+    ``values``: the slice of :func:`region_slice` if already computed. (matplotlib is
+    imported here: :func:`region_slice` alone, for the counts of ``--no-figures``, needs none.)
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Patch
+    from matplotlib.patches import Polygon as MplPolygon
+
+    from reachavoid.viz._common import save
+
     sc = res.scenario
     xs, ys, val = values if values is not None else region_slice(res, fixed, moving, samples)
     fig = Figure(figsize=(6.0, 6.0))

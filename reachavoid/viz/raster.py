@@ -1,5 +1,5 @@
-"""The commands' fixed pictures drawn with Pillow directly: synth's winning_region.png and
-simulate's GIF.
+"""The commands' fixed pictures drawn with Pillow directly: synth's winning_region.png, and the
+arena pieces of simulate's GIF (:mod:`reachavoid.viz.gif`).
 
 They show what :func:`reachavoid.viz.plot_winning_region` (its default view) and
 :func:`reachavoid.viz.animate_trajectory` show, in the same colours, without
@@ -34,7 +34,7 @@ from reachavoid.viz._light import (
     _atomic,
 )
 
-__all__ = ["winning_region_png", "trajectory_gif"]
+__all__ = ["winning_region_png"]
 
 _SS = 2  # supersampling factor
 #: The colour map of the winning-region figures: red (the attacker wins) to blue (the defender).
@@ -70,9 +70,14 @@ def _cmap(v: float) -> tuple[int, int, int]:
     return tuple(round(a + f * (b - a)) for a, b in zip(lo, hi))  # type: ignore[return-value]
 
 
-def _fontsize(n: int) -> int:
-    """Label size in pixels of the final picture (as the figures' 11/9/7/5 pt at 150 dpi)."""
-    return 23 if n <= 16 else 19 if n <= 49 else 15 if n <= 144 else 11
+def _fontsize(n: int) -> float:
+    """Label size in points, as the matplotlib figures'."""
+    return 11.0 if n <= 16 else 9.0 if n <= 49 else 7.0 if n <= 144 else 5.0
+
+
+def _px(pt: float, dpi: float) -> int:
+    """Points in pixels of the final picture."""
+    return max(1, round(pt * dpi / 72))
 
 
 class _Map:
@@ -136,32 +141,41 @@ def _text(d: ImageDraw.ImageDraw, xy: tuple[float, float], text: str, px: int, f
                      spacing=px * _SS // 5)
 
 
-def _labels(img: Image.Image, m: _Map, part: Partition, text: Sequence[str] | None, corner: bool) -> None:
-    """Cell names (or ``text``) at the centres or towards the top-left corners; obstacle names."""
+def _labels(img: Image.Image, m: _Map, part: Partition, text: Sequence[str] | None, corner: bool,
+            dpi: float = 150) -> None:
+    """Cell names (or ``text``) at the centres or towards the top-left corners; obstacle names
+    (white on grey); nothing on large partitions."""
     if part.size > LABEL_LIMIT:
         return
     d = ImageDraw.Draw(img)
-    px = _fontsize(part.size)
+    pt = _fontsize(part.size)
     for name, v in zip(part.obstacles, part.obstacle_vertices):
-        _text(d, m.xy(v.mean(axis=0))[0], name, int(px * 0.85), fill=(255, 255, 255))
+        xy, px = m.xy(v.mean(axis=0))[0], _px(pt * 0.85, dpi)
+        box = d.textbbox(xy, name, font=_font(px * _SS), anchor="mm")
+        pad = 0.3 * px * _SS
+        d.rounded_rectangle([box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad], radius=pad,
+                            fill=(97, 97, 97))
+        _text(d, xy, name, px, fill=(255, 255, 255))
     for k, v in enumerate(part.vertices):
         c = part.centres[k]
         if corner:
             c = c + 0.62 * (v[np.argmax(v[:, 1] - v[:, 0])] - c)
         label = part.names[k] if text is None else text[k]
-        _text(d, m.xy(c)[0], label, int(px * 0.85) if corner else px, fill=(51, 51, 51) if corner else (0, 0, 0))
+        _text(d, m.xy(c)[0], label, _px(pt * (0.85 if corner else 1.0), dpi),
+              fill=(51, 51, 51) if corner else (0, 0, 0))
 
 
-def _legend(img: Image.Image, y: float, items: list[tuple[str, Any]]) -> None:
-    """One row of legend entries centred at height ``y``: (label, draw-the-key function)."""
+def _legend(img: Image.Image, y: float, items: list[tuple[str, Any]], dpi: float = 150) -> None:
+    """One row of legend entries (9 pt) centred at height ``y``: (label, draw-the-key function)."""
     d = ImageDraw.Draw(img)
-    font = _font(19 * _SS)
-    widths = [50 * _SS + d.textlength(label, font=font) for label, _ in items]
-    x = (img.width - sum(widths) - 30 * _SS * (len(items) - 1)) / 2
+    px = _px(9, dpi) * _SS
+    font = _font(px)
+    widths = [2.6 * px + d.textlength(label, font=font) for label, _ in items]
+    x = (img.width - sum(widths) - 1.6 * px * (len(items) - 1)) / 2
     for (label, key), w in zip(items, widths):
-        key(d, (x, y - 8 * _SS, x + 38 * _SS, y + 8 * _SS))
-        d.text((x + 48 * _SS, y), label, font=font, fill=(0, 0, 0), anchor="lm")
-        x += w + 30 * _SS
+        key(d, (x, y - 0.4 * px, x + 2 * px, y + 0.4 * px))
+        d.text((x + 2.5 * px, y), label, font=font, fill=(0, 0, 0), anchor="lm")
+        x += w + 1.6 * px
 
 
 def _finish(img: Image.Image) -> Image.Image:

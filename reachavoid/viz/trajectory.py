@@ -7,13 +7,13 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-from matplotlib import animation
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
+from reachavoid.viz._light import _outcome_text, _traj_scenario
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
@@ -74,16 +74,6 @@ def _path_text(cells: Sequence[str], most: int = 9) -> str:
     return " → ".join(run)
 
 
-def _outcome_text(traj: Any) -> str:
-    out = getattr(traj, "outcome", None)
-    text = str(getattr(out, "value", out))
-    violations = getattr(traj, "plan_violations", None)
-    n = len(violations) if isinstance(violations, (list, tuple)) else violations
-    if n:
-        text += f" ({n} plan violation{'s' * (n != 1)})"
-    return text
-
-
 def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:
     """A few arrow heads along a polyline, pointing in the direction of travel."""
     if len(xy) < 2:
@@ -108,15 +98,6 @@ def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:
             arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 0, "mutation_scale": 16},
             zorder=7,
         )
-
-
-def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | None, str]:
-    """The scenario to draw (target) and the name for the title."""
-    if scenario is None and isinstance(getattr(traj, "scenario", None), Scenario):
-        scenario = traj.scenario
-    raw = getattr(traj, "scenario", None)
-    name = scenario.name if scenario is not None else (str(raw) if raw else "trajectory")
-    return scenario, name
 
 
 def plot_trajectory(
@@ -179,54 +160,13 @@ def animate_trajectory(
     max_frames: int = 80,
     dpi: int = 80,
 ) -> Path:
-    """An animated GIF of both robots (matplotlib.animation's PillowWriter), written atomically.
+    """An animated GIF of both robots, written atomically (drawn with Pillow:
+    :func:`reachavoid.viz.gif.trajectory_gif`, the arena once and the robots per frame).
 
     At most ``max_frames`` frames are drawn (samples are skipped evenly; the last
-    one is always shown). Returns the path of the GIF.
+    one is always shown, and held for half a second). ``dpi`` scales the picture
+    (80: 400 pixels wide). Returns the path of the GIF.
     """
-    a_xy = np.asarray(traj.attacker_xy, float)
-    d_xy = np.asarray(traj.defender_xy, float)
-    n = max(len(a_xy), len(d_xy))
-    if n == 0:
-        raise ValueError("the trajectory has no samples")
-    times = np.asarray(getattr(traj, "times", np.arange(n)), float)
-    frames = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
-    sc, name = _traj_scenario(traj, scenario)
-    fig = _figure(partition, width=5.0)
-    ax = fig.add_subplot()
-    _draw_cells(ax, partition)
-    if sc is not None:
-        _draw_target(ax, partition, sc.target)
-    _labels(ax, partition, corner=True)
-    (a_line,) = ax.plot([], [], "-", color=ATTACKER, lw=2, zorder=6, label="attacker")
-    (d_line,) = ax.plot([], [], ":", color=DEFENDER, lw=2, zorder=6, label="defender")
-    (a_dot,) = ax.plot([], [], "o", color=ATTACKER, mec="black", ms=11, zorder=8)
-    (d_dot,) = ax.plot([], [], "s", color=DEFENDER, mec="black", ms=10, zorder=8)
-    clock = ax.set_title("", fontsize=11)
-    fig.legend(loc="outside lower center", ncol=2, frameon=False)
+    from reachavoid.viz.gif import trajectory_gif
 
-    def draw(k: int) -> None:
-        for line, dot, xy in ((a_line, a_dot, a_xy), (d_line, d_dot, d_xy)):
-            j = min(k, len(xy) - 1)
-            if j < 0:
-                continue
-            line.set_data(xy[: j + 1, 0], xy[: j + 1, 1])
-            dot.set_data([xy[j, 0]], [xy[j, 1]])
-        t = times[min(k, len(times) - 1)] if times.size else k
-        last = k == frames[-1]
-        clock.set_text(f"{name}: t = {t:.1f} s" + (f"  ({_outcome_text(traj)})" if last else ""))
-
-    draw(int(frames[-1]))  # lay out once with the longest title, then freeze the layout
-    fig.canvas.draw()
-    fig.set_layout_engine("none")
-
-    def write(tmp: str) -> None:
-        writer = animation.PillowWriter(fps=fps)
-        with writer.saving(fig, tmp, dpi):
-            for k in frames:
-                draw(int(k))
-                writer.grab_frame()
-            for _ in range(max(1, fps // 2)):  # hold the last frame for half a second
-                writer.grab_frame()
-
-    return _atomic(gif_path, write)
+    return trajectory_gif(traj, partition, gif_path, scenario, fps=fps, max_frames=max_frames, dpi=dpi)

@@ -39,7 +39,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from reachavoid.errors import RenderError
+from reachavoid.errors import RenderError as RenderError
 
 _WHERE = {
     "ATTACKER": "_light",

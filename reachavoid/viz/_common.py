@@ -39,7 +39,6 @@ from reachavoid.viz._light import (  # noqa: F401  (re-exported: the figures imp
     _atomic,
 )
 
-
 # ---------------------------------------------------------------- files
 
 

@@ -254,8 +254,7 @@ class DotBatch:
         failed = [d for d in done if isinstance(d, RenderError)]
         if failed:
             raise failed[0]
-        return [_atomic(path, lambda tmp, data=data: Path(tmp).write_bytes(data))
-                for (_, path, _), data in zip(jobs, done)]
+        return [_write(path, data) for (_, path, _), data in zip(jobs, done) if isinstance(data, bytes)]
 
     def __enter__(self) -> DotBatch:
         return self
@@ -263,6 +262,13 @@ class DotBatch:
     def __exit__(self, *exc: object) -> None:
         jobs, self._jobs = self._jobs, []
         _kill(jobs)
+
+
+def _write(path: Path, data: bytes) -> Path:
+    def write(tmp: str) -> None:
+        Path(tmp).write_bytes(data)
+
+    return _atomic(path, write)
 
 
 def _kill(jobs: list[tuple[subprocess.Popen[bytes], Path, str]]) -> None:

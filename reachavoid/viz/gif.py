@@ -19,8 +19,27 @@ from PIL import Image, ImageDraw
 
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
-from reachavoid.viz._light import ATTACKER, CELL, DEFENDER, PathLike, _atomic, _outcome_text, _traj_scenario
-from reachavoid.viz.raster import _SS, _arena, _finish, _font, _labels, _legend, _Map, _px, _rgb, _target
+from reachavoid.viz._light import (
+    ATTACKER,
+    CELL,
+    DEFENDER,
+    PathLike,
+    _atomic,
+    _outcome_text,
+    _traj_scenario,
+)
+from reachavoid.viz.raster import (
+    _SS,
+    _arena,
+    _finish,
+    _font,
+    _labels,
+    _legend,
+    _Map,
+    _px,
+    _rgb,
+    _target,
+)
 
 __all__ = ["trajectory_gif"]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import importlib.util
 from collections.abc import Sequence
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +22,6 @@ from PIL import Image, ImageDraw, ImageFont
 
 from reachavoid.partition import Partition
 from reachavoid.viz._light import (
-    ATTACKER,
-    CELL,
-    DEFENDER,
     EDGE,
     LABEL_LIMIT,
     OBSTACLE,
@@ -41,7 +38,7 @@ _SS = 2  # supersampling factor
 _STOPS = ("#ef8a62", "#f7f7f7", "#67a9cf")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _font_file() -> str | None:
     """DejaVu Sans, the font of the matplotlib figures (matplotlib's copy, else the system's)."""
     spec = importlib.util.find_spec("matplotlib")  # finds the package without importing it
@@ -51,7 +48,7 @@ def _font_file() -> str | None:
     return next((str(p) for p in places if p.is_file()), None)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _font(px: int) -> Any:
     where = _font_file()
     return ImageFont.truetype(where, px) if where else ImageFont.load_default(px)
@@ -194,7 +191,7 @@ def _colourbar(img: Image.Image, x: float, top: float, height: float, caption: s
         _text(d, (x + w + 12 * _SS, yy), f"{t / 5:.1f}", 19, anchor="lm")
     font = _font(19 * _SS)
     box = d.textbbox((0, 0), caption, font=font)
-    label = Image.new("RGBA", (box[2] + 4, box[3] + 4), (255, 255, 255, 0))
+    label = Image.new("RGBA", (int(box[2]) + 4, int(box[3]) + 4), (255, 255, 255, 0))
     ImageDraw.Draw(label).text((2, 2), caption, font=font, fill=(0, 0, 0))
     label = label.rotate(90, expand=True)
     img.paste(label, (int(x + w + 70 * _SS), int(top + (height - label.height) / 2)), label)

@@ -13,21 +13,19 @@ from matplotlib.lines import Line2D
 
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
-from reachavoid.viz._light import _outcome_text, _traj_scenario
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
     PathLike,
-    _atomic,
     _axes,
     _draw_cells,
     _draw_target,
-    _figure,
     _labels,
     _legend,
     _legend_patches,
     _maybe_save,
 )
+from reachavoid.viz._light import _outcome_text, _traj_scenario
 
 __all__ = ["TrajectoryLike", "animate_trajectory", "plot_trajectory"]
 

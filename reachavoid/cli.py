@@ -405,7 +405,7 @@ def _simulate_run(args: argparse.Namespace, base: Scenario, run: dict[str, Any],
     traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
     part = res.spec.abstraction.partition
     name = run["name"]
-    viz.plot_trajectory(traj, part, sc, path=folder / f"{name}.png")
+    viz.trajectory_png(traj, part, folder / f"{name}.png", sc)  # Pillow: Fig. 4 without matplotlib
     files = [f"{name}.png"]
     if gif:
         viz.animate_trajectory(traj, part, folder / f"{name}.gif", scenario=sc)

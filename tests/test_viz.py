@@ -466,3 +466,16 @@ def test_render_dots_writes_all_or_raises(automaton: Automaton, tmp_path: Path) 
         viz.render_dots([(src, tmp_path / "c.png"), ("digraph { a -> }", tmp_path / "d.png")])
     assert not (tmp_path / "c.png").exists() and not (tmp_path / "d.png").exists()
     assert no_temporaries(tmp_path)
+
+
+def test_trajectory_png_draws_both_paths(tmp_path: Path, fake: FakeTrajectory, part: Partition,
+                                         example1: Scenario) -> None:
+    from reachavoid.viz.still import trajectory_png
+
+    out = trajectory_png(fake, part, tmp_path / "t.png", example1)
+    assert out.read_bytes()[:8] == PNG and no_temporaries(tmp_path)
+    with Image.open(out) as im:
+        img = im.convert("RGB")
+    red, blue, gold = (214, 39, 40), (31, 119, 180), (255, 204, 51)
+    assert _near(img, red, 10) > 500 and _near(img, blue, 10) > 200  # lines, arrows, markers, legend
+    assert _near(img, gold, 3) > 0.5 * _near(img, (244, 244, 244), 3) / (part.size - 1)  # the target cell

@@ -10,8 +10,8 @@ nothing is ever shown); every function returns its figure (or DOT source) and,
 given ``path``, also writes it there atomically (a temporary file in the same
 directory, then :func:`os.replace`), so an interrupted run never leaves a
 half-written image. The commands' fixed pictures (synth's winning_region.png,
-simulate's GIF) are drawn with Pillow directly (:mod:`reachavoid.viz.raster`,
-:mod:`reachavoid.viz.gif`).
+simulate's PNG and GIF) are drawn with Pillow directly (:mod:`reachavoid.viz.raster`,
+:mod:`reachavoid.viz.still`, :mod:`reachavoid.viz.gif`).
 
 The names below are loaded on first use (importing matplotlib costs 0.5 s,
 which the DOT automata and the Pillow pictures do not need).
@@ -31,7 +31,8 @@ Submodules, by topic:
   :func:`render_dot`, :func:`render_dots` and :class:`DotBatch` (several at once);
 - :mod:`reachavoid.viz.trajectory`: :func:`plot_trajectory`, :func:`animate_trajectory`;
 - :mod:`reachavoid.viz.raster`: :func:`winning_region_png` (Pillow);
-- :mod:`reachavoid.viz.gif`: :func:`trajectory_gif` (Pillow; :func:`animate_trajectory` calls it).
+- :mod:`reachavoid.viz.gif`: :func:`trajectory_gif` (Pillow; :func:`animate_trajectory` calls it);
+- :mod:`reachavoid.viz.still`: :func:`trajectory_png` (Pillow; simulate's still picture).
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ _WHERE = {
     "animate_trajectory": "trajectory",
     "plot_trajectory": "trajectory",
     "trajectory_gif": "gif",
+    "trajectory_png": "still",
     "winning_region_png": "raster",
 }
 

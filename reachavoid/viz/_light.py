@@ -9,14 +9,14 @@ loads matplotlib (0.5 s of a command's start).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from reachavoid.scenario import Scenario
 
 __all__ = ["ATTACKER", "DEFENDER", "TARGET", "TARGET_EDGE", "OBSTACLE", "CELL", "EDGE", "LABEL_LIMIT",
-           "PathLike", "_atomic", "_outcome_text", "_traj_scenario"]
+           "PathLike", "_atomic", "_outcome_text", "_path_text", "_traj_scenario"]
 
 #: Colour of the attacker (lines, markers, "attacker wins" cells).
 ATTACKER = "#d62728"
@@ -59,3 +59,19 @@ def _traj_scenario(traj: Any, scenario: Scenario | None) -> tuple[Scenario | Non
     raw = getattr(traj, "scenario", None)
     name = scenario.name if scenario is not None else (str(raw) if raw else "trajectory")
     return scenario, name
+
+
+def _runs(cells: Sequence[str]) -> list[str]:
+    """Consecutive repeats removed: the discrete path."""
+    out: list[str] = []
+    for c in cells:
+        if not out or out[-1] != c:
+            out.append(str(c))
+    return out
+
+
+def _path_text(cells: Sequence[str], most: int = 9) -> str:
+    run = _runs(cells)
+    if len(run) > most:
+        run = run[: most - 2] + ["…", run[-1]]
+    return " → ".join(run)

@@ -31,6 +31,7 @@ from reachavoid.viz._light import (
 from reachavoid.viz.raster import (
     _SS,
     _arena,
+    _dotted,
     _finish,
     _font,
     _labels,
@@ -63,22 +64,6 @@ def _base(partition: Partition, sc: Scenario | None, u: float) -> tuple[Image.Im
     small = _finish(img)
     final = _Map(partition, m.left / s, m.top / s, m.width / s, m.height / s)
     return small, final
-
-
-def _dotted(d: ImageDraw.ImageDraw, pts: list[tuple[float, float]], colour: Any, width: float,
-            gap: float) -> None:
-    """Round dots every ``gap`` pixels along a polyline."""
-    xy = np.asarray(pts, float)
-    if len(xy) < 2:
-        return
-    seg = np.diff(xy, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    cum = np.concatenate([[0.0], np.cumsum(length)])
-    r = width / 2
-    for t in np.arange(0.0, cum[-1] + 1e-9, gap):
-        k = min(int(np.searchsorted(cum, t, side="right") - 1), len(seg) - 1)
-        p = xy[k] + (seg[k] * (t - cum[k]) / length[k] if length[k] > 0 else 0)
-        d.ellipse([p[0] - r, p[1] - r, p[0] + r, p[1] + r], fill=colour)
 
 
 def _frame(base: Image.Image, m: _Map, a: np.ndarray, d: np.ndarray, title: str, u: float) -> Image.Image:

@@ -175,6 +175,22 @@ def _legend(img: Image.Image, y: float, items: list[tuple[str, Any]], dpi: float
         x += w + 1.6 * px
 
 
+def _dotted(d: ImageDraw.ImageDraw, pts: list[tuple[float, float]], colour: Any, width: float,
+            gap: float) -> None:
+    """Round dots every ``gap`` pixels along a polyline."""
+    xy = np.asarray(pts, float)
+    if len(xy) < 2:
+        return
+    seg = np.diff(xy, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    cum = np.concatenate([[0.0], np.cumsum(length)])
+    r = width / 2
+    for t in np.arange(0.0, cum[-1] + 1e-9, gap):
+        k = min(int(np.searchsorted(cum, t, side="right") - 1), len(seg) - 1)
+        p = xy[k] + (seg[k] * (t - cum[k]) / length[k] if length[k] > 0 else 0)
+        d.ellipse([p[0] - r, p[1] - r, p[0] + r, p[1] + r], fill=colour)
+
+
 def _finish(img: Image.Image) -> Image.Image:
     return img.reduce(_SS)  # the mean of each block: smooth edges, and 10x faster than a resize
 

@@ -25,7 +25,7 @@ from reachavoid.viz._common import (
     _legend_patches,
     _maybe_save,
 )
-from reachavoid.viz._light import _outcome_text, _traj_scenario
+from reachavoid.viz._light import _outcome_text, _path_text, _traj_scenario
 
 __all__ = ["TrajectoryLike", "animate_trajectory", "plot_trajectory"]
 
@@ -54,22 +54,6 @@ class TrajectoryLike(Protocol):
 
 
 # ---------------------------------------------------------------- trajectories (Fig. 4)
-
-
-def _runs(cells: Sequence[str]) -> list[str]:
-    """Consecutive repeats removed: the discrete path."""
-    out: list[str] = []
-    for c in cells:
-        if not out or out[-1] != c:
-            out.append(str(c))
-    return out
-
-
-def _path_text(cells: Sequence[str], most: int = 9) -> str:
-    run = _runs(cells)
-    if len(run) > most:
-        run = run[: most - 2] + ["…", run[-1]]
-    return " → ".join(run)
 
 
 def _arrows(ax: Axes, xy: np.ndarray, colour: str, count: int = 6) -> None:

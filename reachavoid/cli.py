@@ -408,7 +408,7 @@ def _simulate_run(args: argparse.Namespace, base: Scenario, run: dict[str, Any],
     viz.trajectory_png(traj, part, folder / f"{name}.png", sc)  # Pillow: Fig. 4 without matplotlib
     files = [f"{name}.png"]
     if gif:
-        viz.animate_trajectory(traj, part, folder / f"{name}.gif", scenario=sc)
+        viz.trajectory_gif(traj, part, folder / f"{name}.gif", scenario=sc)  # Pillow, as the PNG
         files.append(f"{name}.gif")
     data = {"name": name, "realizable": res.realizable, "semantics": sc.semantics(),
             "defender": "strategy" if traj.fallback_moves == 0 else

@@ -247,35 +247,43 @@ class TransitionController:
         controller checks this for each pair it is asked to move between.
     settings
         Time step, horizon, input set and margins.
+    lazy
+        Build (and check) each cell when it is first used instead of all now:
+        for cells already checked elsewhere (a :class:`reachavoid.partition.Partition`),
+        of which a simulation visits a few (5 linear programs a cell).
 
     Raises
     ------
     PartitionError
-        If a cell is malformed, unbounded or has an empty interior.
+        If a cell is malformed, unbounded or has an empty interior (with ``lazy``:
+        when that cell is first used).
     """
 
     def __init__(
         self,
         cells: Mapping[str, polytope.Polytope] | Mapping[str, tuple[np.ndarray, np.ndarray]],
         settings: ControlSettings = ControlSettings(),
+        lazy: bool = False,
     ) -> None:
         if not isinstance(settings, ControlSettings):
             raise SpecError(
                 f"must be a ControlSettings, got {type(settings).__name__}", field="settings"
             )
         self.settings = settings
-        self._cells: dict[str, _Cell] = {
-            str(name): _make_cell(str(name), cell) for name, cell in cells.items()
-        }
-        if not self._cells:
+        self._given = {str(name): cell for name, cell in cells.items()}
+        if not self._given:
             raise PartitionError("no cells given", field="cells")
+        self._cells: dict[str, _Cell] = {}
+        if not lazy:  # every cell checked now; lazy: each when first used (5 LPs a cell)
+            for name in self._given:
+                self._cells[name] = _make_cell(name, self._given[name])
         self._facets: dict[tuple[str, str], _Facet] = {}
         self._programs: dict[tuple[str, str], _Program] = {}
 
     @property
     def cell_names(self) -> tuple[str, ...]:
         """Names of the cells, in the order given."""
-        return tuple(self._cells)
+        return tuple(self._given)
 
     def vertices(self, name: str) -> np.ndarray:
         """Counter-clockwise vertices ``(k, 2)`` of cell ``name``."""
@@ -401,11 +409,12 @@ class TransitionController:
     # ------------------------------------------------------------------ internals
 
     def _cell(self, name: str, field: str) -> _Cell:
-        try:
-            return self._cells[name]
-        except KeyError:
-            known = ", ".join(list(self._cells)[:20])
-            raise PartitionError(f"unknown cell {name!r} (known: {known})", field=field) from None
+        if name not in self._cells:
+            if name not in self._given:
+                known = ", ".join(list(self._given)[:20])
+                raise PartitionError(f"unknown cell {name!r} (known: {known})", field=field)
+            self._cells[name] = _make_cell(name, self._given[name])
+        return self._cells[name]
 
     def _facet(self, source: str, destination: str) -> _Facet:
         key = (source, destination)
@@ -477,10 +486,10 @@ class TransitionController:
         key = (source, destination)
         if key not in self._programs:
             if source == destination:
-                self._programs[key] = self._build(self._cells[source], None, None)
+                self._programs[key] = self._build(self._cell(source, "source"), None, None)
             else:
                 f = self._facet(source, destination)
-                self._programs[key] = self._build(self._cells[source], self._cells[destination], f)
+                self._programs[key] = self._build(self._cell(source, "source"), self._cell(destination, "destination"), f)
         return self._programs[key]
 
     def _build(self, P: _Cell, Q: _Cell | None, f: _Facet | None) -> _Program:

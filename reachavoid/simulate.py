@@ -253,7 +253,7 @@ def controller_for(result: SynthesisResult) -> TransitionController:
         dt=sc.dt, horizon=sc.horizon, umax=sc.umax, input_set=sc.input_set, margin=sc.margin
     )
     cells = {name: part.hrep(k) for k, name in enumerate(part.names)}
-    return TransitionController(cells, settings)
+    return TransitionController(cells, settings, lazy=True)  # the partition checked its cells
 
 
 def _rows_sorted(v: np.ndarray) -> np.ndarray:

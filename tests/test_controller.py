@@ -339,3 +339,18 @@ def test_results_are_read_only(controllers):
         res.inputs[0, 0] = 5.0
     with pytest.raises(AttributeError):
         res.entry_step = 3  # type: ignore[misc]
+
+
+def test_lazy_controller_checks_each_cell_when_used():
+    """lazy=True: the same programs as the eager controller; a bad cell is refused when first used."""
+    part = PARTITIONS["quads"]
+    s = ControlSettings()
+    a = TransitionController(part.cells, s, lazy=True).solve("R0", "R1", start_points(part, "R0")[1])
+    b = TransitionController(part.cells, s).solve("R0", "R1", start_points(part, "R0")[1])
+    assert a.entry_step == b.entry_step
+    np.testing.assert_allclose(a.positions, b.positions, atol=1e-9)
+    strip = (np.array([[1.0, 0], [-1, 0], [1, 0]]), np.ones(3))  # unbounded
+    ctrl = TransitionController({**part.cells, "S": strip}, s, lazy=True)
+    assert "S" in ctrl.cell_names
+    with pytest.raises(PartitionError):
+        ctrl.vertices("S")

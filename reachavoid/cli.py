@@ -252,14 +252,28 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
     for k, v in story.timings.items():
         clock.add(k, v)
     t0 = time.perf_counter()
-    extra, files = write_outputs(res, report, st.dir, figures=args.figures)
-    more, files2 = write_story(res, story, st.dir, figures=args.figures)
+    with _dot_batch(args.figures) as dots:  # the automata's `dot` runs while the rest is written
+        more, files2 = write_story(res, story, st.dir, figures=args.figures, dots=dots)
+        extra, files = write_outputs(res, report, st.dir, figures=args.figures, dots=dots)
+        if dots is not None:
+            dots.finish()
     clock.add("outputs", time.perf_counter() - t0)
     stages, total = clock.stages()
     data = st.write_last("summary.json", merge_summary(res, report, extra, more, {**stages, "total": total}))
     if args.json:
         return [json.dumps(data, indent=2)]
     return synth_lines(res, report, data, stages, total, st.out, [Path(f) for f in data["files"]])
+
+
+def _dot_batch(figures: bool) -> Any:
+    """A :class:`reachavoid.viz.automaton.DotBatch` when figures are drawn (else no graphviz import)."""
+    if not figures:
+        from contextlib import nullcontext
+
+        return nullcontext()
+    from reachavoid.viz.automaton import DotBatch
+
+    return DotBatch()
 
 
 def _cmd_query(args: argparse.Namespace) -> int:
@@ -341,7 +355,7 @@ def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
     base = _scenario(args, loaded)
     runs = _runs(args, base)
     with output_folder(_out_path(args, base.name)) as st:
-        results = [_simulate_run(args, base, run, st.dir, gif=k == 0) for k, run in enumerate(runs)]
+        results = [_simulate_run(args, base, run, st.dir, gif=args.gif and k == 0) for k, run in enumerate(runs)]
     if args.json:
         _print_json(results if len(results) > 1 else results[0])
         return 0
@@ -372,10 +386,10 @@ def _simulate_run(args: argparse.Namespace, base: Scenario, run: dict[str, Any],
     traj = simulate(res, policy=policy, attacker_path=run.get("attacker_path"), seed=args.seed)
     part = res.spec.abstraction.partition
     name = run["name"]
-    viz.plot_trajectory(traj, part, sc, path=folder / f"{name}.png")
+    viz.trajectory_png(traj, part, folder / f"{name}.png", sc)  # Pillow: Fig. 4 without matplotlib
     files = [f"{name}.png"]
     if gif:
-        viz.animate_trajectory(traj, part, folder / f"{name}.gif", scenario=sc)
+        viz.trajectory_gif(traj, part, folder / f"{name}.gif", scenario=sc)  # Pillow, as the PNG
         files.append(f"{name}.gif")
     data = {"name": name, "realizable": res.realizable, "semantics": sc.semantics(),
             "defender": "strategy" if traj.fallback_moves == 0 else
@@ -478,14 +492,14 @@ def _add_synth(sub: Any) -> None:
                    help="when unrealizable, search the nearest reading in which the defender wins "
                         "(default: for arenas of up to 400 cells)")
     _semantic_options(y)
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     add_options(y)
     y.set_defaults(func=_cmd_synth)
 
 
 def _add_query(sub: Any) -> None:
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     q = sub.add_parser("query", help="certified defender wins for start pairs (continuous specs)")
     q.add_argument("spec", help="a continuous spec file, e.g. specs/continuous_open.py")
@@ -508,7 +522,7 @@ def _add_matrix(sub: Any) -> None:
 
 
 def _add_simulate(sub: Any) -> None:
-    from reachavoid.continuous.cli import add_options
+    from reachavoid.continuous.options import add_options
 
     s = sub.add_parser("simulate", help="closed-loop continuous simulation (cvxpy controllers)")
     s.add_argument("spec", help="a spec file, e.g. specs/example1.py")
@@ -519,6 +533,9 @@ def _add_simulate(sub: Any) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     s.add_argument("--out", metavar="DIR", help="output folder (default build/<spec name>)")
     s.add_argument("--json", action="store_true", help="print the trajectory summary as JSON")
+    s.add_argument("--gif", action=argparse.BooleanOptionalAction, default=True,
+                   help="also write the first run's animation <name>.gif (default; --no-gif: only the "
+                        "still <name>.png and <name>.json)")
     s.add_argument("--allow-fallback", action="store_true",
                    help="simulate from a state the defender loses: its moves then come from a "
                         "chasing fallback, not from the strategy (labelled as such)")

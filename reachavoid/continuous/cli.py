@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from reachavoid.continuous.options import add_options
 from reachavoid.continuous.result import GUARANTEE, ContinuousResult, solve_continuous
 from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.errors import SpecError
@@ -25,15 +26,6 @@ __all__ = ["add_options", "synth", "query", "simulate", "verdict", "summary", "w
            "print_summary", "out_path", "write_pairs"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
-
-
-def add_options(p: argparse.ArgumentParser) -> None:
-    """The overrides of a continuous spec's abstraction."""
-    g = p.add_argument_group("continuous game (specs binding ContinuousScenario)")
-    g.add_argument("--resolution", type=int, help="cells along the longer side of the domain")
-    g.add_argument("--tau", type=float, help="the sampling period (default: chosen by the tool)")
-    g.add_argument("--cells-per-period", dest="cells_per_period", type=float,
-                   help="the automatic period: cell sides the faster robot covers per period")
 
 
 def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:
@@ -120,7 +112,6 @@ def _anchor(v: Any) -> tuple[float, float]:
 def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     """Solve a continuous spec; write the saved strategy, summary.json and the two region slices."""
     from reachavoid.staging import output_folder
-    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
 
     if spec.team:
         from reachavoid.continuous import team_cli
@@ -135,14 +126,9 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         from reachavoid.continuous.saved import save_continuous
 
         save_continuous(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
-        classes = {}
-        for name, fixed, moving in (("region_defender.png", sc.attacker, "defender"),
-                                    ("region_attacker.png", sc.defender, "attacker")):
-            values = region_slice(res, _anchor(fixed), moving)
-            classes[f"{moving}_slice"] = _slice_counts(values[2])
-            plot_region_slice(res, _anchor(fixed), moving, st.dir / name, values=values)
+        classes, outputs = _region_slices(res, st.dir, getattr(args, "figures", True))
         args.clock.add("outputs", time.perf_counter() - t0)
-        data = write_summary(args, summary(res, classes), st)
+        data = write_summary(args, {**summary(res, classes), "outputs": outputs}, st)
     p = res.parameters()
     lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
@@ -151,6 +137,25 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
                      f"certified attacker, {c['unknown']} no claim")
     lines += data["obstructions"]
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
+
+
+def _region_slices(res: ContinuousResult, folder: Path, figures: bool) -> tuple[dict, dict[str, str]]:
+    """Both slices' verdict counts (summary.json's ``*_slice``), and their pictures unless
+    ``--no-figures``; returns (counts, summary.json's ``outputs``: a file name or why not)."""
+    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
+
+    sc = res.scenario
+    classes, outputs = {}, {}
+    for key, fixed, moving in (("region_defender", sc.attacker, "defender"),
+                               ("region_attacker", sc.defender, "attacker")):
+        values = region_slice(res, _anchor(fixed), moving)
+        classes[f"{moving}_slice"] = _slice_counts(values[2])
+        if figures:
+            plot_region_slice(res, _anchor(fixed), moving, folder / f"{key}.png", values=values)
+            outputs[key] = f"{key}.png"
+        else:
+            outputs[key] = "not written: figures were not asked for (--no-figures)"
+    return classes, outputs
 
 
 def out_path(args: argparse.Namespace, name: str) -> Path:
@@ -336,7 +341,7 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
             raise SpecError(f"the start pair ({xa[0]:g}, {xa[1]:g}) / ({xd[0]:g}, {xd[1]:g}) is not a "
                             "certified defender win, so there is no strategy to simulate; --allow-fallback "
                             "plays a chasing defender instead (labelled)", source=args.spec, field="defender")
-        results = simulate_spec(res, st.dir, policies, seed=args.seed)
+        results = simulate_spec(res, st.dir, policies, seed=args.seed, gif=getattr(args, "gif", True))
     if args.json:
         json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -230,3 +230,33 @@ def test_word_boundaries_and_thin_grids(shape, objective: str, capture: str) -> 
         ex = solve_explicit(res.spec)
         assert ex.winning == res.winning and ex.realizable == res.realizable
         assert ex.strategy.layers == res.strategy.layers and ex.attacker.rings == res.attacker.rings
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("capture", CAPTURES)
+def test_game_guided_defender_with_no_game_move_anywhere_is_stuck(objective: str, capture: str) -> None:
+    """Two cells touching at a corner, 4 neighbours, stay only outside the games (found by
+    make fuzz): the game-guided defender has no move in any game, so it is stuck wherever it
+    must play one (docs/SEMANTICS.md, round step 4); the explicit engine used free moves there."""
+    from reachavoid import GridArena, Scenario
+
+    sc = Scenario(arena=GridArena(2, 2, obstacles=("P12", "P21")), target="P22", attacker="P11",
+                  defender="P22", neighbours=4, stay=True, game_stay=False, capture=capture,
+                  objective=objective, defender_moves="game")
+    res = synthesize(sc, engine="fixpoint")
+    ex = solve_explicit(res.spec)
+    assert ex.winning == res.winning and ex.realizable == res.realizable
+    names = res.spec.abstraction.partition.names
+    want = solve(_two_cells(), 1, [0], [1], neighbours=4, stay=True, game_stay=False, capture=capture,
+                 objective=objective, defender_moves="game")
+    got = {(names[i], names[j]) for i, j in zip(*np.nonzero(ex.winning_mask()))}
+    assert got == {(("P11", "P22")[i], ("P11", "P22")[j]) for i, j in want.winning}
+    report = check(ex)
+    assert report.strategy_checked and report.counter_checked
+
+
+def _two_cells():
+    from oracle import OracleArena
+
+    return OracleArena(centres=((1.0, -1.0), (2.0, -2.0)), facet=(frozenset(), frozenset()),
+                       corner=(frozenset({1}), frozenset({0})))

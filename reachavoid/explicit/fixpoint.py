@@ -151,8 +151,9 @@ class CPre:
         """Rows r0..r1 of the predecessor, from ``Reply`` (or the game moves' pulls) and ``Xs``."""
         m, reply = self.m, self.reply
         pre = np.full(reply[r0:r1].shape, _ALL)
+        guided = m.ab.scenario.defender_moves == "game"  # even with no game move anywhere (stuck)
         for g in m.att:
-            if m.guided:
+            if guided:
                 some = np.zeros_like(pre)
                 for sh, sec in zip(self.shifted, m.security):
                     some |= pull_rows(sh, g, r0, r1) & sec[r0:r1]

@@ -25,9 +25,11 @@ instance; where the two estimates are close, either engine is about as fast.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from reachavoid.abstraction import Abstraction
-from reachavoid.spec import GR1Spec
+if TYPE_CHECKING:  # the memory model asks for the constants before any BDD exists
+    from reachavoid.abstraction import Abstraction
+    from reachavoid.spec import GR1Spec
 
 __all__ = ["Choice", "choose", "explicit_bytes", "sets_bytes", "require_explicit_memory", "C_EXPLICIT",
            "C_GATHER", "C_BDD"]

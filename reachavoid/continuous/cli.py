@@ -132,11 +132,15 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     p = res.parameters()
     lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
-    for name, c in classes.items():
-        lines.append(f"{name.replace('_', ' ')}: {c['defender']} certified defender, {c['attacker']} "
-                     f"certified attacker, {c['unknown']} no claim")
-    lines += data["obstructions"]
+    lines += class_lines(classes, data["obstructions"])
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
+
+
+def class_lines(classes: dict[str, dict[str, int]], obstructions: list[str]) -> list[str]:
+    """One line per slice with its three classes' counts, then what rules out a claim."""
+    lines = [f"{name.replace('_', ' ')}: {c['defender']} certified defender, {c['attacker']} "
+             f"certified attacker, {c['unknown']} no claim" for name, c in classes.items()]
+    return lines + list(obstructions)
 
 
 def _region_slices(res: ContinuousResult, folder: Path, figures: bool) -> tuple[dict, dict[str, str]]:

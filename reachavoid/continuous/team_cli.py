@@ -123,7 +123,7 @@ def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
-    from reachavoid.continuous.cli import out_path, print_summary, write_summary
+    from reachavoid.continuous.cli import class_lines, out_path, print_summary, write_summary
     from reachavoid.continuous.verdict import obstructions
     from reachavoid.staging import output_folder
 
@@ -146,10 +146,7 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     lines = [f"{res.k} defenders, {p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, "
              f"tau {p['tau']:.4g}, {p['states']} joint states, {p['winning_states']} winning, "
              f"{p['iterations']} iterations"]
-    for name, c in classes.items():
-        lines.append(f"{name.replace('_', ' ')}: {c['defender']} certified defender, {c['attacker']} "
-                     f"certified attacker, {c['unknown']} no claim")
-    lines += data["obstructions"]
+    lines += class_lines(classes, data["obstructions"])
     return print_summary(args, data, st.out, "CERTIFIED: the defenders win", "\n  ".join(lines))
 
 

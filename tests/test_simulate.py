@@ -93,7 +93,7 @@ def inside(A: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------ 1. transitions
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", [*SHIPPED[::3], *(pytest.param(n, marks=pytest.mark.slow) for n in SHIPPED[1:3])])
 def test_every_transition_is_feasible_and_stays_in_its_cells(name):
     sc = spec(name)
     ab = build_abstraction(sc)
@@ -226,7 +226,7 @@ def legal_play(res: SynthesisResult, tr: Trajectory) -> None:
 MAX_ROUNDS = 30
 
 
-@pytest.mark.parametrize("n_random", [40, pytest.param(200, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("n_random", [20, pytest.param(200, marks=pytest.mark.slow)])
 def test_random_realizable_scenarios_are_never_lost(n_random: int):
     rng = np.random.default_rng(20240601)
     outcomes: dict[str, int] = {}

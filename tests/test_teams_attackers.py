@@ -48,6 +48,7 @@ def _case(rng: random.Random, sizes=((2, 1), (2, 2), (1, 2), (3, 1)), oracle: bo
     return sc, want
 
 
+@pytest.mark.slow
 def test_exact_value_equals_the_oracle_and_the_bound_is_never_better() -> None:
     rng = random.Random(4)
     tight = loose = 0

@@ -36,3 +36,16 @@ def random_rectangle(rng: np.random.Generator, max_resolution: int, **fields: An
                             attacker_speed=va, defender_speed=vd, attacker=(0.0, 0.0), defender=(w, h),
                             resolution=int(rng.integers(3, max_resolution)), **kw, **fields)
     return RandomCase(sc, w, h, target, rho, r, va, vd)
+
+
+def sampled_margin(path: np.ndarray, xd: np.ndarray, k: float, r: float, n: int = 3001) -> float:
+    """The escape margin of a polyline run against one defender (speed k, capture radius r),
+    sampled at n points per leg: the reference the closed form is checked against."""
+    best, s0 = np.inf, 0.0
+    for a, b in zip(path[:-1], path[1:]):
+        L = float(np.hypot(*(b - a)))
+        u = np.linspace(0.0, 1.0, n)
+        Q = a + u[:, None] * (b - a)
+        best = min(best, float(np.min(np.hypot(*(Q - xd).T) - r - k * (s0 + u * L))))
+        s0 += L
+    return best

@@ -10,6 +10,7 @@ from __future__ import annotations
 import random
 from itertools import combinations
 
+import numpy as np
 from oracle import OracleArena, grid_arena
 
 from reachavoid import Arena, GridArena, Scenario
@@ -126,3 +127,16 @@ def some_slow(values, fast: int) -> list:
     import pytest
 
     return [v if i < fast else pytest.param(v, marks=pytest.mark.slow) for i, v in enumerate(values)]
+
+
+def strategy_answers(res, a, d, k):
+    """Every (state, legal attacker move) of the winning set and the defender's answer."""
+    inside = res.contains(a, d, k)
+    a, d, k = a[inside], d[inside], k[inside]
+    moves = np.concatenate([res.spec.abstraction.moves[a], a[:, None]], axis=1)
+    out = []
+    for c in range(moves.shape[1]):
+        an = moves[:, c].astype(np.int64)
+        ok = an >= 0
+        out.append(res.strategy.next_many(a[ok], d[ok], an[ok], k[ok]))
+    return out

@@ -19,6 +19,7 @@ import json
 
 import numpy as np
 import pytest
+from continuous_cases import sampled_margin
 
 from reachavoid import ContinuousScenario
 from reachavoid.cli import main
@@ -57,17 +58,6 @@ def _starts(sc, n: int, seed: int) -> np.ndarray:
     return P[ok]
 
 
-def _sampled_margin(path: np.ndarray, xd: np.ndarray, k: float, r: float, n: int = 2001) -> float:
-    best, s0 = np.inf, 0.0
-    for a, b in zip(path[:-1], path[1:]):
-        L = float(np.hypot(*(b - a)))
-        u = np.linspace(0.0, 1.0, n)
-        Q = a + u[:, None] * (b - a)
-        best = min(best, float(np.min(np.hypot(*(Q - xd).T) - r - k * (s0 + u * L))))
-        s0 += L
-    return best
-
-
 @pytest.mark.parametrize("case", CASES)
 def test_no_start_is_claimed_by_both_sides(case) -> None:
     res = solve_team_continuous(_sc(**case))
@@ -98,7 +88,7 @@ def test_team_margin_is_the_least_over_the_defenders_along_one_run(case) -> None
     singles = [escape.best_escape(proxy(sc, i, 1.0), P[:, 0], P[:, 1], *defs[i][:2])[1] for i in range(k)]
     assert (m <= np.min(singles, axis=0) + 1e-12).all()  # one run for all cannot beat each one's best
     for j, path in enumerate(paths):
-        ref = min(_sampled_margin(path, P[j, 2 + 2 * i: 4 + 2 * i], sc.speeds[i], sc.capture_radius)
+        ref = min(sampled_margin(path, P[j, 2 + 2 * i: 4 + 2 * i], sc.speeds[i], sc.capture_radius, n=2001)
                   for i in range(k))
         length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
         assert m[j] <= ref + 1e-12

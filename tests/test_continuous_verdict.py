@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from continuous_cases import sampled_margin
 
 from reachavoid.continuous import escape
 from reachavoid.continuous import geometry as geo
@@ -40,17 +41,6 @@ def _free_pairs(sc, n: int, seed: int) -> np.ndarray:
     return P[ok]
 
 
-def _sampled_margin(path: np.ndarray, xd: np.ndarray, k: float, r: float, n: int = 3001) -> float:
-    best, s0 = np.inf, 0.0
-    for a, b in zip(path[:-1], path[1:]):
-        L = float(np.hypot(*(b - a)))
-        u = np.linspace(0.0, 1.0, n)
-        Q = a + u[:, None] * (b - a)
-        best = min(best, float(np.min(np.hypot(*(Q - xd).T) - r - k * (s0 + u * L))))
-        s0 += L
-    return best
-
-
 @pytest.mark.parametrize("vd", [0.6, 1.0, 1.5])
 @pytest.mark.parametrize("obstacles", [(), (BLOCK,), (BLOCK, WALL)])
 def test_escape_margin_is_the_minimum_along_the_run(vd, obstacles) -> None:
@@ -64,7 +54,7 @@ def test_escape_margin_is_the_minimum_along_the_run(vd, obstacles) -> None:
     assert found.all()
     assert (m >= escape.polyline_margin(direct, P[:, 2:], 1.0, vd, 0.6) - 1e-12).all()  # the best run
     for k in range(len(P)):
-        ref = _sampled_margin(paths[k], P[k, 2:], vd, 0.6)
+        ref = sampled_margin(paths[k], P[k, 2:], vd, 0.6)
         length = float(np.sum(np.hypot(*np.diff(paths[k], axis=0).T)))
         assert m[k] <= ref + 1e-12
         assert m[k] >= ref - (1 + vd) * length / 3000 - 1e-12
@@ -197,7 +187,7 @@ def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
     extra = np.nonzero((v.code == ATTACKER) & ~clear)[0][:40]
     paths, m = escape.best_escape(res.scenario, *P[extra].T)
     for k, path, mk in zip(extra, paths, m):
-        assert _sampled_margin(path, P[k, 2:], vd, 0.6) >= mk - 1e-12 >= delta - 1e-12
+        assert sampled_margin(path, P[k, 2:], vd, 0.6) >= mk - 1e-12 >= delta - 1e-12
 
 
 def test_synth_counts_classes_and_names_what_rules_out_a_claim(tmp_path, capsys) -> None:

@@ -14,7 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import solve
-from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid, some_slow
+from scenarios import (
+    CAPTURES,
+    DEFENDER_MOVES,
+    OBJECTIVES,
+    random_bricks,
+    random_grid,
+    some_slow,
+    strategy_answers,
+)
 
 from reachavoid import load_spec
 from reachavoid.explicit import solve_explicit
@@ -31,19 +39,6 @@ def _states(res):
     if res.spec.encoding.with_flag:
         return np.tile(a, 2), np.tile(d, 2), np.repeat([False, True], n * n)
     return a, d, a == d
-
-
-def _strategy_answers(res, a, d, k):
-    """Every (state, legal attacker move) of the winning set and the defender's answer."""
-    inside = res.contains(a, d, k)
-    a, d, k = a[inside], d[inside], k[inside]
-    moves = np.concatenate([res.spec.abstraction.moves[a], a[:, None]], axis=1)
-    out = []
-    for c in range(moves.shape[1]):
-        an = moves[:, c].astype(np.int64)
-        ok = an >= 0
-        out.append(res.strategy.next_many(a[ok], d[ok], an[ok], k[ok]))
-    return out
 
 
 #: Every combination of the semantics, in turn (the arena and the starts are random).
@@ -72,7 +67,7 @@ def test_explicit_equals_bdd_engine(seed: int) -> None:
     assert ex.attacker.rings == res.attacker.rings
     assert ex.attacker.targets == res.attacker.targets
     a, d, k = _states(res)
-    for got, want in zip(_strategy_answers(ex, a, d, k), _strategy_answers(res, a, d, k)):
+    for got, want in zip(strategy_answers(ex, a, d, k), strategy_answers(res, a, d, k)):
         assert np.array_equal(got, want)
     lose = ~res.contains(a, d, k)
     assert np.array_equal(ex.attacker.next_many(a[lose], d[lose], k[lose]),

@@ -24,7 +24,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import solve
-from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid
+from scenarios import (
+    CAPTURES,
+    DEFENDER_MOVES,
+    OBJECTIVES,
+    random_bricks,
+    random_grid,
+    strategy_answers,
+)
 
 from reachavoid import GridArena, Scenario
 from reachavoid import rankcheck as rankcheck_module
@@ -77,15 +84,7 @@ def _sample(res, count: int, seed: int):
 def _answers(res, a, d, k):
     """The defender's answer to every legal attacker move from the states of W; the attacker's move elsewhere."""
     inside = res.contains(a, d, k)
-    wa, wd, wk = a[inside], d[inside], k[inside]
-    moves = np.concatenate([res.spec.abstraction.moves[wa], wa[:, None]], axis=1)
-    out = []
-    for c in range(moves.shape[1]):
-        an = moves[:, c].astype(np.int64)
-        ok = an >= 0
-        out.append(res.strategy.next_many(wa[ok], wd[ok], an[ok], wk[ok]))
-    out.append(res.attacker.next_many(a[~inside], d[~inside], k[~inside]))
-    return out
+    return [*strategy_answers(res, a, d, k), res.attacker.next_many(a[~inside], d[~inside], k[~inside])]
 
 
 def _equal_to_bdd_engine(sc: Scenario) -> None:

@@ -175,15 +175,23 @@ def _legend(img: Image.Image, y: float, items: list[tuple[str, Any]], dpi: float
         x += w + 1.6 * px
 
 
+def _arclength(pts: list[tuple[float, float]]) -> tuple[np.ndarray, ...] | None:
+    """A polyline's points, legs, leg lengths and cumulative length (None below two points)."""
+    xy = np.asarray(pts, float)
+    if len(xy) < 2:
+        return None
+    seg = np.diff(xy, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    return xy, seg, length, np.concatenate([[0.0], np.cumsum(length)])
+
+
 def _dotted(d: ImageDraw.ImageDraw, pts: list[tuple[float, float]], colour: Any, width: float,
             gap: float) -> None:
     """Round dots every ``gap`` pixels along a polyline."""
-    xy = np.asarray(pts, float)
-    if len(xy) < 2:
+    line = _arclength(pts)
+    if line is None:
         return
-    seg = np.diff(xy, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    cum = np.concatenate([[0.0], np.cumsum(length)])
+    xy, seg, length, cum = line
     r = width / 2
     for t in np.arange(0.0, cum[-1] + 1e-9, gap):
         k = min(int(np.searchsorted(cum, t, side="right") - 1), len(seg) - 1)

@@ -34,6 +34,7 @@ from reachavoid.viz._light import (
 )
 from reachavoid.viz.raster import (
     _SS,
+    _arclength,
     _arena,
     _dotted,
     _finish,
@@ -61,14 +62,10 @@ def _cross(d: ImageDraw.ImageDraw, x: float, y: float, r: float, colour: Any) ->
 def _arrows(d: ImageDraw.ImageDraw, pts: list[tuple[float, float]], colour: Any, size: float,
             count: int = 6) -> None:
     """A few arrow heads along a polyline, pointing in the direction of travel."""
-    xy = np.asarray(pts, float)
-    if len(xy) < 2:
+    line = _arclength(pts)
+    if line is None or line[3][-1] <= 0:
         return
-    seg = np.diff(xy, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    cum = np.concatenate([[0.0], np.cumsum(length)])
-    if cum[-1] <= 0:
-        return
+    xy, seg, length, cum = line
     for s in np.linspace(0, cum[-1], count + 2)[1:-1]:
         k = min(max(int(np.searchsorted(cum, s, side="right") - 1), 0), len(seg) - 1)
         if length[k] <= 0:

@@ -250,14 +250,10 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     if one and (args.attacker_at is None or args.defender_at is None):
         raise SpecError("give both --attacker-at X,Y and --defender-at X,Y", source="<command line>")
     _check_out_flag(args, one)
-    if one:
-        pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"),
-                         *_point_arg(args.defender_at, "--defender-at")]])
-    else:
-        pts = read_starts(args.pairs, ["xa", "ya", "xd", "yd"])
     if not one:
         from reachavoid.staging import output_file
 
+        pts = read_starts(args.pairs, ["xa", "ya", "xd", "yd"])
         with output_file(args.out) as st:
             res = solve_continuous(_scenario(args, spec))
             _check_free(res, pts, args.pairs)
@@ -267,6 +263,7 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         print(f"{res.scenario.name}: {c['defender']} of {len(pts)} pairs certified for the defender, "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
         return 0
+    pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"), *_point_arg(args.defender_at, "--defender-at")]])
     res = solve_continuous(_scenario(args, spec))
     _check_free(res, pts, "<command line>")
     ver = res.winner(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])

@@ -263,7 +263,8 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         print(f"{res.scenario.name}: {c['defender']} of {len(pts)} pairs certified for the defender, "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
         return 0
-    pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"), *_point_arg(args.defender_at, "--defender-at")]])
+    pts = np.array([[*_point_arg(args.attacker_at, "--attacker-at"),
+                     *_point_arg(args.defender_at, "--defender-at")]])
     res = solve_continuous(_scenario(args, spec))
     _check_free(res, pts, "<command line>")
     ver = res.winner(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])

@@ -31,7 +31,7 @@ sweep-example: $(STAMP)
 	$(RA) sweep specs/sweeps/continuous_speed_ratio.py --out build/sweeps/continuous_speed_ratio
 
 notebooks: $(STAMP)
-	$(PY) -m reachavoid.notebooks notebooks build/notebooks
+	$(PY) -m reachavoid.cli.notebooks notebooks build/notebooks
 
 # The site (MkDocs, strict: a broken link or anchor fails; no -q, which hides the warnings
 # strict counts) into build/site, then the API reference (pdoc) into build/site/api.

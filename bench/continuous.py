@@ -34,7 +34,7 @@ import numpy as np
 sys.path.insert(0, "tests")
 from continuous_oracle import attacker_surely_wins, defender_surely_wins
 from reachavoid import load_spec
-from reachavoid.continuous.result import solve_continuous
+from reachavoid.continuous.solve.result import solve_continuous
 spec, res, ratio, cpp = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 sc = load_spec(spec).with_options(resolution=res, defender_speed=ratio)
 sc = sc.with_options(cells_per_period=cpp) if cpp > 0 else sc
@@ -53,7 +53,7 @@ dw = defender_surely_wins(xa, xd, c, sc.target_radius, sc.capture_radius, sc.att
 aw = attacker_surely_wins(xa, xd, c, sc.target_radius, sc.capture_radius, sc.attacker_speed, ratio)
 if sc.obstacles:  # the references need straight segments in the free space (tests/continuous_oracle.py)
     import shapely
-    from reachavoid.continuous.geometry import obstacle_union
+    from reachavoid.continuous.model.geometry import obstacle_union
     obs = obstacle_union(sc)
     def clear(x):
         segs = shapely.linestrings(np.stack([x, np.broadcast_to(np.asarray(c, float), x.shape)], 1))

@@ -3,7 +3,7 @@
 For each spec, random start pairs that the tool certifies (half of them, when
 there are enough, game wins where no terminal certificate holds at the start)
 are played in continuous time against every attacker policy of
-:data:`reachavoid.continuous.policies.ATTACKERS`. Prints one JSON row per spec:
+:data:`reachavoid.continuous.control.policies.ATTACKERS`. Prints one JSON row per spec:
 the number of plays, attacker wins (must be 0), plays with a violated check
 (must be 0), the median and maximum controller step in ms, and the seconds.
 
@@ -43,9 +43,9 @@ def certified_starts(res, count: int, rng: np.random.Generator) -> tuple[np.ndar
 
 def run_spec(path: str, plays: int, resolution: int | None, seed: int,
              ratio: float | None = None) -> dict:
-    from reachavoid.continuous import result as core
-    from reachavoid.continuous.closed_loop import simulate_certified
-    from reachavoid.continuous.policies import ATTACKERS
+    from reachavoid.continuous.control.closed_loop import simulate_certified
+    from reachavoid.continuous.control.policies import ATTACKERS
+    from reachavoid.continuous.solve import result as core
 
     sc = runpy.run_path(str(ROOT / path))["scenario"]
     if resolution is not None:

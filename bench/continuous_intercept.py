@@ -24,9 +24,9 @@ import time
 
 import numpy as np
 
-from reachavoid.continuous.certificates import point_guard
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.certificates import point_guard
+from reachavoid.continuous.solve.result import solve_continuous
 
 CONFIGS = [  # (capture radius, target radius, tau)
     (0.05, 0.3, 0.05), (0.05, 0.3, 0.049), (0.05, 0.3, 0.025), (0.3, 0.3, 0.05), (0.6, 0.7, 0.05),

@@ -33,9 +33,9 @@ import time
 
 import numpy as np
 
-from reachavoid.continuous import geometry as geo
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.result import solve_continuous
 
 PULL, GROW = 1e-3, 1e-9
 
@@ -177,7 +177,7 @@ def independent_wins(sc: ContinuousScenario, P: np.ndarray, rng: np.random.Gener
 
 def rechecked(sc: ContinuousScenario, P: np.ndarray) -> np.ndarray:
     """The tool's own escape runs for pairs (n, 4), re-checked here: free legs and a sampled margin > 0."""
-    from reachavoid.continuous.escape import best_escape
+    from reachavoid.continuous.solve.escape import best_escape
 
     if len(P) == 0:
         return np.zeros(0, bool)

@@ -24,8 +24,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from continuous_oracle import attacker_surely_wins  # noqa: E402
 
-from reachavoid.continuous.result import solve_continuous  # noqa: E402
-from reachavoid.continuous.scenario import ContinuousScenario  # noqa: E402
+from reachavoid.continuous.model.scenario import ContinuousScenario  # noqa: E402
+from reachavoid.continuous.solve.result import solve_continuous  # noqa: E402
 
 
 def row(vd: float, tau: float | None) -> str:

@@ -14,9 +14,9 @@ import sys
 
 import numpy as np
 
-from reachavoid.abstraction import build_abstraction
-from reachavoid.controller import ControlSettings, TransitionController
-from reachavoid.scenario import load_spec
+from reachavoid.grid.control.controller import ControlSettings, TransitionController
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.specfile import load_spec
 
 
 def measure(spec: str, input_set: str) -> tuple[list[float], list[float]]:

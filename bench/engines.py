@@ -27,10 +27,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from reachavoid import Scenario, load_spec  # noqa: E402
-from reachavoid.abstraction import build_abstraction  # noqa: E402
-from reachavoid.games import build_games  # noqa: E402
-from reachavoid.spec import build_spec  # noqa: E402
-from reachavoid.synthesis import solve  # noqa: E402
+from reachavoid.grid.model.abstraction import build_abstraction  # noqa: E402
+from reachavoid.grid.model.games import build_games  # noqa: E402
+from reachavoid.grid.solve.spec import build_spec  # noqa: E402
+from reachavoid.grid.solve.synthesis import solve  # noqa: E402
 
 
 def _front(sc: Scenario):
@@ -73,7 +73,7 @@ def run_tulip(sc: Scenario) -> dict:
 
     from tulip import synth
 
-    from reachavoid.spectext import to_grspec
+    from reachavoid.grid.solve.spectext import to_grspec
 
     _, _, spec, times = _front(sc)
     t = time.perf_counter()

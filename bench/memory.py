@@ -77,9 +77,9 @@ def measure(spec: Path, out: Path) -> tuple[float, float, float]:
 
 
 def estimates(spec: Path) -> tuple[float, float]:
-    """(memory estimate in bytes, time estimate in seconds) of a spec, from reachavoid.resources."""
-    from reachavoid import resources
-    from reachavoid.scenario import load_spec
+    """(memory estimate in bytes, time estimate in seconds) of a spec, from reachavoid.common.resources."""
+    from reachavoid.common import resources
+    from reachavoid.specfile import load_spec
 
     sc = load_spec(spec, max_memory=1 << 62)
     return resources.estimate(sc).total, resources.estimate_seconds(sc)

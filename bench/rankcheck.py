@@ -1,7 +1,7 @@
-"""Cost of the explicit rank check (reachavoid/rankcheck.py) against the solve that produced the certificate.
+"""Cost of the explicit rank check (reachavoid/grid/check/rankcheck.py) against the solve that produced the certificate.
 
 Each case runs in its own process: it builds a certificate, then checks it with
-:func:`reachavoid.rankcheck.check_ranks`, and prints the check's wall and CPU
+:func:`reachavoid.grid.check.rankcheck.check_ranks`, and prints the check's wall and CPU
 time, the certificate's source and the time it took (``solve_s``), the
 process's peak RSS before and after the check, and their ratio. Certificates come from
 
@@ -66,7 +66,7 @@ def _dist_certificate(sc):
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import shortest_path
 
-    from reachavoid.abstraction import build_abstraction
+    from reachavoid.grid.model.abstraction import build_abstraction
 
     t = time.perf_counter()
     ab = build_abstraction(sc)
@@ -89,7 +89,7 @@ def _ranks(n_states: int, rank_of) -> np.ndarray:
 
 
 def _bdd_certificate(sc):
-    from reachavoid.synthesis import _rank, synthesize
+    from reachavoid.grid.solve.synthesis import _rank, synthesize
 
     res = synthesize(sc)
     spec, n = res.spec, res.spec.abstraction.partition.size
@@ -117,8 +117,8 @@ def _bdd_certificate(sc):
 
 
 def _values_only(sc):
-    from reachavoid import rankcheck
-    from reachavoid.games import build_games
+    from reachavoid.grid.check import rankcheck
+    from reachavoid.grid.model.games import build_games
 
     ab, _, win, _, arank, _, _ = _dist_certificate(sc)
     t = time.perf_counter()
@@ -137,7 +137,7 @@ def _values_only(sc):
 
 
 def child(name: str) -> dict:
-    from reachavoid.rankcheck import check_ranks
+    from reachavoid.grid.check.rankcheck import check_ranks
 
     inst, source = CASES[name]
     sc = _scenario(inst)

@@ -7,9 +7,8 @@ for the Reach-avoid Problem". The data flow, one module per stage::
              -> controller -> simulate -> viz / cli
 """
 
-from reachavoid import _quiet  # noqa: F401
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.errors import (
+from reachavoid.common import quiet as _quiet  # noqa: F401
+from reachavoid.common.errors import (
     ControlError,
     PartitionError,
     ReachAvoidError,
@@ -18,7 +17,9 @@ from reachavoid.errors import (
     SpecError,
     VerificationError,
 )
-from reachavoid.scenario import OPTIONS, Arena, GridArena, PolygonArena, Scenario, load_spec
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.grid.model.scenario import OPTIONS, Arena, GridArena, PolygonArena, Scenario
+from reachavoid.specfile import load_spec
 
 __all__ = [
     "Arena",
@@ -39,9 +40,9 @@ __all__ = [
 
 
 def __getattr__(name: str):
-    """``reachavoid.load_strategy`` is :func:`reachavoid.export.load_strategy`, imported on first use."""
+    """``reachavoid.load_strategy`` is :func:`reachavoid.grid.control.export.load_strategy`, imported on first use."""
     if name == "load_strategy":
-        from reachavoid.export import load_strategy
+        from reachavoid.grid.control.export import load_strategy
 
         return load_strategy
     raise AttributeError(f"module 'reachavoid' has no attribute {name!r}")

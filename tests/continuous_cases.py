@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.model.scenario import ContinuousScenario
 
 
 @dataclass(frozen=True)

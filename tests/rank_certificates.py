@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachavoid.bddops import evaluate
-from reachavoid.synthesis import SynthesisResult, _state_columns
+from reachavoid.common.bddops import evaluate
+from reachavoid.grid.solve.synthesis import SynthesisResult, _state_columns
 
 
 @dataclass(frozen=True)

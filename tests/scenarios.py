@@ -2,7 +2,7 @@
 
 Each generator returns a :class:`reachavoid.Scenario` together with an
 :class:`oracle.OracleArena` whose adjacency is computed here from the cell
-coordinates, independently of :mod:`reachavoid.partition`.
+coordinates, independently of :mod:`reachavoid.grid.model.partition`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from oracle import OracleArena, grid_arena
 
 from reachavoid import Arena, GridArena, Scenario
-from reachavoid.partition import build_partition
+from reachavoid.grid.model.partition import build_partition
 
 OBJECTIVES = ("reach-avoid", "paper", "capture")
 CAPTURES = ("same-cell", "swap")

@@ -32,7 +32,7 @@ def random_team(rng: random.Random, k: int, max_cells: int) -> tuple[Scenario, O
         obstacles = [x for x in names if rng.random() < 0.15]
         free = [x for x in names if x not in obstacles]
         arena, onames = grid_arena(rows, cols, obstacles)
-        # an arena without a single facet contact trips reachavoid.games (reported; not a team issue)
+        # an arena without a single facet contact trips reachavoid.grid.model.games (reported; not a team issue)
         if 2 <= len(free) <= max_cells and any(arena.facet):
             break
     opts = team_options(rng)

@@ -8,7 +8,7 @@ import dd.cudd as cudd
 import numpy as np
 import pytest
 
-from reachavoid.bddops import evaluate, from_table, require_cudd
+from reachavoid.common.bddops import evaluate, from_table, require_cudd
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -52,8 +52,9 @@ def test_constants_and_errors() -> None:
 @pytest.mark.parametrize("block_bits", [2, 5, 22])
 def test_pairs_blockwise_matches_the_table(block_bits: int, monkeypatch) -> None:
     """The integer encoding's blockwise pair relation equals its table on random masks."""
-    from reachavoid import GridArena, Scenario, encoding
-    from reachavoid.partition import build_partition
+    from reachavoid import GridArena, Scenario
+    from reachavoid.grid.model.partition import build_partition
+    from reachavoid.grid.solve import encoding
 
     monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", block_bits)
     rng = np.random.default_rng(block_bits)
@@ -99,7 +100,7 @@ def test_evaluate_cache_across_managers_negations_and_reordering() -> None:
 @pytest.mark.parametrize("seed", range(8))
 def test_table_builder_many_tables_any_dtype(seed: int) -> None:
     """One builder, several tables over 6..12 variables (words, constants, nonzero integers)."""
-    from reachavoid.bddops import TableBuilder
+    from reachavoid.common.bddops import TableBuilder
 
     rng = np.random.default_rng(100 + seed)
     bdd = cudd.BDD()
@@ -128,8 +129,9 @@ def test_table_builder_many_tables_any_dtype(seed: int) -> None:
 @pytest.mark.parametrize("block_bits", [3, 6, 22])
 def test_pairs_blockwise_from_a_callable(block_bits: int, workers: int, monkeypatch) -> None:
     """Bit-packed relations from a callable, block by block, in any completion order."""
-    from reachavoid import GridArena, Scenario, encoding
-    from reachavoid.partition import build_partition
+    from reachavoid import GridArena, Scenario
+    from reachavoid.grid.model.partition import build_partition
+    from reachavoid.grid.solve import encoding
 
     monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", block_bits)
     monkeypatch.setattr(encoding, "PAIRS_WORKERS", workers)
@@ -158,8 +160,9 @@ def test_pairs_blockwise_from_a_callable(block_bits: int, workers: int, monkeypa
 
 
 def test_pairs_blockwise_errors_reach_the_caller(monkeypatch) -> None:
-    from reachavoid import GridArena, Scenario, encoding
-    from reachavoid.partition import build_partition
+    from reachavoid import GridArena, Scenario
+    from reachavoid.grid.model.partition import build_partition
+    from reachavoid.grid.solve import encoding
 
     monkeypatch.setattr(encoding, "PAIRS_BLOCK_BITS", 4)
     sc = Scenario(arena=GridArena(4, 4), target="P11", attacker="P12", defender="P13")
@@ -182,7 +185,7 @@ def test_pairs_blockwise_errors_reach_the_caller(monkeypatch) -> None:
 @pytest.mark.parametrize("seed", range(6))
 def test_dump_json_is_dd_s_file_byte_for_byte(seed: int, tmp_path) -> None:
     """Random BDDs, negated roots, shared nodes, constants: the same file as dd writes, and it loads."""
-    from reachavoid.bddops import dump_json
+    from reachavoid.common.bddops import dump_json
 
     rng = np.random.default_rng(seed)
     bdd = cudd.BDD()

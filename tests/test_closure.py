@@ -14,9 +14,9 @@ import pytest
 from oracle import solve
 from scenarios import random_bricks, random_grid
 
-from reachavoid.errors import VerificationError
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.common.errors import VerificationError
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.synthesis import synthesize
 
 SEEDS = range(30)
 
@@ -133,7 +133,7 @@ def test_initial_verdict_is_checked() -> None:
 
 def test_move_by_move_cpre_equals_the_relational_one() -> None:
     """The check's two CPre forms (game-guided defender) give the same sets on random games."""
-    from reachavoid.closure import _Ops
+    from reachavoid.grid.check.closure import _Ops
 
     compared = 0
     for seed in range(60):

@@ -9,10 +9,10 @@ from continuous_explicit import box_box_gap, box_point_dist, box_vertices, solve
 from shapely.geometry import LineString, Point
 from shapely.geometry import box as sbox
 
-from reachavoid.continuous.abstraction import build_abstraction
-from reachavoid.continuous.geometry import defender_move_ok, obstacle_union
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.solve import pack, shift_bits, solve, unpack
+from reachavoid.continuous.model.geometry import defender_move_ok, obstacle_union
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.abstraction import build_abstraction
+from reachavoid.continuous.solve.game import pack, shift_bits, solve, unpack
 
 OPEN = dict(domain=(0.0, 0.0, 6.0, 4.0), target=(4.0, 2.5), target_radius=0.2, capture_radius=0.9,
             attacker=(0.5, 0.5), defender=(5.5, 0.5))
@@ -135,7 +135,7 @@ def test_attacker_successors_are_outer(name: str) -> None:
     rng = np.random.default_rng(3)
     stencil = {tuple(o) for o in ab.stencil.tolist()}
     a_cells = np.nonzero(g.attacker)[0]
-    from reachavoid.continuous.geometry import in_free_space
+    from reachavoid.continuous.model.geometry import in_free_space
 
     n = 4000
     a = rng.choice(a_cells, n)
@@ -187,7 +187,7 @@ def test_terminal_and_safe_sets_hold_at_sampled_points(name: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_planned_dilation_equals_the_plain_one(name: str) -> None:
-    from reachavoid.continuous.solve import dilate, dilate_planned, dilation_plan
+    from reachavoid.continuous.solve.game import dilate, dilate_planned, dilation_plan
 
     ab = build_abstraction(CASES[name])
     g = ab.grid

@@ -1,6 +1,6 @@
 """The continuous game under the box speed bound |u_x|, |u_y| <= v (speed_bound="box").
 
-1. The closed forms of reachavoid.continuous.boxbound against bisection (tests/continuous_box_oracle.py).
+1. The closed forms of reachavoid.continuous.model.boxbound against bisection (tests/continuous_box_oracle.py).
 2. The abstraction is outer for the attacker: sampled box-bounded attacker runs of one
    period (corners of the velocity square included: Euclidean speed v sqrt(2)) end in
    stencil cells and touch the target only from cells with ``touch``.
@@ -28,10 +28,10 @@ from continuous_box_oracle import (
 )
 from continuous_cases import random_rectangle
 
-from reachavoid.continuous import boxbound as bb
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
+from reachavoid.continuous.model import boxbound as bb
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.result import solve_continuous
 
 RATIOS = (0.8, 1.0, 1.25)
 
@@ -60,7 +60,7 @@ def test_closed_forms_match_bisection() -> None:
 
 
 def _tshape(c, rho):
-    from reachavoid.continuous.geometry import TargetShape
+    from reachavoid.continuous.model.geometry import TargetShape
 
     return TargetShape((float(c[0]), float(c[1])), float(rho), None, False)
 
@@ -132,8 +132,8 @@ def test_attacker_stencil_and_touch_are_outer(tau) -> None:
 
 
 def test_defender_box_moves_are_feasible_from_every_vertex() -> None:
-    from reachavoid.continuous.closed_loop import arena_from_scenario, box_polygon
-    from reachavoid.continuous.control import DefenderController
+    from reachavoid.continuous.control.closed_loop import arena_from_scenario, box_polygon
+    from reachavoid.continuous.control.controller import DefenderController
 
     sc = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), obstacles=[[(4, 4), (6, 4), (6, 6), (4, 6)]],
                             target=(7.0, 6.0), target_radius=0.3, attacker=(1.0, 1.0), defender=(9.0, 1.0),
@@ -213,8 +213,8 @@ def test_random_box_scenarios_never_contradict_the_escape() -> None:
 
 
 def test_certified_box_defender_wins_in_closed_loop_against_every_attacker() -> None:
-    from reachavoid.continuous.closed_loop import simulate_certified
-    from reachavoid.continuous.policies import ATTACKERS
+    from reachavoid.continuous.control.closed_loop import simulate_certified
+    from reachavoid.continuous.control.policies import ATTACKERS
 
     sc = ContinuousScenario(domain=(0.0, 0.0, 10.0, 10.0), obstacles=[[(4, 4), (6, 4), (6, 6), (4, 6)]],
                             target=(7.0, 6.0), target_radius=0.3, attacker=(1.0, 1.0), defender=(9.0, 1.0),
@@ -243,9 +243,9 @@ def test_certified_box_defender_wins_in_closed_loop_against_every_attacker() -> 
 
 
 def test_box_speed_is_checked_in_the_simulator() -> None:
-    from reachavoid.continuous.closed_loop import arena_from_scenario
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.simulate import check_period
+    from reachavoid.continuous.control.closed_loop import arena_from_scenario
+    from reachavoid.continuous.control.controller import DefenderController
+    from reachavoid.continuous.control.simulate import check_period
 
     sc = _open(1.0)
     arena = arena_from_scenario(sc)
@@ -308,10 +308,10 @@ def test_tight_guard_under_the_box_bound_in_closed_loop() -> None:
     a = 4.03 not certified, and the diagonal run does beat the guard (it enters the
     disk 0.642 > r from the defender).
     """
-    from reachavoid.continuous.closed_loop import arena_from_scenario, simulate_certified
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.policies import DiagonalAttacker, GuardDefender
-    from reachavoid.continuous.simulate import SimSettings, simulate
+    from reachavoid.continuous.control.closed_loop import arena_from_scenario, simulate_certified
+    from reachavoid.continuous.control.controller import DefenderController
+    from reachavoid.continuous.control.policies import DiagonalAttacker, GuardDefender
+    from reachavoid.continuous.control.simulate import SimSettings, simulate
 
     sc = _open(1.0, target=(5.0, 5.0), rho=0.3, r=0.6, res=24)
     res = solve_continuous(sc)

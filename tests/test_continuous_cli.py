@@ -10,7 +10,7 @@ import pytest
 
 from reachavoid import ContinuousScenario, SpecError, load_spec
 from reachavoid.cli import main
-from reachavoid.scenario import load_module
+from reachavoid.specfile import load_module
 
 SPECS = sorted(Path("specs").glob("continuous_*.py"))
 
@@ -18,14 +18,14 @@ SPECS = sorted(Path("specs").glob("continuous_*.py"))
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
 def test_shipped_continuous_spec(path: Path) -> None:
     """At the shipped resolution, the verdict is the one the spec declares."""
-    from reachavoid.continuous.cli import verdict
-    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.solve.result import solve_continuous
+    from reachavoid.continuous.solve.verdict import start_verdict as verdict
 
     sc = load_spec(path)
     assert isinstance(sc, ContinuousScenario)
     if sc.team:  # several defenders (tests/test_continuous_team.py)
-        from reachavoid.continuous import team_cli
-        from reachavoid.continuous.team_result import solve_team_continuous
+        from reachavoid.cli import continuous_team as team_cli
+        from reachavoid.continuous.solve.team_result import solve_team_continuous
 
         got = team_cli.verdict(solve_team_continuous(sc))
     else:
@@ -73,7 +73,7 @@ def test_query_csv_and_single_pair(tmp_path: Path, capsys) -> None:
     assert main(["query", str(spec), "--attacker-at", "1,1", "--defender-at", "5,5", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["defender_wins"] == 1 and data["first_action"]["mode"] == "guard"
-    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.solve.result import solve_continuous
 
     res = solve_continuous(load_spec(spec))
     got = res.defender_wins(np.array([1.0, 5.2, 0.0]), np.array([1.0, 5.0, 0.0]),
@@ -160,8 +160,8 @@ def test_grid_commands_refuse_continuous_specs(tmp_path: Path, capsys) -> None:
 
 def test_start_regions_verdict_holds_pointwise(tmp_path: Path) -> None:
     """A region verdict: every sampled attacker start has a certified defender start in its region."""
-    from reachavoid.continuous.cli import verdict
-    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.solve.result import solve_continuous
+    from reachavoid.continuous.solve.verdict import start_verdict as verdict
 
     sc = ContinuousScenario(domain=(0, 0, 10, 10), target=(5.0, 5.0), target_radius=0.3, capture_radius=0.6,
                             attacker=[(0.5, 0.5), (2.0, 0.5), (2.0, 1.5), (0.5, 1.5)],

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from shapely.geometry import Point
 from shapely.geometry import box as sbox
 
-from reachavoid.continuous.geometry import (
+from reachavoid.continuous.model.geometry import (
     dmax_box_box,
     dmax_box_point,
     dmax_to_box,

@@ -14,17 +14,17 @@ import math
 import numpy as np
 import pytest
 
-from reachavoid.continuous.closed_loop import arena_from_scenario
-from reachavoid.continuous.dominance import dominance_slack, intercept_data, point_intercept
-from reachavoid.continuous.intercept_control import (
+from reachavoid.continuous.control.closed_loop import arena_from_scenario
+from reachavoid.continuous.control.intercept import (
     InterceptDefender,
     closing_rate,
     project_convex,
     project_path,
 )
-from reachavoid.continuous.policies import ATTACKERS
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.simulate import SimSettings, simulate
+from reachavoid.continuous.control.policies import ATTACKERS
+from reachavoid.continuous.control.simulate import SimSettings, simulate
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.dominance import dominance_slack, intercept_data, point_intercept
 
 SQUARE = (0.0, 0.0, 10.0, 10.0)
 
@@ -112,7 +112,7 @@ def test_limits_claim_nothing(change: dict) -> None:
 
 
 def test_dash_mode_applies_exactly_when_the_defender_is_faster() -> None:
-    from reachavoid.continuous.dominance import mode_holds
+    from reachavoid.continuous.solve.dominance import mode_holds
 
     P = _pairs(2000, 22)
     for vd, dash in ((1.0, False), (1.25, True), (1.5, True)):
@@ -129,7 +129,7 @@ def test_dash_mode_applies_exactly_when_the_defender_is_faster() -> None:
 
 @pytest.mark.parametrize("vd,r,tau", [(10.0, 0.1, 0.05), (20.0, 0.06, 0.1), (3.0, 0.3, 0.3)])
 def test_very_fast_defender_dash_never_exceeds_the_straight_run_bound(vd: float, r: float, tau: float) -> None:
-    from reachavoid.continuous.dominance import mode_holds
+    from reachavoid.continuous.solve.dominance import mode_holds
 
     sc = _sc(vd, r, 0.3, tau=tau)
     assert intercept_data(sc, tau, "dash").r_virtual > r  # the dash reaches beyond the capture radius
@@ -254,8 +254,8 @@ def test_border_starts_win_in_closed_loop_against_every_attacker(vd: float) -> N
 
 
 def test_result_and_certified_defender_use_interception() -> None:
-    from reachavoid.continuous.closed_loop import simulate_certified
-    from reachavoid.continuous.result import solve_continuous
+    from reachavoid.continuous.control.closed_loop import simulate_certified
+    from reachavoid.continuous.solve.result import solve_continuous
 
     res = solve_continuous(_sc(1.25, 0.3, 0.3, tau=0.1))
     P = _pairs(400, 18)
@@ -289,7 +289,7 @@ def test_closed_loop_around_an_obstacle() -> None:
     block = ((4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0))
     sc = _sc(1.25, 0.6, 0.3, tau=0.1, obstacles=(block,))
     P = _pairs(3000, 20)
-    from reachavoid.continuous.geometry import in_free_space
+    from reachavoid.continuous.model.geometry import in_free_space
 
     P = P[in_free_space(sc, P[:, 0], P[:, 1]) & in_free_space(sc, P[:, 2], P[:, 3])]
     ok = point_intercept(sc, sc.tau, *P.T)
@@ -304,10 +304,10 @@ def test_closed_loop_around_an_obstacle() -> None:
 
 
 def test_certified_defender_switches_to_interception_during_the_game() -> None:
-    from reachavoid.continuous.closed_loop import CertifiedDefender
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.result import solve_continuous
-    from reachavoid.continuous.simulate import Observation
+    from reachavoid.continuous.control.closed_loop import CertifiedDefender
+    from reachavoid.continuous.control.controller import DefenderController
+    from reachavoid.continuous.control.simulate import Observation
+    from reachavoid.continuous.solve.result import solve_continuous
 
     res = solve_continuous(_sc(1.25, 0.3, 0.2, tau=0.1))  # rho < r - slack: the game certifies states
     P = _pairs(400, 21)

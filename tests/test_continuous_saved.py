@@ -1,4 +1,4 @@
-"""The robots' game's saved strategy (reachavoid.continuous.saved / .strategy) and `reachavoid next` on it.
+"""The robots' game's saved strategy (reachavoid.continuous.control.saved / .strategy) and `reachavoid next` on it.
 
 The saved strategy must answer exactly what the in-memory result and the in-tool
 CertifiedDefender answer (the same arrays, the same decision code, the state carried
@@ -18,15 +18,15 @@ import numpy as np
 import pytest
 
 import reachavoid
-from reachavoid.continuous import geometry as geo
-from reachavoid.continuous.closed_loop import CertifiedDefender, arena_from_scenario
-from reachavoid.continuous.control import DefenderController, Motion
-from reachavoid.continuous.policies import ATTACKERS, StraightAttacker
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.saved import save_continuous
-from reachavoid.continuous.simulate import SimSettings, simulate
-from reachavoid.export import QueryError
-from reachavoid.scenario import load_spec
+from reachavoid.common.errors import QueryError
+from reachavoid.continuous.control.closed_loop import CertifiedDefender, arena_from_scenario
+from reachavoid.continuous.control.controller import DefenderController, Motion
+from reachavoid.continuous.control.policies import ATTACKERS, StraightAttacker
+from reachavoid.continuous.control.saved import save_continuous
+from reachavoid.continuous.control.simulate import SimSettings, simulate
+from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.solve.result import solve_continuous
+from reachavoid.specfile import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 #: spec, options (small, fast), the modes its certified starts must exercise: equal speeds with a short

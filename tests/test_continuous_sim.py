@@ -24,9 +24,9 @@ import pytest
 from scipy.spatial import ConvexHull
 from shapely.geometry import Point, Polygon
 
-from reachavoid.continuous.arena import make_arena
-from reachavoid.continuous.control import DefenderController, Motion
-from reachavoid.continuous.policies import (
+from reachavoid.common.errors import ControlError
+from reachavoid.continuous.control.controller import DefenderController, Motion
+from reachavoid.continuous.control.policies import (
     AdversarialAttacker,
     CellChaserDefender,
     ChaserDefender,
@@ -35,8 +35,13 @@ from reachavoid.continuous.policies import (
     RandomAttacker,
     StraightAttacker,
 )
-from reachavoid.continuous.simulate import SimSettings, check_period, first_capture, simulate
-from reachavoid.errors import ControlError
+from reachavoid.continuous.control.simulate import (
+    SimSettings,
+    check_period,
+    first_capture,
+    simulate,
+)
+from reachavoid.continuous.model.arena import make_arena
 
 SQUARE = (0.0, 0.0, 10.0, 10.0)
 

@@ -12,15 +12,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-scenario_mod = pytest.importorskip("reachavoid.continuous.scenario")
-result_mod = pytest.importorskip("reachavoid.continuous.result")
+scenario_mod = pytest.importorskip("reachavoid.continuous.model.scenario")
+result_mod = pytest.importorskip("reachavoid.continuous.solve.result")
 
-from reachavoid.continuous.closed_loop import (  # noqa: E402
+from reachavoid.continuous.control.closed_loop import (  # noqa: E402
     CertifiedDefender,
     arena_from_scenario,
     simulate_certified,
 )
-from reachavoid.continuous.policies import ATTACKERS  # noqa: E402
+from reachavoid.continuous.control.policies import ATTACKERS  # noqa: E402
 
 
 def _scenario():
@@ -52,9 +52,9 @@ def test_certified_defender_wins_in_closed_loop_against_every_attacker() -> None
 
 
 def test_certified_defender_uses_cell_moves_then_guards() -> None:
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.policies import StraightAttacker
-    from reachavoid.continuous.simulate import SimSettings, simulate
+    from reachavoid.continuous.control.controller import DefenderController
+    from reachavoid.continuous.control.policies import StraightAttacker
+    from reachavoid.continuous.control.simulate import SimSettings, simulate
 
     res = result_mod.solve_continuous(_scenario())
     arena = arena_from_scenario(res.scenario)
@@ -75,7 +75,7 @@ def test_certified_defender_uses_cell_moves_then_guards() -> None:
 def test_simulate_spec_writes_every_play_and_says_which_defender_ran(tmp_path) -> None:
     import json
 
-    from reachavoid.continuous.sim_command import simulate_spec, summary_lines
+    from reachavoid.cli.continuous_simulate import simulate_spec, summary_lines
 
     res = result_mod.solve_continuous(_scenario().with_options(resolution=16))
     out = simulate_spec(res, tmp_path, policies=["straight", "random"], gif=False)

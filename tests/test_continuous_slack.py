@@ -15,13 +15,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reachavoid.continuous import geometry as geo
-from reachavoid.continuous.certificates import guard_obstruction, point_guard
-from reachavoid.continuous.closed_loop import simulate_certified
-from reachavoid.continuous.policies import AdversarialAttacker, CornerAttacker, StraightAttacker
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.verdict import obstructions
+from reachavoid.continuous.control.closed_loop import simulate_certified
+from reachavoid.continuous.control.policies import (
+    AdversarialAttacker,
+    CornerAttacker,
+    StraightAttacker,
+)
+from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.certificates import guard_obstruction, point_guard
+from reachavoid.continuous.solve.result import solve_continuous
+from reachavoid.continuous.solve.verdict import obstructions
 
 
 def _scenario(rho_below_r: float, vd: float = 1.0, resolution: int = 24, obstacles=()) -> ContinuousScenario:
@@ -77,7 +81,7 @@ def test_guard_lemma_needs_room_delta() -> None:
 
 
 def test_slack_is_scenario_field_and_checked() -> None:
-    from reachavoid.errors import SpecError
+    from reachavoid.common.errors import SpecError
 
     assert geo.slack(_scenario(0.1)) == pytest.approx(1e-5)
     assert geo.slack(_scenario(0.1).with_options(slack=0.05)) == 0.05
@@ -141,7 +145,7 @@ def test_adversarial_sweep_of_border_starts(rho_below, vd, obstacles) -> None:
 
 
 def test_closed_loop_refuses_a_slack_below_the_controller_tolerance() -> None:
-    from reachavoid.errors import VerificationError
+    from reachavoid.common.errors import VerificationError
 
     sc = _scenario(2e-13).with_options(slack=1e-13)
     res = solve_continuous(sc)
@@ -156,10 +160,10 @@ def test_strict_check_exposes_a_zero_slack_guard() -> None:
     The strict closed-loop check (capture at <= r - delta / 2) gives that play to the
     attacker: this is the failure the slack removes, and why the tool claims no such pair.
     """
-    from reachavoid.continuous.closed_loop import arena_from_scenario
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.policies import GuardDefender
-    from reachavoid.continuous.simulate import SimSettings, simulate
+    from reachavoid.continuous.control.closed_loop import arena_from_scenario
+    from reachavoid.continuous.control.controller import DefenderController
+    from reachavoid.continuous.control.policies import GuardDefender
+    from reachavoid.continuous.control.simulate import SimSettings, simulate
 
     res = solve_continuous(_scenario(0.0))
     sc = res.scenario

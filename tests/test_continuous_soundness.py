@@ -18,9 +18,9 @@ from continuous_oracle import attacker_surely_wins, defender_surely_wins
 from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
 
-from reachavoid.continuous.geometry import defender_move_ok, slack
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.model.geometry import defender_move_ok, slack
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve.result import solve_continuous
 
 RATIOS = (0.8, 1.0, 1.25)
 

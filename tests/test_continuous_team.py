@@ -10,10 +10,10 @@ from continuous_team_oracle import solve_explicit
 
 from reachavoid import ContinuousScenario, SpecError
 from reachavoid.cli import main
-from reachavoid.continuous.result import Action, solve_continuous
-from reachavoid.continuous.solve import solve, unpack
-from reachavoid.continuous.team import build_team, solve_team
-from reachavoid.continuous.team_result import solve_team_continuous
+from reachavoid.continuous.solve.game import solve, unpack
+from reachavoid.continuous.solve.result import Action, solve_continuous
+from reachavoid.continuous.solve.team import build_team, solve_team
+from reachavoid.continuous.solve.team_result import solve_team_continuous
 
 
 def _sc(**kw):
@@ -175,7 +175,7 @@ def test_cli_synth_and_query(tmp_path, capsys):
 
 def test_shipped_pincer_certified_together_not_alone():
     from reachavoid import load_spec
-    from reachavoid.continuous.team import proxy
+    from reachavoid.continuous.solve.team import proxy
 
     sc = load_spec("specs/continuous_two_defenders.py")
     res = solve_team_continuous(sc)
@@ -195,7 +195,7 @@ def _nearest_in_box(p, box):
 
 def _play(res, rng, greedy):
     """One closed-loop play from the shipped start: the periods it lasted (asserts the invariant)."""
-    from reachavoid.continuous.geometry import in_free_space
+    from reachavoid.continuous.model.geometry import in_free_space
 
     sc, tab = res.scenario, res.team
     tau, sub = tab.tau, 20

@@ -23,15 +23,15 @@ from continuous_cases import sampled_margin
 
 from reachavoid import ContinuousScenario
 from reachavoid.cli import main
-from reachavoid.continuous import escape
-from reachavoid.continuous import geometry as geo
-from reachavoid.continuous.closed_loop import arena_from_scenario
-from reachavoid.continuous.control import DefenderController
-from reachavoid.continuous.policies import ChaserDefender, GuardDefender, PathAttacker
-from reachavoid.continuous.simulate import SimSettings, simulate
-from reachavoid.continuous.team import proxy
-from reachavoid.continuous.team_result import solve_team_continuous
-from reachavoid.continuous.verdict import ATTACKER, DEFENDER, NAMES, UNKNOWN
+from reachavoid.continuous.control.closed_loop import arena_from_scenario
+from reachavoid.continuous.control.controller import DefenderController
+from reachavoid.continuous.control.policies import ChaserDefender, GuardDefender, PathAttacker
+from reachavoid.continuous.control.simulate import SimSettings, simulate
+from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.solve import escape
+from reachavoid.continuous.solve.team import proxy
+from reachavoid.continuous.solve.team_result import solve_team_continuous
+from reachavoid.continuous.solve.verdict import ATTACKER, DEFENDER, NAMES, UNKNOWN
 
 BLOCK = [(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)]
 WALL = [(1.0, 7.5), (5.5, 7.5), (5.5, 8.0), (1.0, 8.0)]
@@ -181,8 +181,8 @@ def test_team_query_columns_and_synth_lines(tmp_path, capsys) -> None:
 
 def test_team_obstruction_lines_are_the_single_defenders() -> None:
     """What rules out a defender certificate concerns the shared cells, period and target: the same lines."""
-    from reachavoid.continuous.result import solve_continuous
-    from reachavoid.continuous.verdict import obstructions
+    from reachavoid.continuous.solve.result import solve_continuous
+    from reachavoid.continuous.solve.verdict import obstructions
 
     for kw, want in ((dict(capture_radius=1.5), []), (dict(target_radius=0.9, resolution=8), ["target_radius"]),
                      (dict(capture_radius=1.5, tau=13.0), ["lower tau"])):

@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 from continuous_cases import sampled_margin
 
-from reachavoid.continuous import escape
-from reachavoid.continuous import geometry as geo
-from reachavoid.continuous.closed_loop import arena_from_scenario
-from reachavoid.continuous.control import DefenderController
-from reachavoid.continuous.policies import ChaserDefender, GuardDefender, PathAttacker
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.continuous.simulate import SimSettings, simulate
-from reachavoid.continuous.verdict import ATTACKER, DEFENDER, NAMES, UNKNOWN
+from reachavoid.continuous.control.closed_loop import arena_from_scenario
+from reachavoid.continuous.control.controller import DefenderController
+from reachavoid.continuous.control.policies import ChaserDefender, GuardDefender, PathAttacker
+from reachavoid.continuous.control.simulate import SimSettings, simulate
+from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.continuous.solve import escape
+from reachavoid.continuous.solve.result import solve_continuous
+from reachavoid.continuous.solve.verdict import ATTACKER, DEFENDER, NAMES, UNKNOWN
 
 BLOCK = [(4.0, 4.0), (6.0, 4.0), (6.0, 6.0), (4.0, 6.0)]
 WALL = [(2.0, 7.0), (6.5, 7.0), (6.5, 7.4), (2.0, 7.4)]
@@ -122,7 +122,7 @@ def test_attacker_claims_arrive_in_closed_loop(case) -> None:
 def test_unknown_margin_and_query_columns(tmp_path, capsys) -> None:
     import argparse
 
-    from reachavoid.continuous import cli
+    from reachavoid.cli import continuous as cli
 
     sc = _scenario(1.0)
     pairs = tmp_path / "pairs.csv"
@@ -152,7 +152,7 @@ def test_unknown_code_means_no_claim_either_way() -> None:
 
 
 def test_obstruction_lines_name_the_parameter() -> None:
-    from reachavoid.continuous.verdict import obstructions
+    from reachavoid.continuous.solve.verdict import obstructions
 
     assert obstructions(solve_continuous(_scenario(1.0))) == []
     lines = obstructions(solve_continuous(_scenario(1.0, rho=0.7)))

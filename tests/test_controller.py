@@ -1,4 +1,4 @@
-"""Tests of reachavoid.controller: one convex program per discrete transition.
+"""Tests of reachavoid.grid.control.controller: one convex program per discrete transition.
 
 Partitions: a 3x3 grid of unit squares, an irregular convex hexagon split into
 six triangles through an interior point, and an irregular convex pentagon split
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from reachavoid.controller import ControlResult, ControlSettings, TransitionController
-from reachavoid.errors import ControlError, PartitionError, SpecError
+from reachavoid.common.errors import ControlError, PartitionError, SpecError
+from reachavoid.grid.control.controller import ControlResult, ControlSettings, TransitionController
 
 pytestmark = pytest.mark.filterwarnings("error")
 

@@ -223,8 +223,8 @@ def test_make_docs_builds_without_warnings(site) -> None:
     assert (api / "index.html").exists()
     pages = {p.relative_to(api).with_suffix("").as_posix().replace("/", ".")
              for p in api.rglob("*.html")}
-    assert {"reachavoid.export", "reachavoid.nearest", "reachavoid.viz.counter",
-            "reachavoid.simulate", "reachavoid.cli"} <= pages  # every public module is imported
+    assert {"reachavoid.grid.control.export", "reachavoid.grid.solve.nearest", "reachavoid.viz.counter",
+            "reachavoid.grid.control.simulate", "reachavoid.cli"} <= pages  # every public module is imported
 
 
 def test_site_links_into_the_api_reference_resolve(site) -> None:

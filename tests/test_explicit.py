@@ -25,10 +25,10 @@ from scenarios import (
 )
 
 from reachavoid import load_spec
-from reachavoid.explicit import solve_explicit
-from reachavoid.explicit.bits import Move, pack, pull_columns, pull_rows, unpack
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.explicit import solve_explicit
+from reachavoid.grid.solve.explicit.bits import Move, pack, pull_columns, pull_rows, unpack
+from reachavoid.grid.solve.synthesis import synthesize
 
 N_RANDOM = 3 * 48
 
@@ -122,8 +122,8 @@ def test_shipped_specs_agree(path: Path) -> None:
 
 def _grid_spec(n: int, obstacle_share: float):
     from reachavoid import GridArena, Scenario
-    from reachavoid.abstraction import build_abstraction
-    from reachavoid.spec import build_spec
+    from reachavoid.grid.model.abstraction import build_abstraction
+    from reachavoid.grid.solve.spec import build_spec
 
     rng = random.Random(n)
     names = [f"P{i}_{j}" for i in range(1, n + 1) for j in range(1, n + 1)]
@@ -135,7 +135,7 @@ def _grid_spec(n: int, obstacle_share: float):
 
 
 def test_auto_keeps_bdds_on_open_grids_and_takes_arrays_around_obstacles() -> None:
-    from reachavoid.engine_choice import choose
+    from reachavoid.grid.solve.engine_choice import choose
 
     assert choose(_grid_spec(48, 0.0)).engine == "fixpoint"
     obstacles = choose(_grid_spec(32, 0.1))
@@ -145,7 +145,7 @@ def test_auto_keeps_bdds_on_open_grids_and_takes_arrays_around_obstacles() -> No
 
 
 def test_explicit_engine_refuses_what_will_not_fit() -> None:
-    from reachavoid.resources import ResourceLimitError
+    from reachavoid.common.resources import ResourceLimitError
 
     with pytest.raises(ResourceLimitError, match="explicit engine needs about"):
         solve_explicit(_grid_spec(16, 0.1), memory_limit=1 << 10)
@@ -156,7 +156,7 @@ def test_cli_engines_write_the_same_strategy(tmp_path: Path, capsys) -> None:
     import json
 
     from reachavoid.cli import main
-    from reachavoid.export import load_strategy
+    from reachavoid.grid.control.export import load_strategy
 
     saved = {}
     for engine in ("explicit", "fixpoint", "auto"):
@@ -181,8 +181,8 @@ def test_cli_engines_write_the_same_strategy(tmp_path: Path, capsys) -> None:
 
 @pytest.mark.parametrize("seed", range(6))
 def test_nearest_search_by_explicit_verdicts_equals_the_search_by_synthesis(seed: int) -> None:
-    from reachavoid.explicit import verdict
-    from reachavoid.nearest import nearest_readings
+    from reachavoid.grid.solve.explicit import verdict
+    from reachavoid.grid.solve.nearest import nearest_readings
 
     sc = _case(7 * seed)[0] if seed else load_spec("specs/example1.py")
     slow = nearest_readings(sc)
@@ -195,7 +195,7 @@ def test_nearest_search_by_explicit_verdicts_equals_the_search_by_synthesis(seed
 
 @pytest.mark.parametrize("seed", range(8))
 def test_sparse_and_dense_sets_give_one_bdd(seed: int) -> None:
-    from reachavoid.explicit.result import bdd_of, bdd_of_states
+    from reachavoid.grid.solve.explicit.result import bdd_of, bdd_of_states
 
     sc = _case(seed)[0]
     spec = synthesize(sc).spec

@@ -34,16 +34,16 @@ from scenarios import (
 )
 
 from reachavoid import GridArena, Scenario
-from reachavoid import rankcheck as rankcheck_module
-from reachavoid.abstraction import build_abstraction
-from reachavoid.explicit import fixpoint, solve_explicit
-from reachavoid.explicit.fixpoint import solve_model
-from reachavoid.explicit.model import build_model
-from reachavoid.games import build_games
-from reachavoid.partition import grid_name
-from reachavoid.rankcheck import check_ranks
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.grid.check import rankcheck as rankcheck_module
+from reachavoid.grid.check.rankcheck import check_ranks
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.games import build_games
+from reachavoid.grid.model.partition import grid_name
+from reachavoid.grid.solve.explicit import fixpoint, solve_explicit
+from reachavoid.grid.solve.explicit.fixpoint import solve_model
+from reachavoid.grid.solve.explicit.model import build_model
+from reachavoid.grid.solve.synthesis import synthesize
 
 #: objective, capture, defender_moves, stay, neighbours
 COMBOS = list(itertools.product(OBJECTIVES, CAPTURES, DEFENDER_MOVES, (True, False), (4, 8)))
@@ -122,7 +122,7 @@ def test_past_one_block_equals_bdd_engine(rows, cols, holes, options) -> None:
 
 
 def _rank_blocks(rows: int, cols: int, holes: float, seed: int, options: dict) -> int:
-    from reachavoid.partition import build_partition
+    from reachavoid.grid.model.partition import build_partition
 
     n = build_partition(_grid(rows, cols, holes, seed, options)).size
     return -(-n // max(1, rankcheck_module._BLOCK_ENTRIES // n))
@@ -302,7 +302,7 @@ def test_cli_open_38x38_swap(engine: str, tmp_path: Path, capsys) -> None:
     """The report's repro: an open 38x38 grid, capture="swap" (the explicit engine crashed in the swap
     merge); `auto` takes the BDDs here. Both give the verdict and W of the BDD engine."""
     from reachavoid import load_spec
-    from reachavoid.explicit import verdict
+    from reachavoid.grid.solve.explicit import verdict
 
     spec = _spec(tmp_path, "open38", OPEN38)
     summary = _synth(spec, engine, tmp_path / "out", capsys)

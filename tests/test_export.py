@@ -16,8 +16,9 @@ from oracle import moves, solve
 from scenarios import random_bricks, random_grid
 
 from reachavoid import load_strategy
-from reachavoid.export import QueryError, save_strategy
-from reachavoid.synthesis import synthesize
+from reachavoid.common.errors import QueryError
+from reachavoid.grid.control.export import save_strategy
+from reachavoid.grid.solve.synthesis import synthesize
 
 KEYS = ("neighbours", "stay", "game_stay", "capture", "objective", "defender_moves")
 

@@ -29,11 +29,11 @@ def _loaded(code: str) -> set[str]:
         "import reachavoid.cli as c; c._parser()",
         # parsing a command other than simulate does not load the solver's chain
         "import reachavoid.cli as c; c._parser().parse_args(['games', 'specs/example1.py'])",
-        "import reachavoid.synthesis, reachavoid.verify, reachavoid.report",
+        "import reachavoid.grid.solve.synthesis, reachavoid.grid.check.verify, reachavoid.grid.report.files",
         # the games command on a grid: partition, abstraction and the table
         "from reachavoid import load_spec\n"
-        "from reachavoid.abstraction import build_abstraction\n"
-        "from reachavoid.games import build_games\n"
+        "from reachavoid.grid.model.abstraction import build_abstraction\n"
+        "from reachavoid.grid.model.games import build_games\n"
         "build_games(build_abstraction(load_spec('specs/example1.py')))",
     ],
 )

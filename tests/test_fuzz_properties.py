@@ -21,10 +21,10 @@ from hypothesis import strategies as st
 from oracle import solve
 from scenarios import CAPTURES, DEFENDER_MOVES, OBJECTIVES, random_bricks, random_grid
 
-from reachavoid.continuous.result import solve_continuous
-from reachavoid.explicit import solve_explicit
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.continuous.solve.result import solve_continuous
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.explicit import solve_explicit
+from reachavoid.grid.solve.synthesis import synthesize
 
 FUZZ = os.environ.get("HYPOTHESIS_PROFILE") == "fuzz"
 SETTINGS = settings(max_examples=60 if FUZZ else 3, deadline=None,

@@ -13,8 +13,8 @@ from oracle import grid_arena, matrix_game
 from scenarios import random_bricks, shifted_rectangles
 
 from reachavoid import Arena, GridArena, Scenario, load_spec
-from reachavoid.abstraction import build_abstraction
-from reachavoid.games import build_games, mixed_value
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.games import build_games, mixed_value
 
 
 def _table(sc: Scenario):
@@ -169,7 +169,7 @@ def test_security_moves_match_oracle(seed: int) -> None:
 
 def _same_masks(sc: Scenario, rng: random.Random) -> None:
     """Every path of the fast masks equals the float64 table bit for bit."""
-    from reachavoid import games as G
+    from reachavoid.grid.model import games as G
 
     ab = build_abstraction(sc)
     want = G.build_games(ab, keep_values=True).security  # the float64 reference (with values)
@@ -231,7 +231,7 @@ def test_fast_masks_equal_float64_on_polygon_arenas(seed, shift, scale) -> None:
 def test_fast_masks_exact_ties_on_a_symmetric_grid() -> None:
     """A square grid with the target in the centre: many games tie exactly (symmetry), so the
     re-check decides them; the bits still equal the float64 table's."""
-    from reachavoid import games as G
+    from reachavoid.grid.model import games as G
 
     sc = Scenario(arena=GridArena(9, 9), target="P55", attacker="P11", defender="P99", neighbours=8, game_stay=True)
     ab = build_abstraction(sc)
@@ -242,7 +242,7 @@ def test_fast_masks_exact_ties_on_a_symmetric_grid() -> None:
 
 
 def test_float32_margin_grows_with_inexact_coordinates() -> None:
-    from reachavoid.games import _f32_margin
+    from reachavoid.grid.model.games import _f32_margin
 
     exact = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
     assert _f32_margin(exact, exact.astype(np.float32)) < 1e-5
@@ -254,7 +254,7 @@ def test_security_rows_float64_path_when_float32_cannot_decide() -> None:
     """With the margin at 1 the float32 pass is skipped: rows come from the float64 blocks."""
     from dataclasses import replace
 
-    from reachavoid import games as G
+    from reachavoid.grid.model import games as G
 
     sc = Scenario(arena=GridArena(4, 5), target="P23", attacker="P11", defender="P45", neighbours=8)
     ab = build_abstraction(sc)
@@ -285,7 +285,7 @@ def test_no_cell_with_a_move_has_no_security_moves(objective: str) -> None:
     from oracle import grid_arena, solve
 
     from reachavoid import GridArena, Scenario
-    from reachavoid.synthesis import synthesize
+    from reachavoid.grid.solve.synthesis import synthesize
 
     sc = Scenario(arena=GridArena(2, 2, obstacles=("P12", "P21")), target="P22", attacker="P11",
                   defender=("P11", "P22"), neighbours=4, stay=False, defender_moves="game", objective=objective)

@@ -10,7 +10,7 @@ import pytest
 
 from reachavoid import Arena, GridArena, Scenario, SpecError, load_spec
 from reachavoid.cli import main
-from reachavoid.partition import build_partition
+from reachavoid.grid.model.partition import build_partition
 
 GOOD = '''
 from reachavoid import GridArena, Scenario

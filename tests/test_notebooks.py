@@ -1,6 +1,6 @@
 """The example notebooks: stored without outputs, and they run from top to bottom.
 
-Each notebook is executed with nbclient through :mod:`reachavoid.notebooks` (the
+Each notebook is executed with nbclient through :mod:`reachavoid.cli.notebooks` (the
 same path as ``make notebooks``), in the kernel of the interpreter running the
 tests, and exported to HTML. The runner's command line is checked on two tiny
 notebooks, one of which fails.
@@ -16,7 +16,7 @@ import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 from scenarios import some_slow
 
-from reachavoid import notebooks
+from reachavoid.cli import notebooks
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))

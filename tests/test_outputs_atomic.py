@@ -1,9 +1,9 @@
 """All-or-nothing outputs and prompt interrupts, through the command line (subprocesses).
 
 Every command that writes stages its files in a hidden folder beside ``--out``
-(reachavoid.staging) and moves them into place only when all are written;
+(reachavoid.common.staging) and moves them into place only when all are written;
 Ctrl-C, SIGTERM and ``--max-time`` end any command within about a second
-(reachavoid.abort) and leave ``--out`` exactly as it was. The interrupt tests
+(reachavoid.common.abort) and leave ``--out`` exactly as it was. The interrupt tests
 wait until the command has staged its output (so it has checked ``--out`` and is
 solving), send the signal, and check the exit status, the one line, the bytes
 of ``--out`` and that nothing is left beside it.
@@ -264,7 +264,7 @@ def test_max_time_refuses_an_estimate_above_it_before_anything(tmp_path: Path) -
 
 
 #: the CLI with the up-front refusal switched off, so that the running deadline is what stops it
-_DEADLINE_ONLY = ("import sys, reachavoid.resources as r\n"
+_DEADLINE_ONLY = ("import sys, reachavoid.common.resources as r\n"
                   "r.require_time = lambda sc, t, **k: r.estimate_seconds(sc, engine=k.get('engine', 'auto'))\n"
                   "from reachavoid.cli import main\nsys.exit(main(sys.argv[1:]))\n")
 
@@ -323,7 +323,7 @@ def test_max_time_and_max_memory_are_options_of_every_solving_command() -> None:
 
 
 def test_a_write_error_names_the_final_path(tmp_path: Path) -> None:
-    from reachavoid.staging import atomic_file, output_folder
+    from reachavoid.common.staging import atomic_file, output_folder
 
     out = tmp_path / "out"
     with pytest.raises(OSError) as err:
@@ -340,7 +340,7 @@ def test_a_write_error_names_the_final_path(tmp_path: Path) -> None:
 @pytest.mark.parametrize("step", [1, 2])
 def test_a_commit_that_fails_half_way_is_undone(step: int, tmp_path: Path, monkeypatch) -> None:
     """The rename of the old folder aside (1) or of the new one into place (2) fails."""
-    import reachavoid.staging as staging
+    import reachavoid.common.staging as staging
 
     out = tmp_path / "out"
     _old_folder(out)

@@ -11,8 +11,8 @@ import pytest
 from scenarios import random_bricks, shifted_rectangles
 
 from reachavoid import Arena, GridArena, Scenario, SpecError, load_spec
-from reachavoid.abstraction import build_abstraction
-from reachavoid.partition import build_partition, partition_of
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.partition import build_partition, partition_of
 
 
 @pytest.mark.parametrize("seed", range(20))

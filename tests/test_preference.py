@@ -11,7 +11,7 @@ from oracle import moves, solve
 from scenarios import random_grid
 
 from reachavoid import GridArena, Scenario
-from reachavoid.synthesis import synthesize
+from reachavoid.grid.solve.synthesis import synthesize
 
 KEYS = ("neighbours", "stay", "game_stay", "capture", "objective", "defender_moves")
 

@@ -20,11 +20,11 @@ from oracle import solve
 from rank_certificates import Certificate, certificate
 from scenarios import random_bricks, random_grid
 
-from reachavoid import rankcheck
-from reachavoid.errors import VerificationError
-from reachavoid.rankcheck import check_ranks
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check_symbolic
+from reachavoid.common.errors import VerificationError
+from reachavoid.grid.check import rankcheck
+from reachavoid.grid.check.rankcheck import check_ranks
+from reachavoid.grid.check.verify import check_symbolic
+from reachavoid.grid.solve.synthesis import synthesize
 
 COMBOS = list(itertools.product(
     ("reach-avoid", "paper", "capture"), ("same-cell", "swap"), ("free", "game"), (False, True), (4, 8)
@@ -181,8 +181,8 @@ def _witness_mutations(res, cert: Certificate) -> list:
 @pytest.mark.parametrize("i", range(0, len(COMBOS), 2))
 def test_blockwise_values_follow_the_round(i: int, monkeypatch) -> None:
     """The vectorized min-max over blocks (and column tiles) equals the round state by state, on random values."""
-    from reachavoid.abstraction import build_abstraction
-    from reachavoid.games import build_games
+    from reachavoid.grid.model.abstraction import build_abstraction
+    from reachavoid.grid.model.games import build_games
 
     sc, _, _ = _scenario(i, bricks=i % 4 == 2)
     ab = build_abstraction(sc)
@@ -317,7 +317,7 @@ def _distance_certificate(ab) -> tuple[np.ndarray, np.ndarray]:
 def test_distance_certificates_from_the_theorem(capture: str, neighbours: int) -> None:
     """An independent source of certificates, on a 12x12 grid with obstacles: it passes, corrupted it fails."""
     from reachavoid import GridArena, Scenario
-    from reachavoid.abstraction import build_abstraction
+    from reachavoid.grid.model.abstraction import build_abstraction
 
     rng = random.Random(neighbours)
     cells = [f"P{i}_{j}" for i in range(1, 13) for j in range(1, 13)]

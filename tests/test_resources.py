@@ -9,18 +9,18 @@ from pathlib import Path
 
 import pytest
 
-from reachavoid import memlimit, resources
-from reachavoid.continuous.scenario import ContinuousScenario
-from reachavoid.errors import SpecError
-from reachavoid.memlimit import Readings, default_limit
-from reachavoid.resources import (
+from reachavoid.common import memlimit, resources
+from reachavoid.common.errors import SpecError
+from reachavoid.common.memlimit import Readings, default_limit
+from reachavoid.common.resources import (
     ResourceLimitError,
     estimate,
     estimate_seconds,
     require_memory,
     require_time,
 )
-from reachavoid.scenario import GridArena, Scenario
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.grid.model.scenario import GridArena, Scenario
 
 GiB = 1 << 30
 ROOT = Path(__file__).resolve().parent.parent
@@ -231,7 +231,7 @@ class _Tty:
 
 @pytest.mark.parametrize("tty, quiet, shown", [(True, False, True), (False, False, False), (True, True, False)])
 def test_progress_line_only_on_a_terminal(monkeypatch, tty: bool, quiet: bool, shown: bool) -> None:
-    from reachavoid import progress
+    from reachavoid.common import progress
 
     err = _Tty(tty)
     clock = iter([0.0, 1.0, 1.1, 2.0, 3.0, 4.0])  # shown() start, then one reading per tick

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from reachavoid.screen import format_path, format_play, time_line
+from reachavoid.grid.report.screen import format_path, format_play, time_line
 
 
 def test_play_cycle_printed_once() -> None:

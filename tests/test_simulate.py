@@ -1,4 +1,4 @@
-"""Tests of reachavoid.simulate: the closed loop of the symbolic defender and the controller.
+"""Tests of reachavoid.grid.control.simulate: the closed loop of the symbolic defender and the controller.
 
 1. Every transition of every shipped spec has a feasible transition program from
    the source cell's corners (pulled 2% toward the centre) and its centre, and the
@@ -22,13 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reachavoid.abstraction import build_abstraction
-from reachavoid.automaton import enumerate_automaton
-from reachavoid.controller import ControlSettings, TransitionController
-from reachavoid.errors import SpecError
-from reachavoid.partition import grid_name, partition_of
-from reachavoid.scenario import GridArena, Scenario, load_spec
-from reachavoid.simulate import (
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.control.automaton import enumerate_automaton
+from reachavoid.grid.control.controller import ControlSettings, TransitionController
+from reachavoid.grid.control.simulate import (
     ATTACKER_POLICIES,
     OUTCOMES,
     Trajectory,
@@ -37,7 +34,11 @@ from reachavoid.simulate import (
     controller_for,
     simulate,
 )
-from reachavoid.synthesis import SynthesisResult, synthesize
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.partition import grid_name, partition_of
+from reachavoid.grid.model.scenario import GridArena, Scenario
+from reachavoid.grid.solve.synthesis import SynthesisResult, synthesize
+from reachavoid.specfile import load_spec
 
 pytestmark = pytest.mark.filterwarnings("error")
 

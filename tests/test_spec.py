@@ -7,11 +7,11 @@ import re
 import pytest
 
 from reachavoid import load_spec
-from reachavoid.abstraction import build_abstraction
-from reachavoid.games import build_games
-from reachavoid.spec import build_spec
-from reachavoid.spectext import spec_text, to_grspec
-from reachavoid.synthesis import solve
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.games import build_games
+from reachavoid.grid.solve.spec import build_spec
+from reachavoid.grid.solve.spectext import spec_text, to_grspec
+from reachavoid.grid.solve.synthesis import solve
 
 # Eq. (11) of the paper, with its last row corrected (◯a32, not a second ◯a33).
 PAPER_11 = {

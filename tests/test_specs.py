@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from oracle import OracleArena, solve
 
-from reachavoid.scenario import load_module, load_spec
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.synthesis import synthesize
+from reachavoid.specfile import load_module, load_spec
 
 SPECS = sorted(p for p in Path("specs").glob("*.py") if not p.stem.startswith("continuous_"))  # continuous specs: tests/test_continuous_cli.py
 

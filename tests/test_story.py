@@ -11,9 +11,9 @@ from oracle import grid_arena, moves, solve
 from scenarios import random_grid
 
 from reachavoid import load_spec
-from reachavoid.counter_automaton import enumerate_counter_automaton
-from reachavoid.nearest import nearest_readings
-from reachavoid.synthesis import synthesize
+from reachavoid.grid.control.counter_automaton import enumerate_counter_automaton
+from reachavoid.grid.solve.nearest import nearest_readings
+from reachavoid.grid.solve.synthesis import synthesize
 
 KEYS = ("neighbours", "stay", "game_stay", "capture", "objective", "defender_moves")
 VALUES = {"objective": ("reach-avoid", "paper", "capture"), "defender_moves": ("game", "free"),

@@ -34,11 +34,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from reachavoid.cli import main
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.synthesis import synthesize
 from reachavoid.sweep import Counts, load_sweep
 from reachavoid.sweep.progress import ProgressLine, eta
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
 
 HEAD = """
 from reachavoid import GridArena, Scenario
@@ -285,7 +285,7 @@ query = [[1.0, 1.0, 9.0, 1.0], [2.0, 8.0, 8.0, 2.0], [5.0, 5.0, 7.0, 6.5], [9.0,
 
 def test_continuous_sweep_equals_each_case_alone(tmp_path: Path, running: str) -> None:
     from reachavoid.continuous import solve_continuous
-    from reachavoid.continuous.cli import verdict
+    from reachavoid.continuous.solve.verdict import start_verdict as verdict
 
     path = _file(tmp_path, CONTINUOUS)
     out = tmp_path / "out"
@@ -487,7 +487,7 @@ def test_case_limits_refuse_the_sweep_before_it_starts(tmp_path: Path, text: str
 
 
 def test_max_time_is_the_default_task_timeout() -> None:
-    from reachavoid.sweep.command import _settings
+    from reachavoid.cli.sweep import _settings
 
     args = argparse.Namespace(retries=2, task_timeout=None, workers=None, scheduler=None,
                               retry_failed=False, max_time=7.5)

@@ -16,8 +16,8 @@ from oracle import graph_distances, solve
 from scenarios import random_bricks, random_grid, some_slow
 
 from reachavoid import GridArena, Scenario, load_spec
-from reachavoid.synthesis import synthesize
-from reachavoid.verify import check
+from reachavoid.grid.check.verify import check
+from reachavoid.grid.solve.synthesis import synthesize
 
 N_RANDOM = 300
 
@@ -132,7 +132,7 @@ def test_example1_semantics_known_cases() -> None:
 @pytest.mark.parametrize("seed", range(0, 120, 3))
 def test_cpre_forms_agree(seed: int) -> None:
     """The slot-by-slot CPre equals the relational one on every layer of random games."""
-    from reachavoid.synthesis import _Game
+    from reachavoid.grid.solve.synthesis import _Game
 
     rng = random.Random(seed)
     sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
@@ -153,7 +153,7 @@ def test_cpre_forms_agree(seed: int) -> None:
 @pytest.mark.parametrize("seed", range(1, 120, 4))
 def test_frontier_steps_give_the_plain_iterates(seed: int) -> None:
     """The frontier-restricted fixpoint steps return exactly Z and CPre(Z), and Y or (Base and CPre(Y))."""
-    from reachavoid.synthesis import _Game
+    from reachavoid.grid.solve.synthesis import _Game
 
     rng = random.Random(seed)
     sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
@@ -174,8 +174,8 @@ def test_frontier_steps_give_the_plain_iterates(seed: int) -> None:
 
 def test_counter_rank_bisection_matches_first_ring() -> None:
     """CounterStrategy._rank (bisection over ring unions) equals the first ring holding each state."""
-    from reachavoid.bddops import evaluate
-    from reachavoid.synthesis import _state_columns
+    from reachavoid.common.bddops import evaluate
+    from reachavoid.grid.solve.synthesis import _state_columns
 
     sc = Scenario(arena=GridArena(5, 5), target="P25", attacker="P11", defender="P51",
                   objective="reach-avoid", stay=True)

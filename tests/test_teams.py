@@ -18,8 +18,8 @@ from teams_cases import random_team
 from teams_oracle import TeamRules, solve_defenders
 
 from reachavoid import GridArena, Scenario, load_spec
-from reachavoid.errors import VerificationError
-from reachavoid.synthesis import synthesize
+from reachavoid.common.errors import VerificationError
+from reachavoid.grid.solve.synthesis import synthesize
 from reachavoid.teams import synthesize_team
 from reachavoid.teams.check import check_symbolic, check_team
 from reachavoid.teams.play import joint_play

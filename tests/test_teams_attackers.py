@@ -14,8 +14,8 @@ from teams_oracle import TeamRules, attackers_value
 
 from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.cli import main
-from reachavoid.errors import SpecError
-from reachavoid.synthesis import synthesize
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.solve.synthesis import synthesize
 from reachavoid.teams.assignment import assign
 from reachavoid.teams.attackers import solve_attackers
 from reachavoid.teams.attackers_report import check_attackers, multi_play
@@ -181,7 +181,7 @@ def test_shipped_2v2_spec_value_and_bound_follow_the_analysis() -> None:
     target, computed here with the oracle's own distances)."""
     from oracle import graph_distances
 
-    from reachavoid.scenario import load_module
+    from reachavoid.specfile import load_module
 
     ns = load_module("specs/teams_2v2.py")
     sc = load_spec("specs/teams_2v2.py")

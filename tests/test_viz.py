@@ -23,13 +23,14 @@ from matplotlib.text import Text
 from PIL import Image
 
 from reachavoid import viz
-from reachavoid.abstraction import build_abstraction
-from reachavoid.automaton import Automaton, enumerate_automaton
-from reachavoid.errors import SpecError
-from reachavoid.games import build_games
-from reachavoid.partition import Partition, build_partition
-from reachavoid.scenario import GridArena, Scenario, load_spec
-from reachavoid.synthesis import SynthesisResult, synthesize
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.control.automaton import Automaton, enumerate_automaton
+from reachavoid.grid.model.abstraction import build_abstraction
+from reachavoid.grid.model.games import build_games
+from reachavoid.grid.model.partition import Partition, build_partition
+from reachavoid.grid.model.scenario import GridArena, Scenario
+from reachavoid.grid.solve.synthesis import SynthesisResult, synthesize
+from reachavoid.specfile import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 SPECS = ROOT / "specs"
@@ -85,7 +86,7 @@ def big_automaton() -> Automaton:
 
 @dataclass
 class FakeTrajectory:
-    """The attributes of reachavoid.simulate.Trajectory that the figures read."""
+    """The attributes of reachavoid.grid.control.simulate.Trajectory that the figures read."""
 
     scenario: str
     policy: str
@@ -359,7 +360,7 @@ def test_plot_trajectory_long_path_and_violations(part: Partition) -> None:
 
 
 def test_plot_trajectory_real_simulation(won: SynthesisResult, part: Partition) -> None:
-    from reachavoid.simulate import simulate
+    from reachavoid.grid.control.simulate import simulate
 
     traj = simulate(won, policy="path", attacker_path=["P11", "P12", "P22", "P32", "P33"])
     fig = viz.plot_trajectory(traj, part, won.scenario)

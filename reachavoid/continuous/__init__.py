@@ -15,14 +15,16 @@ team_result (TeamResult) -> team_cli.
 
 from typing import TYPE_CHECKING, Any
 
-from reachavoid.continuous.scenario import ContinuousScenario
+from reachavoid.continuous.model.scenario import ContinuousScenario
 
 if TYPE_CHECKING:
-    from reachavoid.continuous.result import Action as Action
-    from reachavoid.continuous.result import ContinuousResult as ContinuousResult
-    from reachavoid.continuous.result import solve_continuous as solve_continuous
-    from reachavoid.continuous.team_result import TeamResult as TeamResult
-    from reachavoid.continuous.team_result import solve_team_continuous as solve_team_continuous
+    from reachavoid.continuous.solve.result import Action as Action
+    from reachavoid.continuous.solve.result import ContinuousResult as ContinuousResult
+    from reachavoid.continuous.solve.result import solve_continuous as solve_continuous
+    from reachavoid.continuous.solve.team_result import TeamResult as TeamResult
+    from reachavoid.continuous.solve.team_result import (
+        solve_team_continuous as solve_team_continuous,
+    )
 
 #: Names imported on first use: ``reachavoid synth`` on a grid loads the spec
 #: module, which imports the light ``continuous.scenario``, not the solver.

@@ -12,7 +12,7 @@ Data flow, one module per step:
   in a process forked for it on a worker;
 - :mod:`~reachavoid.sweep.store`: the output folder (case files, table, manifest);
 - :mod:`~reachavoid.sweep.cluster`, :mod:`~reachavoid.sweep.progress`,
-  :mod:`~reachavoid.sweep.command`: the cluster, the progress line, the command.
+  :mod:`~reachavoid.cli.sweep`: the cluster, the progress line, the command.
 
 Nothing here imports dask at import time; the plots are in :mod:`reachavoid.viz.sweep`.
 """

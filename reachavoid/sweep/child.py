@@ -42,7 +42,7 @@ def attempt(payload: bytes) -> dict[str, Any]:
     """Run one request; never raises (a failure is an answer)."""
     import traceback
 
-    from reachavoid.errors import ReachAvoidError
+    from reachavoid.common.errors import ReachAvoidError
     from reachavoid.sweep.kinds import kind_named, resolve
 
     try:

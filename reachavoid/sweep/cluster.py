@@ -18,7 +18,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
 
 __all__ = ["open_client", "running_tasks"]
 

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import fields, replace
 from typing import Any
 
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
 
 __all__ = ["apply_case", "run_case"]
 
@@ -41,8 +41,8 @@ def run_case(sc: Any, query: tuple[tuple[float, float, float, float], ...] = ())
     --pairs`` reads them), the record also has how many of them are certified
     defender wins: ``query_wins`` of ``query_pairs``, and ``query_share``.
     """
-    from reachavoid.continuous import solve_continuous
-    from reachavoid.continuous.cli import verdict
+    from reachavoid.continuous.solve.result import solve_continuous
+    from reachavoid.continuous.solve.verdict import start_verdict as verdict
 
     t0 = time.perf_counter()
     res = solve_continuous(sc)

@@ -1,4 +1,4 @@
-"""The grid game as a sweep kind: a case changes fields of a :class:`~reachavoid.scenario.Scenario`.
+"""The grid game as a sweep kind: a case changes fields of a :class:`~reachavoid.grid.model.scenario.Scenario`.
 
 A case is a dict from field name to value. Plain names are fields of the
 scenario (``capture``, ``stay``, ``target``, ``attacker``, ...), changed with
@@ -9,8 +9,8 @@ changed scenario are checked against its partition when the sweep is loaded,
 so a case naming a cell its arena lacks is a bad sweep file, not a failed case.
 
 :func:`run_case` runs in a worker subprocess: the whole discrete pipeline
-(:func:`reachavoid.synthesis.synthesize`) and the independent check
-(:func:`reachavoid.verify.check`), as ``reachavoid synth`` does.
+(:func:`reachavoid.grid.solve.synthesis.synthesize`) and the independent check
+(:func:`reachavoid.grid.check.verify.check`), as ``reachavoid synth`` does.
 """
 
 from __future__ import annotations
@@ -20,15 +20,17 @@ from collections.abc import Mapping
 from dataclasses import fields, replace
 from typing import Any
 
-from reachavoid.errors import SpecError
-from reachavoid.scenario import Scenario
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.model.scenario import Scenario
 
 __all__ = ["apply_case", "run_case"]
 
 
 def apply_case(base: Scenario, case: Mapping[str, Any]) -> Scenario:
     """``base`` with the case's fields changed; raises :class:`SpecError` naming a bad field."""
-    from reachavoid.partition import build_partition  # checks the cells against the arena
+    from reachavoid.grid.model.partition import (
+        build_partition,  # checks the cells against the arena
+    )
 
     top: dict[str, Any] = {}
     arena: dict[str, Any] = {}
@@ -60,8 +62,8 @@ def apply_case(base: Scenario, case: Mapping[str, Any]) -> Scenario:
 
 def run_case(sc: Scenario) -> dict[str, Any]:
     """Synthesize and check one scenario; the record of :mod:`reachavoid.sweep.records`."""
-    from reachavoid.synthesis import synthesize
-    from reachavoid.verify import check
+    from reachavoid.grid.check.verify import check
+    from reachavoid.grid.solve.synthesis import synthesize
 
     t0 = time.perf_counter()
     res = synthesize(sc)

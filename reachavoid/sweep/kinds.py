@@ -6,7 +6,7 @@ heavy is imported until it is used:
 - ``scenario``: the class of the sweep file's ``base``;
 - ``apply``: ``apply(base, case) -> scenario``, run in the client when the
   sweep file is loaded; it validates the case and raises
-  :class:`~reachavoid.errors.SpecError` naming the bad field;
+  :class:`~reachavoid.common.errors.SpecError` naming the bad field;
 - ``run``: ``run(scenario, **options) -> dict`` (options: ``query``, for kinds that take it), run in a process forked for the attempt; it
   runs the whole pipeline of one case and returns a flat record of JSON
   scalars (verdict, counts, sizes, times, the check's outcome).
@@ -46,12 +46,12 @@ class Kind:
 
 #: The kinds, tried in order; the first whose scenario class matches the base wins.
 KINDS: tuple[Kind, ...] = (
-    Kind("grid", "reachavoid.scenario:Scenario",
+    Kind("grid", "reachavoid.grid.model.scenario:Scenario",
          "reachavoid.sweep.grid:apply_case", "reachavoid.sweep.grid:run_case",
-         preload=("reachavoid.sweep.grid", "reachavoid.synthesis", "reachavoid.verify")),
-    Kind("continuous", "reachavoid.continuous.scenario:ContinuousScenario",
+         preload=("reachavoid.sweep.grid", "reachavoid.grid.solve.synthesis", "reachavoid.grid.check.verify")),
+    Kind("continuous", "reachavoid.continuous.model.scenario:ContinuousScenario",
          "reachavoid.sweep.continuous:apply_case", "reachavoid.sweep.continuous:run_case",
-         preload=("reachavoid.sweep.continuous", "reachavoid.continuous", "reachavoid.continuous.cli"),
+         preload=("reachavoid.sweep.continuous", "reachavoid.continuous", "reachavoid.cli.continuous"),
          query=True),
 )
 

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from reachavoid.errors import SpecError
-from reachavoid.scenario import load_module
+from reachavoid.common.errors import SpecError
+from reachavoid.specfile import load_module
 from reachavoid.sweep.kinds import Kind, kind_of, resolve, type_names
 
 __all__ = ["Case", "Sweep", "load_sweep", "expand", "MAX_CASES"]

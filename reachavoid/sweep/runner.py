@@ -9,11 +9,11 @@ and settling writes its case file (status ``ok`` or ``failed``) exactly once:
   the worker died under it: Dask's ``KilledWorker``, or the task was lost)
   is retried while the case has had at most ``retries`` retries and the
   failure is not a deterministic error of the input (a
-  :class:`~reachavoid.errors.ReachAvoidError`); otherwise it settles the
+  :class:`~reachavoid.common.errors.ReachAvoidError`); otherwise it settles the
   case as ``failed`` with every attempt's reason.
 
 A task cancelled because the client lost its scheduler is not an attempt
-of the case: the run stops (:class:`~reachavoid.errors.ClusterError`) and
+of the case: the run stops (:class:`~reachavoid.common.errors.ClusterError`) and
 the case stays unsettled, for the next run. The loop ends when no attempt is in flight, so every case of ``T`` is then
 settled: none vanishes, none is written twice (a retry is submitted only
 after its failed attempt has been taken off the queue). On the local
@@ -34,7 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from reachavoid.errors import ClusterError
+from reachavoid.common.errors import ClusterError
 from reachavoid.sweep.load import Case, Sweep
 from reachavoid.sweep.store import CaseStore
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
 from reachavoid.sweep.load import Sweep
 
 __all__ = ["CaseStore", "ROW_HEAD", "atomic_write"]

@@ -46,9 +46,7 @@ _LOCAL = threading.local()
 
 def _env() -> dict[str, str]:
     """The fork server's environment: the worker's, single-threaded BLAS, this reachavoid first on the path."""
-    import reachavoid
-
-    root = str(Path(reachavoid.__file__).resolve().parents[1])
+    root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = "1"  # no BLAS thread pools in the fork server: a process that forks has one thread

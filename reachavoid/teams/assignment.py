@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from reachavoid.errors import SpecError
+from reachavoid.common.errors import SpecError
 from reachavoid.teams.attackers import validate_attackers
 from reachavoid.teams.model import Team
 from reachavoid.teams.solve import TeamResult, solve_team

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from reachavoid.errors import SizeLimitError, SpecError
+from reachavoid.common.errors import SizeLimitError, SpecError
 from reachavoid.teams.model import Team
 
 __all__ = ["AttackersValue", "solve_attackers", "validate_attackers", "EXACT_LIMIT", "resolve"]

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.errors import SizeLimitError, SpecError, VerificationError
+from reachavoid.common.errors import SizeLimitError, SpecError, VerificationError
 from reachavoid.teams.attackers import AttackersValue, resolve, solve_attackers, validate_attackers
 from reachavoid.teams.model import Team
 from reachavoid.teams.play import graph_distance
@@ -111,7 +111,7 @@ def _exact(team: Team) -> tuple[AttackersValue | None, str]:
 def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any]:
     """Exact value (where it fits), assignment bound (one start cell per robot), files and summary lines.
 
-    ``st`` is the staged output folder (:class:`reachavoid.staging.Staged`);
+    ``st`` is the staged output folder (:class:`reachavoid.common.staging.Staged`);
     summary.json is written last and lists the files.
     """
     out = st.dir

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachavoid.errors import VerificationError
+from reachavoid.common.errors import VerificationError
 from reachavoid.teams.solve import TeamResult
 
 __all__ = ["CHECK_LIMIT", "TeamCheck", "check_team", "check_symbolic"]

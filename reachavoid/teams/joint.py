@@ -1,7 +1,7 @@
 """The joint game of one attacker against k defenders, over BDDs (docs/SEMANTICS.md, Teams).
 
 State ``(a, d1, ..., dk)``: one integer per robot in the slot encoding of
-:class:`reachavoid.encoding.IntegerEncoding`, the bits of equal significance of
+:class:`reachavoid.grid.solve.encoding.IntegerEncoding`, the bits of equal significance of
 all robots interleaved, most significant first, each primed bit next to its
 unprimed one. A state is captured when some ``d_i == a``; captured states are
 absorbing and winning for the defenders under every objective, so a capture by
@@ -29,8 +29,8 @@ from typing import Any
 import dd.cudd as cudd
 import numpy as np
 
-from reachavoid.bddops import from_table, int_table_bits
-from reachavoid.encoding import IntegerEncoding
+from reachavoid.common.bddops import from_table, int_table_bits
+from reachavoid.grid.solve.encoding import IntegerEncoding
 from reachavoid.teams.model import Team
 
 __all__ = ["JointGame", "build_joint", "CPRE_FORMS"]

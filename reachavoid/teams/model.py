@@ -1,7 +1,7 @@
 """A team scenario read as robots: initial sets per robot and the one-robot scenario they share.
 
 Every robot of a team moves on the same graph as the one attacker and the one
-defender of :mod:`reachavoid.scenario` (the options keep their meaning per
+defender of :mod:`reachavoid.grid.model.scenario` (the options keep their meaning per
 robot), so the moves and matrix games are built once, from :func:`base`: the
 scenario with the first attacker and the first defender.
 """
@@ -13,10 +13,10 @@ from functools import cached_property
 
 import numpy as np
 
-from reachavoid.abstraction import Abstraction, build_abstraction
-from reachavoid.errors import SpecError
-from reachavoid.games import GameTable, build_games
-from reachavoid.scenario import Scenario
+from reachavoid.common.errors import SpecError
+from reachavoid.grid.model.abstraction import Abstraction, build_abstraction
+from reachavoid.grid.model.games import GameTable, build_games
+from reachavoid.grid.model.scenario import Scenario
 
 __all__ = ["Team", "team_of", "is_team", "MAX_DEFENDERS", "MAX_ATTACKERS"]
 

@@ -56,7 +56,7 @@ def team_summary(res: TeamResult, check: TeamCheck, play: JointPlay | None = Non
 
 
 def write_team_outputs(res: TeamResult, check: TeamCheck, st: Any, pictures: bool = True) -> dict:
-    """Write, into the staged folder ``st`` (:class:`reachavoid.staging.Staged`), the joint play
+    """Write, into the staged folder ``st`` (:class:`reachavoid.common.staging.Staged`), the joint play
     as play.png and play.gif when asked, then summary.json (last, listing the files)."""
     out: Path = st.dir
     play = joint_play(res)

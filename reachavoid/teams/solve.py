@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.bddops import evaluate
-from reachavoid.scenario import Scenario
+from reachavoid.common.bddops import evaluate
+from reachavoid.grid.model.scenario import Scenario
 from reachavoid.teams.joint import JointGame, build_joint
 from reachavoid.teams.model import Team, team_of
 
@@ -89,7 +89,7 @@ class Moves:
 
 
 def state_columns(game: JointGame, a, D, primed: bool = False) -> dict[str, np.ndarray]:
-    """Bit columns of the states (a, D) for :func:`reachavoid.bddops.evaluate`."""
+    """Bit columns of the states (a, D) for :func:`reachavoid.common.bddops.evaluate`."""
     cols = dict(game.enc.columns("a", np.asarray(a), primed))
     for i, p in enumerate(game.players[1:]):
         cols.update(game.enc.columns(p, np.asarray(D)[:, i], primed))

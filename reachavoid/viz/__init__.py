@@ -40,7 +40,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from reachavoid.errors import RenderError as RenderError
+from reachavoid.common.errors import RenderError as RenderError
 
 _WHERE = {
     "ATTACKER": "_light",

@@ -24,8 +24,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
-from reachavoid.partition import Partition
-from reachavoid.scenario import Scenario
+from reachavoid.grid.model.partition import Partition
+from reachavoid.grid.model.scenario import Scenario
 from reachavoid.viz._light import (  # noqa: F401  (re-exported: the figures import them from here)
     ATTACKER,
     CELL,

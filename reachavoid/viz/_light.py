@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from reachavoid.scenario import Scenario
+from reachavoid.grid.model.scenario import Scenario
 
 __all__ = ["ATTACKER", "DEFENDER", "TARGET", "TARGET_EDGE", "OBSTACLE", "CELL", "EDGE", "LABEL_LIMIT",
            "PathLike", "_atomic", "_outcome_text", "_path_text", "_traj_scenario"]
@@ -35,8 +35,8 @@ PathLike = str | os.PathLike[str]
 
 def _atomic(path: PathLike, write: Callable[[str], None]) -> Path:
     """Call ``write(tmp)`` for a temporary file next to ``path``, then rename it to ``path``
-    (:func:`reachavoid.staging.atomic_file`: an error names ``path``)."""
-    from reachavoid.staging import atomic_file
+    (:func:`reachavoid.common.staging.atomic_file`: an error names ``path``)."""
+    from reachavoid.common.staging import atomic_file
 
     return atomic_file(path, lambda tmp: write(str(tmp)))
 

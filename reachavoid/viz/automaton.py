@@ -16,8 +16,8 @@ from typing import Any
 
 import graphviz
 
-from reachavoid.automaton import Automaton
-from reachavoid.errors import RenderError
+from reachavoid.common.errors import RenderError
+from reachavoid.grid.control.automaton import Automaton
 from reachavoid.viz._light import ATTACKER, DEFENDER, PathLike, _atomic
 
 __all__ = ["SUMMARY_LIMIT", "SUMMARY_NODES", "automaton_dot", "render_dot", "render_dots", "DotBatch"]

@@ -1,7 +1,7 @@
 """Figures of a continuous play: the arena, both paths and the capture circle, still and animated.
 
-Reads a :class:`reachavoid.continuous.simulate.Play` and its
-:class:`reachavoid.continuous.arena.Arena`; computes nothing about the game.
+Reads a :class:`reachavoid.continuous.control.simulate.Play` and its
+:class:`reachavoid.continuous.model.arena.Arena`; computes nothing about the game.
 :mod:`matplotlib` is imported inside the functions, so importing this module
 is cheap. Colours as everywhere: the attacker red (solid), the defender blue
 (dotted), the target gold, obstacles grey and hatched; the capture circle of
@@ -20,8 +20,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from reachavoid.continuous.arena import Arena
-    from reachavoid.continuous.simulate import Play
+    from reachavoid.continuous.control.simulate import Play
+    from reachavoid.continuous.model.arena import Arena
     from reachavoid.viz._common import PathLike
 
 __all__ = ["plot_play", "animate_play", "write_play"]

@@ -5,7 +5,7 @@ attacker start, and the attacker positions against a fixed defender start, each
 coloured by the three-valued verdict (``ContinuousResult.winner``): certified
 defender (blue), certified attacker (red), no claim (grey). A result without
 ``winner`` has only the first and the last. Only consumes a
-:class:`reachavoid.continuous.result.ContinuousResult`.
+:class:`reachavoid.continuous.solve.result.ContinuousResult`.
 """
 
 from __future__ import annotations

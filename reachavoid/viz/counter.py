@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import html
 
-from reachavoid.counter_automaton import CounterAutomaton
+from reachavoid.grid.control.counter_automaton import CounterAutomaton
 from reachavoid.viz._light import ATTACKER, DEFENDER
 from reachavoid.viz.automaton import _digraph, _edges
 

@@ -11,8 +11,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from reachavoid.games import Game
-from reachavoid.partition import Partition
+from reachavoid.grid.model.games import Game
+from reachavoid.grid.model.partition import Partition
 from reachavoid.viz._common import ATTACKER, DEFENDER, PathLike, _axes, _maybe_save
 
 __all__ = ["plot_game"]

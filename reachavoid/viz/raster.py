@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from reachavoid.partition import Partition
+from reachavoid.grid.model.partition import Partition
 from reachavoid.viz._light import (
     EDGE,
     LABEL_LIMIT,

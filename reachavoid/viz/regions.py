@@ -1,7 +1,7 @@
 """Figures of the arena and of winning regions: the partition (Fig. 2) and the set W.
 
 W is the defender's winning set of attacker-defender cell pairs computed by
-:mod:`reachavoid.synthesis`; these figures only read it.
+:mod:`reachavoid.grid.solve.synthesis`; these figures only read it.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from reachavoid.partition import Partition
-from reachavoid.scenario import Scenario
-from reachavoid.synthesis import SynthesisResult
+from reachavoid.grid.model.partition import Partition
+from reachavoid.grid.model.scenario import Scenario
+from reachavoid.grid.solve.synthesis import SynthesisResult
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
@@ -55,7 +55,7 @@ def plot_partition(
     Parameters
     ----------
     partition
-        From :func:`reachavoid.partition.build_partition`.
+        From :func:`reachavoid.grid.model.partition.build_partition`.
     scenario
         Adds the target and both players' initial cells; without it only cells are drawn.
     ax

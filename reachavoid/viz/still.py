@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw
 
-from reachavoid.partition import Partition
-from reachavoid.scenario import Scenario
+from reachavoid.grid.model.partition import Partition
+from reachavoid.grid.model.scenario import Scenario
 from reachavoid.viz._light import (
     ATTACKER,
     CELL,

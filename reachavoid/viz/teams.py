@@ -15,7 +15,7 @@ from matplotlib import animation
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from reachavoid.partition import Partition
+from reachavoid.grid.model.partition import Partition
 from reachavoid.viz._common import (
     PathLike,
     _atomic,

@@ -11,8 +11,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from reachavoid.partition import Partition
-from reachavoid.scenario import Scenario
+from reachavoid.grid.model.partition import Partition
+from reachavoid.grid.model.scenario import Scenario
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
@@ -31,7 +31,7 @@ __all__ = ["TrajectoryLike", "animate_trajectory", "plot_trajectory"]
 
 
 class TrajectoryLike(Protocol):
-    """What the trajectory figures read from :class:`reachavoid.simulate.Trajectory`.
+    """What the trajectory figures read from :class:`reachavoid.grid.control.simulate.Trajectory`.
 
     ``scenario`` is the scenario's name (or the :class:`Scenario`); ``outcome`` a
     string; optional attributes read when present: ``policy``, ``plan_violations``.

@@ -1,0 +1,5 @@
+"""``python -m reachavoid.cli``."""
+
+from reachavoid.cli.parser import main
+
+raise SystemExit(main())

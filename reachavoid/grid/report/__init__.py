@@ -1,0 +1,1 @@
+"""What a grid command writes and prints; nothing here computes a result."""

@@ -182,7 +182,7 @@ def test_bad_options_and_no_dask_at_cli_start(tmp_path: Path, capsys) -> None:
         assert main(["sweep", str(path), "--out", str(tmp_path / "o"), *extra]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"field '{field}'" in err[0], err
-    probe = ("import sys; from reachavoid.cli import _parser; _parser(); "
+    probe = ("import sys; from reachavoid.cli.parser import _parser; _parser(); "
              "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed', 'pyarrow')))")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"

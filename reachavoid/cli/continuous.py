@@ -27,10 +27,23 @@ from reachavoid.continuous.report.summary import (
     write_summary,
 )
 from reachavoid.continuous.solve.result import ContinuousResult, solve_continuous
+from reachavoid.grid.model.scenario import OPTIONS
 
 __all__ = ["add_options", "synth", "query", "simulate"]
 
 _OPTIONS = ("resolution", "tau", "cells_per_period")
+
+
+def checked(args: argparse.Namespace, loaded: Any) -> Any:
+    """The continuous game's command module, checking that no grid option was given."""
+    for k in OPTIONS:
+        if getattr(args, k, None) is not None:
+            raise SpecError(f"--{k.replace('_', '-')} is not an option of a continuous spec",
+                            source="<command line>")
+    if getattr(args, "engine", "auto") != "auto":
+        raise SpecError("--engine is not an option of a continuous spec (its solver is "
+                        "reachavoid.continuous.solve.game)", source="<command line>")
+    return sys.modules[__name__]
 
 
 def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:

@@ -9,7 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from reachavoid.cli.shared import out_path
 from reachavoid.common.errors import SpecError
+
+__all__ = ["check_out_flag", "out_path", "point_arg", "read_starts"]
 
 
 def point_arg(text: str, flag: str) -> tuple[float, float]:
@@ -49,8 +52,3 @@ def check_out_flag(args: argparse.Namespace, one: bool) -> None:
     if one and args.out:
         raise SpecError("--out writes the answers for --pairs IN.csv; one start (--attacker-at, "
                         "--defender-at) is printed", source="<command line>", field="--out")
-
-
-def out_path(args: argparse.Namespace, name: str) -> Path:
-    """``--out``, else ``build/<spec name>``."""
-    return Path(args.out) if args.out else Path("build") / name

@@ -36,6 +36,7 @@ notebooks: $(STAMP)
 # The site (MkDocs, strict: a broken link or anchor fails; no -q, which hides the warnings
 # strict counts) into build/site, then the API reference (pdoc) into build/site/api.
 docs: $(STAMP)
+	$(PY) scripts/architecture.py --write
 	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict --site-dir build/site
 	$(PY) scripts/build_docs.py build/site/api
 

@@ -41,8 +41,8 @@ def _name(i: int, j: int, n: int) -> str:
 
 def row_joint(k: int, n: int, objective: str = "reach-avoid", moves: str = "free") -> dict:
     from reachavoid import GridArena, Scenario
-    from reachavoid.teams.check import check_team
-    from reachavoid.teams.solve import synthesize_team
+    from reachavoid.teams.check.verify import check_team
+    from reachavoid.teams.solve.defenders import synthesize_team
 
     sc = Scenario(arena=GridArena(n, n), target=_name(2, n, n), attacker=_name(1, 1, n),
                   defenders=tuple(_name(n, 1, n) for _ in range(k)), defender_moves=moves, objective=objective)
@@ -54,8 +54,8 @@ def row_joint(k: int, n: int, objective: str = "reach-avoid", moves: str = "free
 
 def row_assign(m: int, n: int) -> dict:
     from reachavoid import GridArena, Scenario
-    from reachavoid.teams.assignment import assign
-    from reachavoid.teams.model import team_of
+    from reachavoid.teams.model.team import team_of
+    from reachavoid.teams.solve.assignment import assign
 
     rng = random.Random(1)
     cells = [_name(i, j, n) for i in range(1, n + 1) for j in range(1, n + 1)]
@@ -66,7 +66,7 @@ def row_assign(m: int, n: int) -> dict:
     asg = assign(team_of(sc))
     out = {"bound": asg.bound, "bound_1v1": asg.bound_1v1, "pincers": len(asg.pincers)}
     if m <= 2 and n <= 6:
-        from reachavoid.teams.attackers import solve_attackers
+        from reachavoid.teams.solve.attackers import solve_attackers
 
         out["exact"] = solve_attackers(team_of(sc)).start_value
     return out
@@ -74,9 +74,9 @@ def row_assign(m: int, n: int) -> dict:
 
 def row_exact(m: int, n: int) -> dict:
     from reachavoid import GridArena, Scenario
-    from reachavoid.teams.assignment import assign
-    from reachavoid.teams.attackers import solve_attackers
-    from reachavoid.teams.model import team_of
+    from reachavoid.teams.model.team import team_of
+    from reachavoid.teams.solve.assignment import assign
+    from reachavoid.teams.solve.attackers import solve_attackers
 
     sc = Scenario(arena=GridArena(n, n), target=_name(3, n, n),
                   attackers=tuple(_name(1 + 2 * i, 1, n) for i in range(m)),
@@ -93,7 +93,7 @@ def row_pincers() -> dict:
     import numpy as np
 
     from reachavoid import GridArena, Scenario
-    from reachavoid.teams.solve import synthesize_team
+    from reachavoid.teams.solve.defenders import synthesize_team
 
     rng = random.Random(3)
     out = {}

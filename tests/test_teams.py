@@ -21,9 +21,9 @@ from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.common.errors import VerificationError
 from reachavoid.grid.solve.synthesis import synthesize
 from reachavoid.teams import synthesize_team
-from reachavoid.teams.check import check_symbolic, check_team
-from reachavoid.teams.play import joint_play
-from reachavoid.teams.solve import TeamStrategy
+from reachavoid.teams.check.verify import check_symbolic, check_team
+from reachavoid.teams.control.play import joint_play
+from reachavoid.teams.solve.defenders import TeamStrategy
 
 
 def _mask(res, n: int, k: int) -> np.ndarray:

@@ -16,10 +16,10 @@ from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.cli import main
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.solve.synthesis import synthesize
-from reachavoid.teams.assignment import assign
-from reachavoid.teams.attackers import solve_attackers
-from reachavoid.teams.attackers_report import check_attackers, multi_play
-from reachavoid.teams.model import team_of
+from reachavoid.teams.model.team import team_of
+from reachavoid.teams.report.attackers import check_attackers, multi_play
+from reachavoid.teams.solve.assignment import assign
+from reachavoid.teams.solve.attackers import solve_attackers
 
 
 def _case(rng: random.Random, sizes=((2, 1), (2, 2), (1, 2), (3, 1)), oracle: bool = True):
@@ -80,7 +80,7 @@ def test_assignment_strategy_keeps_its_bound_against_random_attackers() -> None:
             # a random attacker walk, through the same resolution
             a = np.array(asg.starts_a)
             d = np.array(asg.starts_d)
-            from reachavoid.teams.attackers import resolve
+            from reachavoid.teams.solve.attackers import resolve
 
             swap = sc.capture == "swap"
             a = resolve(n, ab.target, a[None], d[None], a[None] if swap else None, d[None] if swap else None)[0]

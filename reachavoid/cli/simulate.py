@@ -76,9 +76,9 @@ def _simulate_run(args: argparse.Namespace, base: Scenario, run: dict[str, Any],
                   gif: bool) -> dict[str, Any]:
     """Solve, check and play one run; write ``<name>.png`` (and ``.gif``) and ``<name>.json``."""
     from reachavoid import viz
+    from reachavoid.common.staging import atomic_write
     from reachavoid.grid.check.verify import check
     from reachavoid.grid.control.simulate import simulate
-    from reachavoid.grid.report.files import atomic_write
     from reachavoid.grid.solve.synthesis import synthesize
 
     try:

@@ -11,7 +11,7 @@ from pathlib import Path
 from reachavoid.common import progress
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.model.scenario import Scenario
-from reachavoid.teams.model import team_of
+from reachavoid.teams.model.team import team_of
 
 __all__ = ["synth_team"]
 
@@ -26,7 +26,7 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
 
     with output_folder(Path(args.out) if args.out else Path("build") / sc.name) as st:
         if team.m > 1:
-            from reachavoid.teams.attackers_report import synth_attackers
+            from reachavoid.teams.report.attackers import synth_attackers
 
             data = synth_attackers(team, st)
             lines = data.pop("_lines")
@@ -41,9 +41,9 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
 
 
 def _defenders(team, st) -> tuple[dict, list[str]]:
-    from reachavoid.teams.check import check_team
-    from reachavoid.teams.report import write_team_outputs
-    from reachavoid.teams.solve import solve_team
+    from reachavoid.teams.check.verify import check_team
+    from reachavoid.teams.report.files import write_team_outputs
+    from reachavoid.teams.solve.defenders import solve_team
 
     sc = team.scenario
     t = time.perf_counter()

@@ -44,7 +44,7 @@ from pathlib import Path
 from reachavoid.common import abort
 from reachavoid.common.errors import SpecError
 
-__all__ = ["Staged", "output_folder", "output_file", "atomic_file"]
+__all__ = ["Staged", "output_folder", "output_file", "atomic_file", "atomic_write"]
 
 
 def atomic_file(dest: str | os.PathLike[str], write: Callable[[Path], object]) -> Path:
@@ -340,3 +340,11 @@ def output_file(out: str | os.PathLike[str], flag: str = "--out") -> Iterator[St
     """Stage one output file (module docstring): ``with output_file(p) as st:`` write ``st.path``."""
     with _staged(out, True, flag) as st:
         yield st
+
+
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename (an error names ``path``)."""
+    if isinstance(data, bytes):
+        atomic_file(path, lambda tmp: tmp.write_bytes(data))
+    else:
+        atomic_file(path, lambda tmp: tmp.write_text(data))

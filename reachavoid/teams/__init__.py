@@ -4,7 +4,7 @@ several attackers (exact value on small arenas, assignment bound on large ones).
 Semantics: docs/SEMANTICS.md, section "Teams".
 """
 
-from reachavoid.teams.model import Team, is_team, team_of
-from reachavoid.teams.solve import TeamResult, solve_team, synthesize_team
+from reachavoid.teams.model.team import Team, is_team, team_of
+from reachavoid.teams.solve.defenders import TeamResult, solve_team, synthesize_team
 
 __all__ = ["Team", "TeamResult", "is_team", "solve_team", "synthesize_team", "team_of"]

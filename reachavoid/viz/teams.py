@@ -148,7 +148,7 @@ def _play_arrays(play: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def save_play_png(team: Any, play: Any, path: PathLike) -> Path:
-    """The still picture of a :class:`reachavoid.teams.play.JointPlay`."""
+    """The still picture of a :class:`reachavoid.teams.control.play.JointPlay`."""
     a, d = _play_arrays(play)
     fig = plot_play(team.abstraction.partition, team.scenario.target, a, d,
                     title=f"{team.scenario.name}: {play.outcome}")
@@ -156,7 +156,7 @@ def save_play_png(team: Any, play: Any, path: PathLike) -> Path:
 
 
 def save_play_gif(team: Any, play: Any, path: PathLike) -> Path:
-    """The GIF of a :class:`reachavoid.teams.play.JointPlay`."""
+    """The GIF of a :class:`reachavoid.teams.control.play.JointPlay`."""
     a, d = _play_arrays(play)
     return animate_play(team.abstraction.partition, team.scenario.target, a, d, path, title=team.scenario.name)
 

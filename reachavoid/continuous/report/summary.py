@@ -1,6 +1,6 @@
 """summary.json, the verdict lines and the query's answer file of a continuous command.
 
-Serializes what :mod:`reachavoid.continuous.solve` computed; the region slices'
+Serializes what :mod:`reachavoid.continuous.solve.game` computed; the region slices'
 pictures are drawn by :mod:`reachavoid.viz.continuous_region`.
 """
 
@@ -107,7 +107,7 @@ def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any) -> None:
 
     ``ver`` is a three-valued ``Verdict``, or a boolean array of defender wins (teams).
     """
-    from reachavoid.grid.report.files import atomic_write
+    from reachavoid.common.staging import atomic_write
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")

@@ -13,14 +13,14 @@ from typing import Any
 import numpy as np
 
 from reachavoid.common.errors import SizeLimitError
-from reachavoid.common.staging import atomic_file
+from reachavoid.common.staging import atomic_write
 from reachavoid.grid.check.verify import CheckReport
 from reachavoid.grid.control.automaton import counter_play, enumerate_automaton
 from reachavoid.grid.model.games import CSV_LIMIT
 from reachavoid.grid.solve.spectext import TEXT_LIMIT, spec_text
 from reachavoid.grid.solve.synthesis import SynthesisResult
 
-__all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DRAW_LIMIT"]
+__all__ = ["summary", "write_outputs", "WINNING_LIST_LIMIT", "DRAW_LIMIT"]
 
 #: Winning pairs listed in summary.json up to this many.
 WINNING_LIST_LIMIT = 10_000
@@ -31,14 +31,6 @@ REGION_LIMIT = 100
 #: games.csv is written by ``synth`` up to this many games (about 1 s); larger
 #: tables only on request, with ``reachavoid games --table``.
 REPORT_CSV_LIMIT = 100_000
-
-
-def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename (an error names ``path``)."""
-    if isinstance(data, bytes):
-        atomic_file(path, lambda tmp: tmp.write_bytes(data))
-    else:
-        atomic_file(path, lambda tmp: tmp.write_text(data))
 
 
 def summary(res: SynthesisResult, report: CheckReport, extra: dict[str, Any] | None = None) -> dict:

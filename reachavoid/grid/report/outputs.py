@@ -19,8 +19,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from reachavoid.common.staging import atomic_write
 from reachavoid.grid.control.story import Story
-from reachavoid.grid.report.files import atomic_write, summary
+from reachavoid.grid.report.files import summary
 from reachavoid.grid.solve.nearest import describe
 from reachavoid.grid.solve.synthesis import SynthesisResult
 

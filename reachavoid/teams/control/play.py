@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachavoid.teams.solve import Moves, TeamResult
+from reachavoid.teams.solve.defenders import Moves, TeamResult
 
 __all__ = ["JointPlay", "joint_play", "graph_distance"]
 

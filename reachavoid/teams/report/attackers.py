@@ -11,9 +11,14 @@ from typing import Any
 import numpy as np
 
 from reachavoid.common.errors import SizeLimitError, SpecError, VerificationError
-from reachavoid.teams.attackers import AttackersValue, resolve, solve_attackers, validate_attackers
-from reachavoid.teams.model import Team
-from reachavoid.teams.play import graph_distance
+from reachavoid.teams.control.play import graph_distance
+from reachavoid.teams.model.team import Team
+from reachavoid.teams.solve.attackers import (
+    AttackersValue,
+    resolve,
+    solve_attackers,
+    validate_attackers,
+)
 
 __all__ = ["MultiPlay", "multi_play", "check_attackers", "synth_attackers"]
 
@@ -115,7 +120,7 @@ def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any
     summary.json is written last and lists the files.
     """
     out = st.dir
-    from reachavoid.teams.assignment import assign
+    from reachavoid.teams.solve.assignment import assign
 
     validate_attackers(team)
     names = team.abstraction.partition.names

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from reachavoid.common.errors import SizeLimitError, SpecError
-from reachavoid.teams.model import Team
+from reachavoid.teams.model.team import Team
 
 __all__ = ["AttackersValue", "solve_attackers", "validate_attackers", "EXACT_LIMIT", "resolve"]
 
@@ -168,7 +168,7 @@ def solve_attackers(team: Team) -> AttackersValue:
     size = int(np.prod(shape, dtype=np.float64))
     if size > EXACT_LIMIT:
         raise SizeLimitError(f"{size} joint states: the exact value is computed up to {EXACT_LIMIT}; "
-                             "use the assignment bound (reachavoid.teams.assignment)")
+                             "use the assignment bound (reachavoid.teams.solve.assignment)")
     swap = team.scenario.capture == "swap"
     per_move = ab.moves.shape[1] ** (m + k)
     if swap and size * per_move > SWAP_LIMIT:

@@ -1,6 +1,6 @@
 """The assignment bound for many attackers: 1v1 and 2v1 outcome tables, combined by a matching.
 
-Every table comes from the joint symbolic engine (:func:`reachavoid.teams.solve.solve_team`)
+Every table comes from the joint symbolic engine (:func:`reachavoid.teams.solve.defenders.solve_team`)
 under ``reach-avoid``: one 1v1 solve gives the outcome of every (attacker, defender)
 pair of starts, one 2v1 solve every (attacker, pair of defenders). Units are single
 defenders that beat an attacker 1v1 and pairs that beat it together (pincers).
@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from reachavoid.common.errors import SpecError
-from reachavoid.teams.attackers import validate_attackers
-from reachavoid.teams.model import Team
-from reachavoid.teams.solve import TeamResult, solve_team
+from reachavoid.teams.model.team import Team
+from reachavoid.teams.solve.attackers import validate_attackers
+from reachavoid.teams.solve.defenders import TeamResult, solve_team
 
 __all__ = ["Assignment", "assign", "unit_team"]
 

@@ -9,7 +9,7 @@ swap (which leaves the cells distinct) is folded into the predecessor: the
 defenders' reply is good if it swaps with the attacker or lands in ``Z``.
 
 Two forms of the Mealy controllable predecessor, equal by construction and
-compared in the tests and by :mod:`reachavoid.teams.check`:
+compared in the tests and by :mod:`reachavoid.teams.check.verify`:
 
 - ``relational`` (free defenders, same-cell capture): ``R(a', d) = \\E d'.
   /\\_i M(d_i, d_i') /\\ Z(a', d')``, one defender at a time, then
@@ -31,7 +31,7 @@ import numpy as np
 
 from reachavoid.common.bddops import from_table, int_table_bits
 from reachavoid.grid.solve.encoding import IntegerEncoding
-from reachavoid.teams.model import Team
+from reachavoid.teams.model.team import Team
 
 __all__ = ["JointGame", "build_joint", "CPRE_FORMS"]
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from reachavoid.teams.check import TeamCheck
-from reachavoid.teams.play import JointPlay, joint_play
-from reachavoid.teams.solve import TeamResult
+from reachavoid.teams.check.verify import TeamCheck
+from reachavoid.teams.control.play import JointPlay, joint_play
+from reachavoid.teams.solve.defenders import TeamResult
 
 __all__ = ["team_summary", "write_team_outputs", "SOLVED"]
 

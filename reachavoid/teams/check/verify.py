@@ -2,7 +2,7 @@
 
 The explicit check re-implements the round of docs/SEMANTICS.md ("Teams") on
 enumerated states with the abstraction's move arrays and the decision table,
-not with the BDD relations of :mod:`reachavoid.teams.joint`:
+not with the BDD relations of :mod:`reachavoid.teams.solve.joint`:
 
 - strategy: from every claimed winning state and every legal attacker move,
   the strategy's joint reply is legal for every defender and ends in a capture
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reachavoid.common.errors import VerificationError
-from reachavoid.teams.solve import TeamResult
+from reachavoid.teams.solve.defenders import TeamResult
 
 __all__ = ["CHECK_LIMIT", "TeamCheck", "check_team", "check_symbolic"]
 
@@ -245,7 +245,7 @@ def _cpre_omega(res: TeamResult, z):
         env |= rel
     swap = bdd.false
     if res.team.scenario.capture == "swap":
-        from reachavoid.teams.joint import _equal
+        from reachavoid.teams.solve.joint import _equal
 
         for p in g.players[1:]:
             swap |= _equal(g.enc, "a", p, pp=True) & _equal(g.enc, p, "a", pp=True)

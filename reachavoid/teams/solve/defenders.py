@@ -1,6 +1,6 @@
 """Synthesis for one attacker against a team of defenders: fixpoint, strategy, counterstrategy.
 
-The fixpoints are those of :class:`reachavoid.teams.joint.JointGame`. As for one
+The fixpoints are those of :class:`reachavoid.teams.solve.joint.JointGame`. As for one
 defender, the strategy is positional and kept as nested BDD layers: from a state
 of rank r > 0 the defenders answer with a joint move into layer r - 1 (a capture
 counts as being there), from rank 0 with a joint move into the winning set.
@@ -20,8 +20,8 @@ import numpy as np
 
 from reachavoid.common.bddops import evaluate
 from reachavoid.grid.model.scenario import Scenario
-from reachavoid.teams.joint import JointGame, build_joint
-from reachavoid.teams.model import Team, team_of
+from reachavoid.teams.model.team import Team, team_of
+from reachavoid.teams.solve.joint import JointGame, build_joint
 
 __all__ = ["TeamResult", "TeamStrategy", "TeamCounter", "solve_team", "synthesize_team", "Moves"]
 

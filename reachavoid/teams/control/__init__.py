@@ -1,0 +1,1 @@
+"""Playing team strategies."""

@@ -1,0 +1,1 @@
+"""The teams' model: a team of defenders or attackers over a grid scenario."""

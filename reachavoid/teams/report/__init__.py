@@ -1,0 +1,1 @@
+"""What a team command writes and prints."""

@@ -349,42 +349,53 @@ class TransitionController:
         src = self._cell(source, "source")
         dst = self._cell(destination, "destination")
         move = f"{source} -> {destination}"
+        x0 = self._start(src, dst, x0, move)
+        prog = self._program(source, destination)
+        prog.x0.value = x0
+        prog.goal.value = dst.centre if goal is None else np.asarray(goal, dtype=float).reshape(2)
+        if source == destination:
+            return self._stay(prog, src, x0, move, start)
+        return self._cross(prog, src, dst, x0, move, start)
+
+    def _start(self, src: Any, dst: Any, x0: Any, move: str) -> np.ndarray:
+        """``x0`` as a 2-vector in ``src``, and a destination with a point at the margin (else ControlError)."""
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (2,) or not np.all(np.isfinite(x0)):
             raise ControlError(f"transition {move}: x0 must be a finite 2-vector, got {x0!r}")
         if np.max(src.A @ x0 - src.b) > _X0_TOL * src.scale:
-            raise ControlError(f"transition {move}: x0={x0.tolist()} is not in cell {source}")
-        g = dst.centre if goal is None else np.asarray(goal, dtype=float).reshape(2)
+            raise ControlError(f"transition {move}: x0={x0.tolist()} is not in cell {src.name}")
+        if dst.radius <= self.settings.margin + 2 * _EPS:
+            raise ControlError(
+                f"transition {move}: cell {dst.name} (inradius {dst.radius:.3g}) "
+                f"has no point at margin {self.settings.margin} from its boundary"
+            )
+        return x0
+
+    def _stay(self, prog: Any, src: Any, x0: np.ndarray, move: str, start: float) -> ControlResult:
+        """A stay: every position in the cell, the last one at the margin."""
+        s = self.settings
+        status = self._run(prog, move)
+        if status in _SOLVED:
+            try:
+                return self._result(prog, src, src, None, s.horizon, x0, status, move, start)
+            except _CheckFailed as exc:
+                raise ControlError(f"transition {move}: status {status} but {exc}") from None
+        raise ControlError(
+            f"transition {move}: status {status}: horizon H={s.horizon} with umax={s.umax}, "
+            f"dt={s.dt} is too small to reach the margin {s.margin} of {src.name} "
+            f"from x0={x0.tolist()}"
+        )
+
+    def _cross(self, prog: Any, src: Any, dst: Any, x0: np.ndarray, move: str, start: float) -> ControlResult:
+        """A crossing: the smallest feasible entry step j, tried from the facet's lower bound up."""
         s = self.settings
         H = s.horizon
-        if dst.radius <= s.margin + 2 * _EPS:
-            raise ControlError(
-                f"transition {move}: cell {destination} (inradius {dst.radius:.3g}) "
-                f"has no point at margin {s.margin} from its boundary"
-            )
-        prog = self._program(source, destination)
-        prog.x0.value = x0
-        prog.goal.value = g
-        if source == destination:
-            status = self._run(prog, move)
-            if status in _SOLVED:
-                try:
-                    return self._result(prog, src, dst, None, H, x0, status, move, start)
-                except _CheckFailed as exc:
-                    raise ControlError(f"transition {move}: status {status} but {exc}") from None
-            raise ControlError(
-                f"transition {move}: status {status}: horizon H={H} with umax={s.umax}, "
-                f"dt={s.dt} is too small to reach the margin {s.margin} of {destination} "
-                f"from x0={x0.tolist()}"
-            )
-
-        f = self._facet(source, destination)
-        j_min = self._entry_lower_bound(f, x0)
+        f = self._facet(src.name, dst.name)
         tried: list[str] = []
         M = prog.big_m
         assert prog.relax_p is not None and prog.relax_q is not None
         assert prog.relax_g is not None
-        for j in range(j_min, H):
+        for j in range(self._entry_lower_bound(f, x0), H):
             # Sample k (1..H) is row k-1 of relax_p/relax_q; sample k (0..H) row k of relax_g.
             rp = np.full(prog.relax_p.shape, M)
             rp[:j] = 0.0

@@ -336,20 +336,7 @@ def simulate(
     result
         A synthesis result with a strategy (engine ``fixpoint``).
     policy
-        The attacker's policy:
-
-        - ``"path"``: the cells of ``attacker_path``, in order (its first cell is
-          the attacker's start);
-        - ``"straight"``: a shortest path to the target in the cell graph (BFS;
-          ties broken by the order of ``abstraction.moves``, counter-clockwise
-          from east, then stay);
-        - ``"random"``: a uniformly random legal move (``numpy`` Generator of
-          ``seed``);
-        - ``"greedy"``: never into the defender's cell if another move exists,
-          then the smallest BFS distance to the target, then the largest BFS
-          distance to the defender, then the order of ``abstraction.moves``;
-        - ``"counter"``: the synthesized counterstrategy (unrealizable scenarios
-          only).
+        The attacker's policy, one of :data:`ATTACKER_POLICIES` (:class:`AttackerPolicy`).
     attacker_path
         Cell names for ``policy="path"``; every step must be a legal move.
     seed
@@ -392,25 +379,32 @@ def simulate(
     attacker = AttackerPolicy(result, policy, path, seed)
     defender = DefenderPolicy(result)
     rec = _Recorder(part, loc, a0, d0)
-    a, d, k = a0, d0, a0 == d0
+    outcome = _play(result, ctrl, loc, attacker, defender, rec, (a0, d0), path, max_rounds)
+    return rec.trajectory(sc.name, policy, outcome, float(ctrl.settings.dt), defender.fallbacks)
+
+
+def _play(result: SynthesisResult, ctrl: TransitionController, loc: Any, attacker: AttackerPolicy,
+          defender: DefenderPolicy, rec: Any, start: tuple[int, int], path: list[int] | None,
+          max_rounds: int) -> str:
+    """Rounds from ``start`` until the game is over; each driven round is recorded; the outcome."""
+    sc, ab, part = result.scenario, result.spec.abstraction, result.spec.abstraction.partition
+    a, d = start
+    k = a == d
     while True:
         outcome = game_over(result, a, k, rec.rounds, max_rounds, path)
         if outcome:
-            break
+            return outcome
         legal = attacker_moves(ab, a)
         if not legal:
-            outcome = "attacker-stuck"
-            break
+            return "attacker-stuck"
         a_new = attacker.choose(a, d, k, legal, rec.rounds)
         d_new = defender.reply(a, d, k, a_new)
         if d_new < 0:
-            outcome = "defender-stuck"
-            break
+            return "defender-stuck"
         rec.record(drive_round(ctrl, loc, part.names, rec.xa, rec.xd, (a, a_new), (d, d_new)))
         k = captured(sc.capture, a, d, a_new, d_new)
         a, d = a_new, d_new
         rec.locate(a, d)
-    return rec.trajectory(sc.name, policy, outcome, float(ctrl.settings.dt), defender.fallbacks)
 
 
 def _validate(result: SynthesisResult, policy: str, max_rounds: Any) -> None:
@@ -529,7 +523,21 @@ def captured(capture: str, a: int, d: int, a_new: int, d_new: int) -> bool:
 
 
 class AttackerPolicy:
-    """Step 1: the attacker's choice of ``a'`` under one of :data:`ATTACKER_POLICIES`."""
+    """Step 1: the attacker's choice of ``a'`` under one of :data:`ATTACKER_POLICIES`:
+
+    - ``"path"``: the cells of ``attacker_path``, in order (its first cell is
+      the attacker's start);
+    - ``"straight"``: a shortest path to the target in the cell graph (BFS;
+      ties broken by the order of ``abstraction.moves``, counter-clockwise
+      from east, then stay);
+    - ``"random"``: a uniformly random legal move (``numpy`` Generator of
+      ``seed``);
+    - ``"greedy"``: never into the defender's cell if another move exists,
+      then the smallest BFS distance to the target, then the largest BFS
+      distance to the defender, then the order of ``abstraction.moves``;
+    - ``"counter"``: the synthesized counterstrategy (unrealizable scenarios
+      only).
+    """
 
     def __init__(self, result: SynthesisResult, policy: str, path: list[int] | None, seed: int) -> None:
         self.result = result

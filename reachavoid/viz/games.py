@@ -49,28 +49,9 @@ def _margin(ax: Axes, x: int, y: int, value: float, bold: bool) -> None:
             fontweight="bold" if bold else "normal")
 
 
-def plot_game(
-    game: Game,
-    partition: Partition | None = None,
-    ax: Axes | None = None,
-    path: PathLike | None = None,
-) -> Figure:
-    """A matrix game of eq. (7) as an annotated table.
-
-    Rows are the defender's moves (it maximises), columns the attacker's (it
-    minimises); +inf (capture) is shown as ∞. The margin column holds the row
-    minima (their maximum is the maximin), the margin row the column maxima
-    (their minimum is the minimax). Security rows are starred and framed. With
-    ``partition`` the moves are also named by direction (Right, Up, ...).
-    """
-    m = np.asarray(game.matrix, dtype=float)
+def _cells(ax: Axes, game: Game, m: np.ndarray) -> None:
+    """The payoffs (coloured by value, ∞ for capture), the margins, the framed security rows."""
     nr, nc = m.shape
-    if ax is None:
-        fig = Figure(figsize=(2.2 + 1.35 * (nc + 1), 1.9 + 0.65 * (nr + 1)), layout="constrained")
-        FigureCanvasAgg(fig)
-        ax = fig.add_subplot()
-    else:
-        fig, ax = _axes(ax)
     finite = m[np.isfinite(m)]
     hi = float(finite.max()) if finite.size else 1.0
     cmap = colors.LinearSegmentedColormap.from_list("payoff", ["#fde0dd", "#ffffff", "#c6dbef"])
@@ -99,6 +80,10 @@ def plot_game(
             )
     for j in range(nc):
         _margin(ax, j, nr, cmax[j], bold=nr > 0 and cmax[j] == game.minimax)
+
+
+def _labels(ax: Axes, game: Game, partition: Partition | None, nr: int, nc: int) -> None:
+    """The moves on both axes (by direction with a partition), the axis titles and the title."""
     ax.set_xlim(0, nc + 1)
     ax.set_ylim(nr + 1, 0)
     ax.set_aspect("auto")
@@ -112,7 +97,7 @@ def plot_game(
     )
     ax.set_yticks(
         np.arange(nr + 1) + 0.5,
-        [("★ " if r in secure else "") + move(game.defender, r) for r in game.rows] + ["col max"],
+        [("★ " if r in game.security_moves else "") + move(game.defender, r) for r in game.rows] + ["col max"],
     )
     ax.xaxis.tick_top()
     ax.xaxis.set_label_position("top")
@@ -128,4 +113,30 @@ def plot_game(
         f"★ security move: {', '.join(game.security_moves) or 'none'}",
         fontsize=10,
     )
+
+
+def plot_game(
+    game: Game,
+    partition: Partition | None = None,
+    ax: Axes | None = None,
+    path: PathLike | None = None,
+) -> Figure:
+    """A matrix game of eq. (7) as an annotated table.
+
+    Rows are the defender's moves (it maximises), columns the attacker's (it
+    minimises); +inf (capture) is shown as ∞. The margin column holds the row
+    minima (their maximum is the maximin), the margin row the column maxima
+    (their minimum is the minimax). Security rows are starred and framed. With
+    ``partition`` the moves are also named by direction (Right, Up, ...).
+    """
+    m = np.asarray(game.matrix, dtype=float)
+    nr, nc = m.shape
+    if ax is None:
+        fig = Figure(figsize=(2.2 + 1.35 * (nc + 1), 1.9 + 0.65 * (nr + 1)), layout="constrained")
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot()
+    else:
+        fig, ax = _axes(ax)
+    _cells(ax, game, m)
+    _labels(ax, game, partition, nr, nc)
     return _maybe_save(fig, path)

@@ -84,18 +84,9 @@ def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | Non
         return Story()
     times: dict[str, float] = {}
     parts: dict = {}
-    t = time.perf_counter()
     n = res.spec.abstraction.partition.size
-    if res.counter is None:
-        parts["counter_skip"] = f"engine {res.engine!r} computes no counterstrategy"
-    elif n > NEAREST_LIMIT:
-        parts["counter_skip"] = (f"{n} cells: the counterstrategy automaton is enumerated for arenas "
-                                 f"of up to {NEAREST_LIMIT} cells (each query walks its BDD layers)")
-    else:
-        try:
-            parts["counter"] = enumerate_counter_automaton(res, COUNTER_LIMIT)
-        except SizeLimitError as exc:
-            parts["counter_skip"] = str(exc)
+    t = time.perf_counter()
+    parts.update(_counter(res, n))
     times["counter"] = time.perf_counter() - t
     if search is False or (search is None and n > NEAREST_LIMIT):
         why = "not asked (--no-nearest)" if search is False else (
@@ -128,3 +119,15 @@ def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | Non
     times["nearest_automaton"] = time.perf_counter() - t
     return Story(timings=times, **parts)
 
+
+def _counter(res: SynthesisResult, n: int) -> dict:
+    """The attacker's counterstrategy automaton (``counter``), or why it is not drawn (``counter_skip``)."""
+    if res.counter is None:
+        return {"counter_skip": f"engine {res.engine!r} computes no counterstrategy"}
+    if n > NEAREST_LIMIT:
+        return {"counter_skip": (f"{n} cells: the counterstrategy automaton is enumerated for arenas "
+                                 f"of up to {NEAREST_LIMIT} cells (each query walks its BDD layers)")}
+    try:
+        return {"counter": enumerate_counter_automaton(res, COUNTER_LIMIT)}
+    except SizeLimitError as exc:
+        return {"counter_skip": str(exc)}

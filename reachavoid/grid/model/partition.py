@@ -165,17 +165,7 @@ def _grid(arena: GridArena) -> Partition:
     sep = grid_name(1, 1, rows, cols)[2:-1]  # "" or "_" (the same names as grid_name, built in bulk)
     names_all = [f"P{i}{sep}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
     lookup = {n: k for k, n in enumerate(names_all)}
-    obst = set()
-    for name in arena.obstacles:
-        m = _GRID_NAME.match(name) or _GRID_NAME_SHORT.match(name)
-        canon = grid_name(int(m.group(1)), int(m.group(2)), rows, cols) if m else name
-        if canon not in lookup:
-            raise SpecError(
-                f"obstacle {name!r} is not a cell of the {rows}x{cols} grid "
-                f"(valid: P11 .. {grid_name(rows, cols, rows, cols)})",
-                field="arena.obstacles",
-            )
-        obst.add(lookup[canon])
+    obst = _grid_obstacles(arena, lookup)
     keep = np.ones(rows * cols, dtype=bool)
     keep[sorted(obst)] = False
     free = np.nonzero(keep)[0].astype(np.int64)
@@ -220,6 +210,23 @@ def _grid(arena: GridArena) -> Partition:
         grid=(rows, cols),
         rowcol=np.stack([fi, fj], axis=1).astype(np.int32),
     )
+
+
+def _grid_obstacles(arena: GridArena, lookup: dict[str, int]) -> set[int]:
+    """The lattice indices of the obstacle cells (either name form), refusing a name off the grid."""
+    rows, cols = arena.rows, arena.cols
+    obst = set()
+    for name in arena.obstacles:
+        m = _GRID_NAME.match(name) or _GRID_NAME_SHORT.match(name)
+        canon = grid_name(int(m.group(1)), int(m.group(2)), rows, cols) if m else name
+        if canon not in lookup:
+            raise SpecError(
+                f"obstacle {name!r} is not a cell of the {rows}x{cols} grid "
+                f"(valid: P11 .. {grid_name(rows, cols, rows, cols)})",
+                field="arena.obstacles",
+            )
+        obst.add(lookup[canon])
+    return obst
 
 
 def _area(v: np.ndarray) -> float:
@@ -347,6 +354,33 @@ def _chebyshev_centre(v: np.ndarray) -> np.ndarray:
     return origin + extent * np.asarray(pc.Polytope(*_hrep((v - origin) / extent)).chebXc, dtype=float)
 
 
+def _adjacency(names: list[str], polys: list[np.ndarray], areas: np.ndarray, tol: float,
+               scale: float) -> tuple[list[list[int]], list[list[int]]]:
+    """Facet and corner neighbours of every polygon; overlapping cells are refused."""
+    n = len(polys)
+    lo = np.array([v.min(axis=0) for v in polys])
+    hi = np.array([v.max(axis=0) for v in polys])
+    facet: list[list[int]] = [[] for _ in range(n)]
+    corner: list[list[int]] = [[] for _ in range(n)]
+    for i, j in itertools.combinations(range(n), 2):
+        if np.any(lo[i] > hi[j] + tol) or np.any(lo[j] > hi[i] + tol):
+            continue
+        inter = _clip(polys[i], polys[j])
+        if len(inter) >= 3 and _area(inter) > 1e-7 * min(areas[i], areas[j]):
+            raise PartitionError(
+                f"cells {names[i]} and {names[j]} overlap (area {_area(inter):.3g}); "
+                "cells must have disjoint interiors",
+                field="arena",
+            )
+        if _shared_length(polys[i], polys[j], tol * 10) > 1e-6 * scale:
+            facet[i].append(j)
+            facet[j].append(i)
+        elif _touch(polys[i], polys[j], tol * 10):
+            corner[i].append(j)
+            corner[j].append(i)
+    return facet, corner
+
+
 def _polygons(arena: PolygonArena) -> Partition:
     from scipy.spatial import ConvexHull
 
@@ -366,27 +400,8 @@ def _polygons(arena: PolygonArena) -> Partition:
     tol = _length_tol(allpts)
     hull = allpts[ConvexHull(allpts).vertices]
     areas = np.array([_area(v) for v in polys])
-    lo = np.array([v.min(axis=0) for v in polys])
-    hi = np.array([v.max(axis=0) for v in polys])
     n = len(polys)
-    facet: list[list[int]] = [[] for _ in range(n)]
-    corner: list[list[int]] = [[] for _ in range(n)]
-    for i, j in itertools.combinations(range(n), 2):
-        if np.any(lo[i] > hi[j] + tol) or np.any(lo[j] > hi[i] + tol):
-            continue
-        inter = _clip(polys[i], polys[j])
-        if len(inter) >= 3 and _area(inter) > 1e-7 * min(areas[i], areas[j]):
-            raise PartitionError(
-                f"cells {names[i]} and {names[j]} overlap (area {_area(inter):.3g}); "
-                "cells must have disjoint interiors",
-                field="arena",
-            )
-        if _shared_length(polys[i], polys[j], tol * 10) > 1e-6 * scale:
-            facet[i].append(j)
-            facet[j].append(i)
-        elif _touch(polys[i], polys[j], tol * 10):
-            corner[i].append(j)
-            corner[j].append(i)
+    facet, corner = _adjacency(names, polys, areas, tol, scale)
     gap = _area(hull) - float(areas.sum())
     if gap > 1e-7 * _area(hull):
         raise PartitionError(

@@ -1,10 +1,16 @@
 """reachavoid: symbolic motion planning for the reach-avoid game.
 
 After Shamgah, Karimoddini and Homaifar, "A Symbolic Motion Planning Approach
-for the Reach-avoid Problem". The data flow, one module per stage::
+for the Reach-avoid Problem". Each game is a package with one sub-package per
+stage (docs/ARCHITECTURE.md)::
 
-    scenario -> partition -> abstraction -> games -> spec -> synthesis
-             -> controller -> simulate -> viz / cli
+    grid/        model -> solve -> check -> control -> report
+    continuous/  model -> solve ->          control -> report
+    teams/       model -> solve -> check -> control -> report
+
+``__all__`` is the public API: the scenarios and their loader, the three solvers,
+the grid game's independent check, saved strategies and the errors. The solvers
+and ``load_strategy`` are imported on first use (they bring CUDD, omega or shapely).
 """
 
 from reachavoid.common import quiet as _quiet  # noqa: F401
@@ -35,16 +41,30 @@ __all__ = [
     "SizeLimitError",
     "SpecError",
     "VerificationError",
+    "check",
     "load_spec",
+    "load_strategy",
+    "solve_continuous",
+    "synthesize",
+    "synthesize_team",
 ]
+
+#: The lazily imported names: where each one lives.
+_LAZY = {
+    "check": "reachavoid.grid.check.verify",
+    "load_strategy": "reachavoid.grid.control.export",
+    "solve_continuous": "reachavoid.continuous.solve.result",
+    "synthesize": "reachavoid.grid.solve.synthesis",
+    "synthesize_team": "reachavoid.teams.solve.defenders",
+}
 
 
 def __getattr__(name: str):
-    """``reachavoid.load_strategy`` is :func:`reachavoid.grid.control.export.load_strategy`, imported on first use."""
-    if name == "load_strategy":
-        from reachavoid.grid.control.export import load_strategy
+    """The names of :data:`_LAZY`, imported from their modules on first use."""
+    if name in _LAZY:
+        import importlib
 
-        return load_strategy
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'reachavoid' has no attribute {name!r}")
 
 __version__ = "0.1.0"

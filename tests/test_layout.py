@@ -49,3 +49,13 @@ def test_module_table_of_the_docs_is_current():
 def test_the_script_exits_zero_on_the_package():
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "architecture.py")], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
+
+
+def test_public_api_is_documented_and_resolves():
+    """Every name of ``reachavoid.__all__`` resolves and is listed on docs/api.md."""
+    import reachavoid
+
+    text = (ROOT / "docs" / "api.md").read_text()
+    for name in reachavoid.__all__:
+        assert getattr(reachavoid, name) is not None
+        assert f"`{name}`" in text, name

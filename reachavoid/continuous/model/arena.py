@@ -366,28 +366,11 @@ def make_arena(
     SpecError
         Naming the field, for any value out of range.
     """
-    flat = np.asarray(domain, dtype=float) if _is_flat(domain) else None
-    if flat is not None and flat.shape == (4,):
-        x0, y0, x1, y1 = (float(v) for v in flat)
-        if not (x1 > x0 and y1 > y0 and np.all(np.isfinite(flat))):
-            raise SpecError(f"rectangle needs xmin < xmax and ymin < ymax, got {domain!r}",
-                            field="domain")
-        D = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    else:
-        D = _polygon_arg(domain, "domain")
-        try:
-            halfspaces(D)
-        except SpecError as exc:
-            raise SpecError(exc.detail, field="domain") from None
+    D = _domain(domain)
     obs = tuple(_polygon_arg(o, f"obstacles[{i}]") for i, o in enumerate(obstacles))
     if norm not in NORMS:
         raise SpecError(f"must be one of {NORMS}, got {norm!r}", field="norm")
-    if _is_flat(target) and np.asarray(target, dtype=float).shape == (2,):
-        centre, poly = np.asarray(target, dtype=float), None
-        rho = _positive(target_radius, "target_radius", strict=False)
-    else:
-        poly = _polygon_arg(target, "target")
-        centre, rho = poly.mean(axis=0), 0.0
+    centre, rho, poly = _target(target, target_radius)
     return Arena(
         domain=D,
         obstacles=obs,
@@ -399,6 +382,31 @@ def make_arena(
         defender_speed=_positive(defender_speed, "defender_speed"),
         norm=norm,
     )
+
+
+def _domain(domain: ArrayLike) -> np.ndarray:
+    """The domain's vertices: a rectangle ``(xmin, ymin, xmax, ymax)`` or a convex polygon."""
+    flat = np.asarray(domain, dtype=float) if _is_flat(domain) else None
+    if flat is not None and flat.shape == (4,):
+        x0, y0, x1, y1 = (float(v) for v in flat)
+        if not (x1 > x0 and y1 > y0 and np.all(np.isfinite(flat))):
+            raise SpecError(f"rectangle needs xmin < xmax and ymin < ymax, got {domain!r}",
+                            field="domain")
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    D = _polygon_arg(domain, "domain")
+    try:
+        halfspaces(D)
+    except SpecError as exc:
+        raise SpecError(exc.detail, field="domain") from None
+    return D
+
+
+def _target(target: ArrayLike, target_radius: float) -> tuple[np.ndarray, float, np.ndarray | None]:
+    """(centre, radius, polygon): a disk ``(x, y)`` of ``target_radius``, or a convex polygon (radius 0)."""
+    if _is_flat(target) and np.asarray(target, dtype=float).shape == (2,):
+        return np.asarray(target, dtype=float), _positive(target_radius, "target_radius", strict=False), None
+    poly = _polygon_arg(target, "target")
+    return poly.mean(axis=0), 0.0, poly
 
 
 def _is_flat(value: Any) -> bool:

@@ -316,7 +316,8 @@ def load_strategy(path: str | os.PathLike) -> Any:
 
     A continuous ``synth`` output (``"game": "continuous"`` in strategy.json) loads as a
     :class:`reachavoid.continuous.strategy.SavedContinuousStrategy`
-    (:mod:`reachavoid.continuous.saved`); a grid one as a :class:`SavedStrategy`.
+    (:mod:`reachavoid.continuous.saved`); a team's (``"team"``, ``"continuous-team"``) as
+    :func:`reachavoid.teams.saved.load_any_team` says; a grid one as a :class:`SavedStrategy`.
 
     Raises
     ------
@@ -335,6 +336,10 @@ def load_strategy(path: str | os.PathLike) -> Any:
         raise SpecError(missing_reason(p), source=src) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise SpecError(f"cannot read the saved strategy: {exc}", source=src) from None
+    if isinstance(meta, dict) and meta.get("game") in ("team", "continuous-team"):  # several robots
+        from reachavoid.teams.saved import load_any_team
+
+        return load_any_team(meta, p)
     if isinstance(meta, dict) and meta.get("game") == "continuous":  # the robots' game
         from reachavoid.continuous import saved
 

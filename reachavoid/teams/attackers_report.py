@@ -157,6 +157,13 @@ def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any
     else:
         data["assignment"] = {"bound": None, "why": why_asg}
     files: dict[str, str] = {}
+    if sol is not None:  # the exact value's strategy: `reachavoid next`, load_strategy
+        from reachavoid.teams.saved import save_attackers
+
+        save_attackers(sol, out)
+        files["strategy"] = "strategy.json"
+    else:
+        files["strategy"] = f"not written: the saved strategy plays the exact value, not computed here ({why})"
     if sol is not None or asg is not None:
         play = multi_play(team, sol.starts if sol is not None else (asg.starts_a, asg.starts_d),  # type: ignore[union-attr]
                           sol.reply if sol is not None else asg.reply,  # type: ignore[union-attr]

@@ -56,6 +56,9 @@ def _defenders(team, st) -> tuple[dict, list[str]]:
     t = time.perf_counter()
     check = check_team(res)
     res.timings["check"] = time.perf_counter() - t
+    from reachavoid.teams.saved import save_defenders
+
+    save_defenders(res, st.dir)  # strategy.json + strategy.bdd.json: `reachavoid next`, load_strategy
     data = write_team_outputs(res, check, st)
     names = team.abstraction.partition.names
     verdict = "REALIZABLE: the defenders win" if res.realizable else "UNREALIZABLE: the attacker wins"

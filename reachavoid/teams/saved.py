@@ -1,0 +1,197 @@
+"""Saved strategies of grid teams: ``strategy.json`` plus its data, answered without re-synthesis.
+
+Two kinds, as ``reachavoid synth`` solves them (:mod:`reachavoid.teams.cli`):
+
+- ``"kind": "defenders"`` (one attacker, k defenders): ``strategy.json`` holds the
+  cells, the moves (and the matrix games' security bits under
+  ``defender_moves="game"``), the joint encoding (each robot's bit names, the slot
+  of each cell, the variable order) and ``strategy.bdd.json`` dd's JSON dump of the
+  winning set and the nested layers of :class:`reachavoid.teams.solve.TeamStrategy`;
+- ``"kind": "attackers"`` (several attackers): ``strategy.npz`` holds the exact value
+  array of :class:`reachavoid.teams.attackers.AttackersValue` (int8, one entry per
+  joint state of statuses and defender cells).
+
+:func:`load_team` rebuilds, from these files only, the objects the in-tool
+strategies read (the moves, the encoding's columns, the BDD roots on a fresh CUDD
+manager, the value array) and answers with the in-tool code itself
+(``TeamStrategy.next_many``, ``AttackersValue.reply``): the same answers by
+construction, which ``tests/test_team_saved.py`` checks on random states.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from reachavoid.errors import SpecError
+
+__all__ = ["FORMAT", "save_defenders", "save_attackers", "load_team", "load_any_team"]
+
+#: Format tag of a grid team's ``strategy.json``.
+FORMAT = "reachavoid-team-strategy/1"
+
+
+def _common(team: Any) -> dict[str, Any]:
+    sc, ab = team.scenario, team.abstraction
+    part = ab.partition
+    return {"format": FORMAT, "game": "team", "scenario": sc.name, "semantics": sc.semantics(),
+            "cells": list(part.names), "grid": list(part.grid) if part.grid else None,
+            "target": part.names[ab.target], "moves": ab.moves.tolist(), "k": team.k, "m": team.m,
+            "attacker_starts": [list(x) for x in team.attackers],
+            "defender_starts": [list(x) for x in team.defenders]}
+
+
+def _write_json(out: Path, meta: dict[str, Any]) -> Path:
+    from reachavoid.staging import atomic_file
+
+    text = json.dumps(meta) + "\n"
+    return atomic_file(out / "strategy.json", lambda tmp: tmp.write_text(text))
+
+
+def save_defenders(res: Any, out: Path) -> list[Path]:
+    """Write ``strategy.json`` and ``strategy.bdd.json`` of a :class:`~reachavoid.teams.solve.TeamResult`."""
+    from reachavoid.bddops import dump_json
+    from reachavoid.staging import atomic_file
+
+    game, team = res.game, res.team
+    enc = game.enc
+    roots = {"winning": res.winning, **{f"layer_{i}": u for i, u in enumerate(res.strategy.layers)}}
+    bdd_path = Path(out) / "strategy.bdd.json"
+    atomic_file(bdd_path, lambda tmp: dump_json(game.bdd, tmp, roots))
+    games = team.games
+    meta = {**_common(team), "kind": "defenders", "realizable": bool(res.realizable),
+            "winning_count": res.winning_count(), "layers": len(res.strategy.layers),
+            "bdd_file": bdd_path.name, "players": list(game.players),
+            "bits": {p: list(enc.bits[p]) for p in game.players}, "slot": enc.slot.tolist(),
+            "order": sorted(game.bdd.vars, key=game.bdd.level_of_var),
+            "game_moves": None if games is None else team.abstraction.game_moves.tolist(),
+            "security": None if games is None else games.security.tolist()}
+    return [_write_json(Path(out), meta), bdd_path]
+
+
+def save_attackers(sol: Any, out: Path) -> list[Path]:
+    """Write ``strategy.json`` and ``strategy.npz`` of an :class:`~reachavoid.teams.attackers.AttackersValue`."""
+    from reachavoid.staging import atomic_file
+
+    data = Path(out) / "strategy.npz"
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fd:  # a file object: numpy would append ".npz" to a name
+            np.savez_compressed(fd, value=sol.value)
+
+    atomic_file(data, write)
+    meta = {**_common(sol.team), "kind": "attackers", "data_file": data.name,
+            "start_value": int(sol.start_value), "value_shape": list(sol.value.shape)}
+    return [_write_json(Path(out), meta), data]
+
+
+def _team_view(meta: dict[str, Any]) -> Any:
+    """What :class:`reachavoid.teams.solve.Moves` and ``AttackersValue.reply`` read of a Team."""
+    names = list(meta["cells"])
+    moves = np.asarray(meta["moves"], dtype=np.int64).reshape(len(names), -1)
+    sem = meta["semantics"]
+    gm = meta.get("game_moves")
+    ab = SimpleNamespace(target=names.index(meta["target"]), moves=moves,
+                         game_moves=None if gm is None else np.asarray(gm, dtype=np.int64),
+                         partition=SimpleNamespace(names=names, size=len(names)))
+    games = None if meta.get("security") is None else SimpleNamespace(
+        security=np.asarray(meta["security"], dtype=np.int64))
+    sc = SimpleNamespace(objective=sem["objective"], capture=sem["capture"], stay=sem["stay"],
+                         name=meta["scenario"])
+    return SimpleNamespace(abstraction=ab, scenario=sc, games=games, k=int(meta["k"]), m=int(meta["m"]))
+
+
+class _Columns:
+    """The joint encoding's ``columns`` (:meth:`reachavoid.encoding.IntegerEncoding.columns`) from its JSON."""
+
+    def __init__(self, bits: dict[str, list[str]], slot: list[int]) -> None:
+        self.bits, self.slot = bits, np.asarray(slot, dtype=np.int64)
+
+    def columns(self, player: str, cells: Any, primed: bool = False) -> dict[str, np.ndarray]:
+        s = self.slot[np.asarray(cells)]
+        return {(b + "'" if primed else b): ((s >> i) & 1).astype(bool) for i, b in enumerate(self.bits[player])}
+
+
+def _need(meta: dict[str, Any], keys: tuple[str, ...], src: str) -> None:
+    missing = [k for k in keys if k not in meta]
+    if missing:
+        raise SpecError(f"a damaged saved strategy: missing {', '.join(missing)}; run `reachavoid synth` again",
+                        source=src)
+
+
+def load_team(meta: dict[str, Any], path: Path) -> Any:
+    """The saved team strategy of a loaded grid team ``strategy.json`` (module docstring)."""
+    from reachavoid.teams.saved_query import SavedAttackersStrategy, SavedDefendersStrategy
+
+    src = str(path)
+    _need(meta, ("kind", "cells", "target", "moves", "semantics", "k", "m", "scenario"), src)
+    if meta["kind"] == "defenders":
+        _need(meta, ("players", "bits", "slot", "order", "layers", "bdd_file", "winning_count"), src)
+        game, roots = _joint(meta, path)
+        return SavedDefendersStrategy(meta, game, roots)
+    if meta["kind"] == "attackers":
+        _need(meta, ("data_file",), src)
+        return SavedAttackersStrategy(meta, _value(meta, path))
+    raise SpecError(f"a damaged saved strategy: unknown kind {meta['kind']!r}", source=src, field="kind")
+
+
+def _joint(meta: dict[str, Any], path: Path) -> tuple[Any, dict[str, Any]]:
+    """The duck-typed JointGame (team, enc, players, bdd) and the BDD roots, on a fresh manager."""
+    import dd.cudd as cudd
+
+    from reachavoid.export import _load_json
+
+    bdd = cudd.BDD()
+    bdd.declare(*meta["order"])
+    bdd.reorder({v: i for i, v in enumerate(meta["order"])})
+    bdd.configure(reordering=False)
+    bdd_file = path.with_name(str(meta["bdd_file"]))
+    try:
+        roots = _load_json(bdd_file, bdd)
+    except Exception as exc:  # dd raises what its parser meets; all of it means a bad file
+        raise SpecError(f"cannot load the BDDs: {exc}", source=str(bdd_file)) from None
+    want = ["winning"] + [f"layer_{i}" for i in range(int(meta["layers"]))]
+    if any(k not in roots for k in want):
+        raise SpecError(f"a damaged BDD file: it lacks {', '.join(k for k in want if k not in roots)}",
+                        source=str(bdd_file))
+    players = tuple(meta["players"])
+    game = SimpleNamespace(team=_team_view(meta), enc=_Columns(meta["bits"], meta["slot"]),
+                           players=players, bdd=bdd, k=len(players) - 1)
+    return game, roots
+
+
+def _value(meta: dict[str, Any], path: Path) -> Any:
+    from reachavoid.teams.attackers import AttackersValue
+
+    data = path.with_name(str(meta["data_file"]))
+    try:
+        with np.load(data, allow_pickle=False) as z:
+            value = np.asarray(z["value"])
+    except FileNotFoundError:
+        raise SpecError("the data file is missing (synth writes it beside strategy.json)", source=str(data)) from None
+    except Exception as exc:  # numpy's reader raises what it meets; all of it means a bad file
+        raise SpecError(f"cannot read the data file: {exc}", source=str(data)) from None
+    team = _team_view(meta)
+    n, m, k = team.abstraction.partition.size, team.m, team.k
+    if value.shape != (n + 2,) * m + (n,) * k:
+        raise SpecError(f"a damaged data file: value has shape {value.shape}", source=str(data))
+    return AttackersValue(team, value, int(meta.get("start_value", 0)), ((), ()), 0)  # type: ignore[arg-type]
+
+
+def load_any_team(meta: dict[str, Any], path: Path) -> Any:
+    """A grid team's (:func:`load_team`) or a continuous team's saved strategy
+    (:func:`reachavoid.continuous.team_saved.load_continuous_team`), format checked."""
+    if meta.get("game") == "continuous-team":
+        from reachavoid.continuous import team_saved
+
+        if meta.get("format") != team_saved.FORMAT:
+            raise SpecError(f"not a saved continuous team strategy (expected format {team_saved.FORMAT!r})",
+                            source=str(path))
+        return team_saved.load_continuous_team(meta, path)
+    if meta.get("format") != FORMAT:
+        raise SpecError(f"not a saved team strategy (expected format {FORMAT!r})", source=str(path))
+    return load_team(meta, path)

@@ -323,9 +323,6 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     from reachavoid.continuous.policies import ATTACKERS
     from reachavoid.continuous.sim_command import simulate_spec, start_points, summary_lines
 
-    if spec.team:
-        raise SpecError("simulate plays one defender; a spec with defenders=(...) takes synth and query",
-                        source=args.spec, field="defenders")
     if args.attacker_path:
         raise SpecError("--attacker-path names grid cells; a continuous spec takes --attacker-policy",
                         source="<command line>", field="--attacker-path")
@@ -336,6 +333,10 @@ def simulate(args: argparse.Namespace, spec: ContinuousScenario) -> int:
 
     sc = _scenario(args, spec)
     policies = [args.attacker_policy] if args.attacker_policy else None
+    if sc.team:
+        from reachavoid.continuous.team_cli import simulate as simulate_team
+
+        return simulate_team(args, sc, policies)
     with output_folder(out_path(args, sc.name)) as st:
         res = solve_continuous(sc)
         xa, xd = start_points(res.scenario)

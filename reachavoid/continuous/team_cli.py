@@ -22,7 +22,7 @@ from reachavoid.continuous.scenario import ContinuousScenario
 from reachavoid.continuous.team_result import TEAM_GUARANTEE, TeamResult, solve_team_continuous
 from reachavoid.errors import SpecError
 
-__all__ = ["synth", "query", "summary", "header", "TeamSlice"]
+__all__ = ["synth", "query", "simulate", "summary", "header", "TeamSlice"]
 
 
 def header(k: int) -> list[str]:
@@ -217,4 +217,33 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     else:
         print(f"defender_wins: {data['defender_wins']}")
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+    return 0
+
+
+def simulate(args: argparse.Namespace, sc: ContinuousScenario, policies: list[str] | None) -> int:
+    """Closed-loop team plays from the spec's start points (:mod:`reachavoid.continuous.team_sim_command`);
+    an uncertified start is refused unless ``--allow-fallback`` (chasing defenders, labelled)."""
+    from reachavoid.continuous.team_sim_command import simulate_team_spec, team_lines
+    from reachavoid.staging import output_folder
+
+    if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
+        raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
+                        field="defenders")
+    from reachavoid.continuous.cli import out_path
+
+    with output_folder(out_path(args, sc.name)) as st:
+        res = _solve(args, sc)
+        xy = [c for p in (sc.attacker, *sc.defenders) for c in p]
+        certified = bool(res.defender_wins(*xy))
+        if not certified and not args.allow_fallback:
+            raise SpecError("the start is not a certified win of the defenders, so there is no strategy to "
+                            "simulate; --allow-fallback plays chasing defenders instead (labelled)",
+                            source=args.spec, field="defenders")
+        results = simulate_team_spec(res, st.dir, policies, args.seed, getattr(args, "gif", True), certified)
+    if args.json:
+        json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print("\n".join(team_lines(results)))
+    print(f"  files: {st.out}/ (" + ", ".join(sorted({f for r in results for f in r["files"]})) + ")")
     return 0

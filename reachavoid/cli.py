@@ -433,6 +433,10 @@ def _cmd_next(args: argparse.Namespace) -> int:
     from reachavoid.export import load_strategy
 
     strat = load_strategy(args.dir)
+    from reachavoid.teams.next_cli import is_team, next_team
+
+    if is_team(strat):  # grid or continuous, several robots
+        return next_team(args, strat)
     from reachavoid.continuous.next_cli import grid_args, is_continuous
 
     if is_continuous(strat):
@@ -547,9 +551,9 @@ def _add_simulate(sub: Any) -> None:
 def _add_next(sub: Any) -> None:
     x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")
     x.add_argument("dir", metavar="DIR", help="a synth output folder, or a strategy*.json file")
-    x.add_argument("--attacker", help="the attacker's cell (grid game)")
-    x.add_argument("--defender", help="the defender's cell (grid game)")
-    x.add_argument("--attacker-to", dest="attacker_to", help="the attacker's new cell (grid game)")
+    x.add_argument("--attacker", help="the attacker's cell (grid game; teams: A1,A2,...)")
+    x.add_argument("--defender", help="the defender's cell (grid game; teams: D1,D2,...)")
+    x.add_argument("--attacker-to", dest="attacker_to", help="the attacker's new cell (grid game; teams: one per attacker)")
     x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
     from reachavoid.continuous.next_cli import add_options as add_next_options
 

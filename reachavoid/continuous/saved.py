@@ -78,14 +78,7 @@ def _savez(tmp: Path, arrays: dict[str, Any]) -> None:
 
 
 def missing_reason(path: Path) -> str:
-    """Why there is no ``strategy.json`` at ``path``: a team's folder (no saved strategy), or not synthesized."""
-    try:
-        summary = json.loads(path.with_name("summary.json").read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        summary = None
-    if isinstance(summary, dict) and summary.get("game") == "continuous" and "defenders" in summary:
-        return ("a team of defenders has no saved strategy (the saved strategy and `next` play one "
-                "defender; `reachavoid query` answers the team's verdicts)")
+    """Why there is no ``strategy.json`` at ``path``: not synthesized (or an older synth's folder)."""
     return "no saved strategy here (run `reachavoid synth` first; it writes strategy.json)"
 
 

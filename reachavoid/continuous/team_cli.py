@@ -122,7 +122,7 @@ def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
 
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
-    """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
+    """Solve; write the saved strategy, summary.json and region slices (each defender moving; the attacker moving)."""
     from reachavoid.continuous.cli import class_lines, out_path, print_summary, write_summary
     from reachavoid.continuous.verdict import obstructions
     from reachavoid.staging import output_folder
@@ -138,6 +138,9 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
             raise exc.located(args.spec) from None
         args.clock.add("solve", time.perf_counter() - t0)
         t0 = time.perf_counter()
+        from reachavoid.continuous.team_saved import save_continuous_team
+
+        save_continuous_team(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
         classes = _pictures(res, st.dir)
         args.clock.add("outputs", time.perf_counter() - t0)
         data = write_summary(args, {**summary(res), "classes": classes,

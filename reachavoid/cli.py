@@ -353,6 +353,10 @@ def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
         raise SpecError(f"--attacker-policy {args.attacker_policy} is for continuous specs; a grid spec takes "
                         f"one of {', '.join(ATTACKER_POLICIES)}", source="<command line>", field="--attacker-policy")
     base = _scenario(args, loaded)
+    if base.defenders is not None or base.attackers is not None:  # several robots: reachavoid.teams
+        from reachavoid.teams.simulate_cli import simulate_grid_team
+
+        return simulate_grid_team(args, base)
     runs = _runs(args, base)
     with output_folder(_out_path(args, base.name)) as st:
         results = [_simulate_run(args, base, run, st.dir, gif=args.gif and k == 0) for k, run in enumerate(runs)]

@@ -114,15 +114,15 @@ def test_saved_attackers_answer_as_the_exact_value(tmp_path):
 
 
 @pytest.mark.slow
-def test_synth_writes_the_team_strategies(tmp_path):
+@pytest.mark.parametrize("spec,data", [("pincer", "strategy.bdd.json"), ("teams_2v2", "strategy.npz")])
+def test_synth_writes_the_team_strategies(spec, data, tmp_path):
     from reachavoid.cli import main
 
-    for spec, data in (("pincer", "strategy.bdd.json"), ("teams_2v2", "strategy.npz")):
-        out = tmp_path / spec
-        assert main(["synth", str(ROOT / f"specs/{spec}.py"), "--out", str(out), "--json"]) == 0
-        files = set(json.loads((out / "summary.json").read_text())["files"])
-        assert {"strategy.json", data} <= files
-        assert reachavoid.load_strategy(out).meta["scenario"] == spec
+    out = tmp_path / spec
+    assert main(["synth", str(ROOT / f"specs/{spec}.py"), "--out", str(out), "--json"]) == 0
+    files = set(json.loads((out / "summary.json").read_text())["files"])
+    assert {"strategy.json", data} <= files
+    assert reachavoid.load_strategy(out).meta["scenario"] == spec
 
 
 def test_next_cli_on_grid_team_folders(tmp_path, capsys):

@@ -286,13 +286,13 @@ def test_cli_next_on_a_missing_folder_exits_2(tmp_path: Path) -> None:
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "no saved strategy" in p.stderr
 
 
-def test_cli_next_on_a_team_folder_says_there_is_no_saved_strategy(tmp_path: Path) -> None:
+def test_cli_next_on_a_team_folder_needs_every_defender(tmp_path: Path) -> None:
     from reachavoid.cli import main
 
     out = tmp_path / "team"
     assert main(["synth", str(ROOT / "specs/continuous_two_defenders.py"), "--resolution", "12",
                  "--out", str(out)]) == 0
-    assert not (out / "strategy.json").exists()
+    assert (out / "strategy.json").exists()  # a team's saved strategy: tests/test_continuous_team_saved.py
     p = _run("next", str(out), "--attacker-at", "1,1", "--defender-at", "3,5", cwd=tmp_path)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
-    assert "a team of defenders has no saved strategy" in p.stderr
+    assert "X,Y for each of the 2 defenders" in p.stderr

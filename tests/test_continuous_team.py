@@ -168,7 +168,7 @@ def test_cli_synth_and_query(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["defender_wins"] == 1
     assert main(["query", spec, "--attacker-at", "1,1", "--defender-at", "8,4"]) == 2
     assert main(["synth", spec, "--resolution", "64"]) == 2
-    assert main(["simulate", spec]) == 2
+    assert main(["simulate", spec, "--attacker-path", "P11,P12"]) == 2
     err = capsys.readouterr().err
     assert all(line.startswith("reachavoid: error:") for line in err.strip().splitlines())
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scenarios import some_slow
 
 import reachavoid
 from reachavoid.continuous import geometry as geo
@@ -96,8 +97,9 @@ def test_saved_commands_equal_the_in_memory_team_on_random_starts(pair):
     assert {"move", "guard"} <= modes
 
 
-@pytest.mark.parametrize("policy", list(ATTACKERS))
+@pytest.mark.parametrize("policy", some_slow(["straight", "diagonal", "random", "evasive", "adversarial"], 2))
 def test_a_loop_driven_by_the_saved_strategy_wins_in_continuous_time(pair, policy):
+    assert policy in ATTACKERS
     res, saved = pair
     sc = res.scenario
     attacker = (lambda: ATTACKERS[policy](seed=3)) if policy == "random" else ATTACKERS[policy]

@@ -66,7 +66,7 @@ def save_continuous_team(res: Any, out: Path) -> list[Path]:
 
     def savez(tmp: Path) -> None:
         with open(tmp, "wb") as fd:  # a file object: numpy would append ".npz" to a name
-            np.savez_compressed(fd, **arrays)
+            np.savez_compressed(fd, **arrays)  # type: ignore[arg-type]
 
     data = atomic_file(out / "strategy.npz", savez)
     text = json.dumps(_meta(res), indent=1) + "\n"

@@ -110,7 +110,7 @@ def simulate_team(arenas: tuple, xa: Any, xds: Any, team: Any, attacker: Any, se
     ``team(t, xa, xds)`` returns one Motion per defender spanning ``[t, t + tau]``.
     """
     xa, xds = np.asarray(xa, float).copy(), np.asarray(xds, float).copy()
-    k, ar = len(xds), arenas[0]
+    ar = arenas[0]
     radius = ar.capture_radius if settings.check_radius is None else settings.check_radius
     TT, AA, DD = [np.array([0.0])], [xa[None]], [xds[:, None]]
     bad: list[str] = []

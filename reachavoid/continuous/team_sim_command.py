@@ -72,6 +72,10 @@ def _outcome(play: Any) -> str:
     return f"{play.winner} wins: {what} at t = {play.end_time:.2f}{bad}"
 
 
+def _writer(text: str) -> Any:
+    return lambda tmp: tmp.write_text(text)
+
+
 def simulate_team_spec(res: Any, out_dir: Path, policies: list[str] | None, seed: int, gif: bool,
                        certified: bool) -> list[dict[str, Any]]:
     """Play and write every policy (module docstring); one JSON-ready dict per play."""
@@ -95,7 +99,7 @@ def simulate_team_spec(res: Any, out_dir: Path, policies: list[str] | None, seed
                 "certified_start": certified, "files": files}
         data = {**head, **play.to_json()}
         text = json.dumps(data, indent=1)
-        atomic_file(out_dir / f"{name}.json", lambda tmp: tmp.write_text(text))
+        atomic_file(out_dir / f"{name}.json", _writer(text))
         title = f"{sc.name}, {who} team, attacker {name}"
         team_png(out_dir / f"{name}.png", domain, draw, _robots(play), f"{title}\n{_outcome(play)}")
         if gif and k == 0:

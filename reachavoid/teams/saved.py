@@ -179,7 +179,7 @@ def _value(meta: dict[str, Any], path: Path) -> Any:
     n, m, k = team.abstraction.partition.size, team.m, team.k
     if value.shape != (n + 2,) * m + (n,) * k:
         raise SpecError(f"a damaged data file: value has shape {value.shape}", source=str(data))
-    return AttackersValue(team, value, int(meta.get("start_value", 0)), ((), ()), 0)  # type: ignore[arg-type]
+    return AttackersValue(team, value, int(meta.get("start_value", 0)), ((), ()), 0)
 
 
 def load_any_team(meta: dict[str, Any], path: Path) -> Any:

@@ -72,14 +72,14 @@ class SavedDefendersStrategy:
         from reachavoid.teams.solve import TeamStrategy
 
         layers = tuple(self.roots[f"layer_{i}"] for i in range(int(self.meta["layers"])))
-        return TeamStrategy(self.game, layers)  # type: ignore[arg-type]
+        return TeamStrategy(self.game, layers)
 
     def contains(self, a: Any, D: Any) -> np.ndarray:
         """Is each joint state (cell indices) winning for the defenders?"""
         from reachavoid.bddops import evaluate
         from reachavoid.teams.solve import state_columns
 
-        return evaluate(self.game.bdd, self.roots["winning"], state_columns(self.game, a, D))  # type: ignore[arg-type]
+        return evaluate(self.game.bdd, self.roots["winning"], state_columns(self.game, a, D))
 
     def next_many(self, a: Any, D: Any, a_new: Any) -> np.ndarray:
         """Joint replies ``(M, k)`` by cell index (rows of -1 where none), as ``TeamStrategy.next_many``."""
@@ -95,7 +95,7 @@ class SavedDefendersStrategy:
         from reachavoid.teams.solve import Moves
 
         a, D = self._state(attacker, defenders)
-        row = Moves(self.game.team).attacker(np.array([a]), D[None])[0]  # type: ignore[arg-type]
+        row = Moves(self.game.team).attacker(np.array([a]), D[None])[0]
         return [self.meta["cells"][c] for c in sorted({int(c) for c in row if c >= 0})]
 
     def next(self, attacker: Any, defenders: Any, attacker_to: Any) -> list[str]:
@@ -124,11 +124,11 @@ class SavedDefendersStrategy:
             from reachavoid.errors import VerificationError
 
             raise VerificationError(f"the saved team strategy has no move in its winning set at {here}")
-        mv = Moves(self.game.team)  # type: ignore[arg-type]
+        mv = Moves(self.game.team)
         captured = bool((dn == an).any() or mv.swapped(np.array([a]), D[None], np.array([an]), dn[None])[0])
         over = captured or (an == names.index(self.meta["target"]) and self.meta["semantics"]["objective"] != "paper")
         layers = tuple(self.roots[f"layer_{i}"] for i in range(int(self.meta["layers"])))
-        rank = int(rank_of(self.game, layers, np.array([a]), D[None])[0])  # type: ignore[arg-type]
+        rank = int(rank_of(self.game, layers, np.array([a]), D[None])[0])
         return {"attacker": names[a], "defenders": [names[x] for x in D], "attacker_to": names[an],
                 "defenders_to": [names[int(x)] for x in dn], "captured": captured, "game_over": bool(over),
                 "rank": rank}

@@ -79,7 +79,8 @@ def drive(ctrl: Any, loc: Any, names: list[str], traj: TeamTrajectory, att: list
     from reachavoid.simulate import _violations
 
     H = ctrl.settings.horizon
-    runs, trigger = [], 0
+    runs: list[Any] = []
+    trigger = 0
     for (a, an), sam in zip(att, traj.attackers):
         if a < 0:
             runs.append(None)
@@ -107,7 +108,7 @@ def _start_robots(part: Any, a0: list[int], d0: list[int], sc: str, policy: str)
                           [[part.names[a] for a in a0]], [[part.names[d] for d in d0]])
 
 
-def check_policy(team: Any, policy: str, path: list[str] | None) -> None:
+def check_policy(team: Any, policy: str, path: list[int] | None) -> None:
     """The policy and path a team spec takes (SpecError otherwise)."""
     if team.m > 1 and (path or policy not in ("straight",)):
         raise SpecError("several attackers walk a shortest path to the target; --attacker-path and "

@@ -80,7 +80,10 @@ def simulate_grid_team(args: argparse.Namespace, sc: Any) -> int:
         raise exc.located(args.spec) from None
     name = f"sim_{args.attacker_policy}" if args.attacker_policy else "sim"
     with output_folder(Path(args.out) if args.out else Path("build") / sc.name) as st:
-        traj, label, info = _play(args, team)
+        try:
+            traj, label, info = _play(args, team)
+        except SpecError as exc:  # the options a team game takes: name the spec
+            raise (exc.located(args.spec) if exc.source is None else exc) from None
         title = f"{sc.name}: {traj.outcome} ({traj.plan_violations} plan violations)\ndefenders: {label}"
         files = _pictures(team, traj, st.dir, name, args.gif, title)
         data = {"name": name, "defenders": team.k, "attackers": team.m, "semantics": sc.semantics(),

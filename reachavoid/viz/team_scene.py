@@ -22,7 +22,18 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from reachavoid.viz._light import OBSTACLE, TARGET, TARGET_EDGE, PathLike, _atomic
-from reachavoid.viz.raster import _SS, _dotted, _finish, _font, _hatch, _legend, _Map, _px, _rgb, _text
+from reachavoid.viz.raster import (
+    _SS,
+    _dotted,
+    _finish,
+    _font,
+    _hatch,
+    _legend,
+    _Map,
+    _px,
+    _rgb,
+    _text,
+)
 
 __all__ = ["Robot", "team_png", "team_gif", "grid_background", "arena_background"]
 

@@ -146,3 +146,26 @@ def test_next_cli_on_grid_team_folders(tmp_path, capsys):
         assert main(["next", str(out), *bad]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(x.startswith("reachavoid: error:") for x in err)
+
+
+def test_damaged_team_folders_are_one_line_errors(tmp_path):
+    from reachavoid.continuous.team_result import solve_team_continuous
+    from reachavoid.continuous.team_saved import save_continuous_team
+    from reachavoid.errors import SpecError
+
+    grid, cont = tmp_path / "grid", tmp_path / "cont"
+    save_defenders(solve_team(team_of(ROOM)), grid.mkdir() or grid)
+    save_continuous_team(solve_team_continuous(load_spec(str(ROOT / "specs/continuous_two_defenders.py"))
+                                               .with_options(resolution=8)), cont.mkdir() or cont)
+    (grid / "strategy.bdd.json").write_text("{not json")
+    (cont / "strategy.npz").unlink()
+    for folder, words in ((grid, "cannot load the BDDs"), (cont, "the data file is missing")):
+        with pytest.raises(SpecError, match=words) as info:
+            reachavoid.load_strategy(folder)
+        del info
+    meta = json.loads((grid / "strategy.json").read_text())
+    del meta["slot"]
+    (grid / "strategy.json").write_text(json.dumps(meta))
+    with pytest.raises(SpecError, match="missing slot") as info:
+        reachavoid.load_strategy(grid)
+    del info

@@ -27,7 +27,8 @@ def add_options(p: argparse.ArgumentParser) -> None:
     """The continuous strategy's options of ``reachavoid next``."""
     g = p.add_argument_group("robots' game (a continuous synth folder)")
     g.add_argument("--attacker-at", dest="attacker_at", metavar="X,Y", help="the attacker's position now")
-    g.add_argument("--defender-at", dest="defender_at", metavar="X,Y", help="the defender's position now")
+    g.add_argument("--defender-at", dest="defender_at", metavar="X,Y",
+                   help="the defender's position now (a team: X1,Y1,X2,Y2,... in the spec's order)")
     g.add_argument("--time", type=float, default=0.0, metavar="T",
                    help="the sampling instant k*tau (default 0): the command's times start there")
     g.add_argument("--state", metavar="JSON|FILE",

@@ -46,6 +46,7 @@ def test_simulate_runs_every_shipped_team_spec(spec, tmp_path, capsys):
         assert data["violations"] == [] and len(data["defenders"]) == 2
     else:
         assert data["plan_violations"] == 0 and data["defender_policy"] in ("strategy", "exact optimal reply")
+        assert data.get("value", 0) == 0
         assert data["outcome"] in ("captured", "all out")
         assert len(data["defenders_xy"]) == 2 and len({len(x) for x in data["attackers_xy"] + data["defenders_xy"]}) == 1
 
@@ -101,3 +102,20 @@ def test_simulate_refuses_a_start_the_team_does_not_win(name, tmp_path, capsys):
         assert not data["certified_start"] and data["winner"] == "attacker"
     elif name == "one_attacker.py":
         assert data["outcome"] == "target-reached"
+
+
+@pytest.mark.slow
+def test_simulate_several_attackers_beyond_the_exact_value_plays_the_assignment(tmp_path, capsys):
+    """Three attackers and two defenders on 8x8: 66^3 * 64^2 = 1.2e9 joint states, above the exact
+    solver's limit; each defender starts on a cell next to the target, so it beats every attacker
+    1v1 from afar (reach-avoid with stay: it steps onto the target), and two of three are covered."""
+    spec = tmp_path / "three.py"
+    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=8, "
+                    'cols=8), target="P88", attackers=("P11", "P18", "P81"), defenders=("P78", "P87"), '
+                    'objective="reach-avoid", stay=True, defender_moves="free")\n')
+    assert main(["simulate", str(spec), "--out", str(tmp_path / "a")]) == 2
+    assert "up to 1 of 3 attackers score (assignment" in capsys.readouterr().err
+    assert main(["simulate", str(spec), "--out", str(tmp_path / "b"), "--allow-fallback", "--no-gif", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["bound"] == 1 and "not computed" in data["exact"] and data["plan_violations"] == 0
+    assert data["defender_policy"].startswith("assignment")

@@ -100,23 +100,40 @@ def play_one(res: Any, policy: str, path: list[int] | None, seed: int, allow_fal
     return np.array(att)[:, None], np.array(dfd), outcome, label
 
 
-def play_many(team: Any, allow_fallback: bool) -> tuple[np.ndarray, np.ndarray, str, str, dict[str, Any]]:
-    """Several attackers, each greedy toward the target, against the exact value's optimal reply."""
+def _many_strategy(team: Any) -> tuple[Any, Any, int, str, dict[str, Any]]:
+    """(starts, reply, guaranteed score, label, info): the exact value, or where it is too large the
+    assignment bound (its units play their 1v1 and 2v1 strategies; at most ``bound`` score)."""
+    from reachavoid.errors import SizeLimitError
     from reachavoid.teams.attackers import solve_attackers
-    from reachavoid.teams.attackers_report import check_attackers, multi_play
+    from reachavoid.teams.attackers_report import check_attackers
 
-    sol = solve_attackers(team)
+    try:
+        sol = solve_attackers(team)
+    except SizeLimitError as exc:
+        from reachavoid.teams.assignment import assign
+
+        asg = assign(team)
+        return ((asg.starts_a, asg.starts_d), asg.reply, asg.bound, "assignment (units play their 1v1 and 2v1 "
+                "strategies)", {"bound": asg.bound, "exact": f"not computed ({exc})"})
     check = check_attackers(sol)
-    if sol.start_value > 0 and not allow_fallback:
-        raise SpecError(f"the defenders do not win: {sol.start_value} of {team.m} attackers score under optimal "
-                        "play; pass --allow-fallback to watch the optimal reply anyway (labelled)",
-                        source=_CLI, field="defenders")
-    play = multi_play(team, sol.starts, sol.reply, "exact optimal reply", rounds=60)
-    label = "exact optimal reply" + ("" if sol.start_value == 0 else
-                                     f" (the defenders do not win: at most {sol.start_value} score)")
+    return sol.starts, sol.reply, sol.start_value, "exact optimal reply", {"value": sol.start_value,
+                                                                          "check": check["method"]}
+
+
+def play_many(team: Any, allow_fallback: bool) -> tuple[np.ndarray, np.ndarray, str, str, dict[str, Any]]:
+    """Several attackers, each greedy toward the target, against the exact value's optimal reply
+    (the assignment's where the exact value is too large)."""
+    from reachavoid.teams.attackers_report import multi_play
+
+    starts, reply, score, label, info = _many_strategy(team)
+    if score > 0 and not allow_fallback:
+        raise SpecError(f"the defenders do not win: up to {score} of {team.m} attackers score ({label}); pass "
+                        "--allow-fallback to watch that reply anyway (labelled)", source=_CLI, field="defenders")
+    play = multi_play(team, starts, reply, label, rounds=60)
+    label += "" if score == 0 else f" (the defenders do not win: up to {score} score)"
     outcome = "all out" if play.scored + play.captured == team.m else "time-limit"
-    info = {"value": sol.start_value, "scored": play.scored, "captured": play.captured, "check": check["method"]}
-    first = np.array(sol.starts[0])
+    info = {**info, "scored": play.scored, "captured": play.captured}
+    first = np.array(starts[0])
     att = play.attackers.copy()
     att[0] = np.where(att[0] < 0, first, att[0])  # an attacker out at the start is drawn where it began
     return att, play.defenders, outcome, label, info

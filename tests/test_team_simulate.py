@@ -32,7 +32,8 @@ def test_the_shipped_team_specs_are_the_known_ones():
     assert _team_specs() == ["continuous_two_defenders.py", "pincer.py", "teams_2v2.py"]
 
 
-@pytest.mark.parametrize("spec", _team_specs())
+@pytest.mark.parametrize("spec", [pytest.param(s, marks=pytest.mark.slow) if s == "teams_2v2.py" else s
+                                  for s in _team_specs()])  # several attackers: also the fast refusal test below
 def test_simulate_runs_every_shipped_team_spec(spec, tmp_path, capsys):
     out = tmp_path / "o"
     cont = spec.startswith("continuous")

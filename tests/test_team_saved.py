@@ -36,7 +36,7 @@ def _refused(fn, *args, match: str) -> QueryError:
         fn(*args)
     err = info.value
     del info
-    err.__traceback__ = None
+    err.__traceback__ = err.__context__ = err.__cause__ = None
     return err
 
 
@@ -169,3 +169,56 @@ def test_damaged_team_folders_are_one_line_errors(tmp_path):
     with pytest.raises(SpecError, match="missing slot") as info:
         reachavoid.load_strategy(grid)
     del info
+
+
+def test_saved_assignment_answers_as_the_in_memory_assignment(tmp_path):
+    """The assignment's saved units (written by synth where the exact value is too large) reply as
+    ``Assignment.reply``; where a unit has no move (it loses from that state) both refuse."""
+    from reachavoid.teams.assignment import assign
+    from reachavoid.teams.attackers import resolve
+    from reachavoid.teams.saved import save_assignment
+
+    team = team_of(load_spec(str(ROOT / "specs/teams_2v2.py")))
+    asg = assign(team)
+    assert asg.units and asg.pair is not None
+    save_assignment(asg, tmp_path)
+    saved = reachavoid.load_strategy(tmp_path)
+    ab, rng = team.abstraction, np.random.default_rng(4)
+    n = ab.partition.size
+    answered = refused = 0
+    for _ in range(150):
+        a = resolve(n, ab.target, rng.integers(n + 2, size=team.m)[None], (d := rng.integers(n, size=team.k))[None])[0]
+        if (a >= n).all():
+            continue
+        an = np.array([x if x >= n else rng.choice(ab.moves[x][ab.moves[x] >= 0]) for x in a])
+        try:
+            want = asg.reply(a, d, an)
+        except KeyError:
+            _refused(saved.reply, a, d, an, match="does not win from this state")
+            refused += 1
+            continue
+        assert saved.reply(a, d, an) == want
+        answered += 1
+    assert answered >= 40 and refused >= 5
+    names = ab.partition.names
+    got = saved.query(["P26", "P66"], ["P45", "P11"], ["P36", "P56"])
+    assert got["bound"] == asg.bound and got["defenders_to"] == [names[x] for x in asg.reply(
+        np.array([names.index("P26"), names.index("P66")]), np.array([names.index("P45"), names.index("P11")]),
+        np.array([names.index("P36"), names.index("P56")]))]
+
+
+@pytest.mark.slow
+def test_synth_beyond_the_exact_value_saves_the_assignment(tmp_path, capsys):
+    from reachavoid.cli import main
+
+    spec = tmp_path / "three.py"  # 66^3 * 64^2 joint states: above the exact solver's limit
+    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=8, "
+                    'cols=8), target="P88", attackers=("P11", "P18", "P81"), defenders=("P78", "P87"), '
+                    'objective="reach-avoid", stay=True, defender_moves="free")\n')
+    out = tmp_path / "o"
+    assert main(["synth", str(spec), "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    assert reachavoid.load_strategy(out).meta["kind"] == "assignment"
+    assert main(["next", str(out), "--attacker", "P11,P18,P81", "--defender", "P78,P87",
+                 "--attacker-to", "P12,P28,P71"]) == 0
+    assert "at most 1 score from the starts" in capsys.readouterr().out

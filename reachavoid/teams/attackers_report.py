@@ -162,8 +162,11 @@ def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any
 
         save_attackers(sol, out)
         files["strategy"] = "strategy.json"
-    else:
-        files["strategy"] = f"not written: the saved strategy plays the exact value, not computed here ({why})"
+    elif asg is not None:  # beyond the exact value: the assignment's units
+        from reachavoid.teams.saved import save_assignment
+
+        save_assignment(asg, out)
+        files["strategy"] = "strategy.json"
     if sol is not None or asg is not None:
         play = multi_play(team, sol.starts if sol is not None else (asg.starts_a, asg.starts_d),  # type: ignore[union-attr]
                           sol.reply if sol is not None else asg.reply,  # type: ignore[union-attr]

@@ -57,7 +57,8 @@ def _grid(args: argparse.Namespace, strat: Any) -> int:
     if "defenders_to" in ans and "attackers" in ans:  # several attackers
         print(f"defenders {','.join(ans['defenders'])} -> {','.join(ans['defenders_to'])} (attackers "
               f"{','.join(ans['attackers'])} -> {','.join(ans['attackers_to'])}; after the round: "
-              f"{','.join(ans['attackers_after'])}; at most {ans['value']} score)")
+              f"{','.join(ans['attackers_after'])}; " + (f"at most {ans['value']} score)" if "value" in ans else
+                                                         f"at most {ans['bound']} score from the starts)"))
         return 0
     end = " (captured)" if ans["captured"] else (" (game over)" if ans["game_over"] else "")
     print(f"defenders {','.join(ans['defenders'])} -> {','.join(ans['defenders_to'])}{end} "

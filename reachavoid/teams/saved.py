@@ -29,7 +29,7 @@ import numpy as np
 
 from reachavoid.errors import SpecError
 
-__all__ = ["FORMAT", "save_defenders", "save_attackers", "load_team", "load_any_team"]
+__all__ = ["FORMAT", "save_defenders", "save_attackers", "save_assignment", "load_team", "load_any_team"]
 
 #: Format tag of a grid team's ``strategy.json``.
 FORMAT = "reachavoid-team-strategy/1"
@@ -52,25 +52,41 @@ def _write_json(out: Path, meta: dict[str, Any]) -> Path:
     return atomic_file(out / "strategy.json", lambda tmp: tmp.write_text(text))
 
 
-def save_defenders(res: Any, out: Path) -> list[Path]:
-    """Write ``strategy.json`` and ``strategy.bdd.json`` of a :class:`~reachavoid.teams.solve.TeamResult`."""
+def _dump_joint(res: Any, bdd_path: Path) -> dict[str, Any]:
+    """Write a TeamResult's winning set and layers to ``bdd_path``; the meta that reads them back."""
     from reachavoid.bddops import dump_json
     from reachavoid.staging import atomic_file
 
     game, team = res.game, res.team
     enc = game.enc
     roots = {"winning": res.winning, **{f"layer_{i}": u for i, u in enumerate(res.strategy.layers)}}
-    bdd_path = Path(out) / "strategy.bdd.json"
     atomic_file(bdd_path, lambda tmp: dump_json(game.bdd, tmp, roots))
     games = team.games
-    meta = {**_common(team), "kind": "defenders", "realizable": bool(res.realizable),
-            "winning_count": res.winning_count(), "layers": len(res.strategy.layers),
-            "bdd_file": bdd_path.name, "players": list(game.players),
+    return {"realizable": bool(res.realizable), "winning_count": res.winning_count(),
+            "layers": len(res.strategy.layers), "bdd_file": bdd_path.name, "players": list(game.players),
             "bits": {p: list(enc.bits[p]) for p in game.players}, "slot": enc.slot.tolist(),
             "order": sorted(game.bdd.vars, key=game.bdd.level_of_var),
             "game_moves": None if games is None else team.abstraction.game_moves.tolist(),
             "security": None if games is None else games.security.tolist()}
+
+
+def save_defenders(res: Any, out: Path) -> list[Path]:
+    """Write ``strategy.json`` and ``strategy.bdd.json`` of a :class:`~reachavoid.teams.solve.TeamResult`."""
+    bdd_path = Path(out) / "strategy.bdd.json"
+    meta = {**_common(res.team), "kind": "defenders", **_dump_joint(res, bdd_path)}
     return [_write_json(Path(out), meta), bdd_path]
+
+
+def save_assignment(asg: Any, out: Path) -> list[Path]:
+    """Write ``strategy.json`` and the units' BDDs (``strategy_1v1.bdd.json``, ``strategy_2v1.bdd.json``)
+    of an :class:`~reachavoid.teams.assignment.Assignment` (several attackers beyond the exact value)."""
+    out = Path(out)
+    units = {"solo": _dump_joint(asg.solo, out / "strategy_1v1.bdd.json"),
+             "pair": None if asg.pair is None else _dump_joint(asg.pair, out / "strategy_2v1.bdd.json")}
+    meta = {**_common(asg.team), "kind": "assignment", "bound": int(asg.bound),
+            "units": [[list(map(int, dfd)), int(i)] for dfd, i in asg.units], "unit_teams": units,
+            "unit_semantics": asg.solo.team.scenario.semantics()}
+    return [_write_json(out, meta), *(out / u["bdd_file"] for u in units.values() if u is not None)]
 
 
 def save_attackers(sol: Any, out: Path) -> list[Path]:
@@ -136,6 +152,9 @@ def load_team(meta: dict[str, Any], path: Path) -> Any:
     if meta["kind"] == "attackers":
         _need(meta, ("data_file",), src)
         return SavedAttackersStrategy(meta, _value(meta, path))
+    if meta["kind"] == "assignment":
+        _need(meta, ("bound", "units", "unit_teams", "unit_semantics"), src)
+        return SavedAttackersStrategy(meta, None, _assignment(meta, path))
     raise SpecError(f"a damaged saved strategy: unknown kind {meta['kind']!r}", source=src, field="kind")
 
 
@@ -195,3 +214,24 @@ def load_any_team(meta: dict[str, Any], path: Path) -> Any:
     if meta.get("format") != FORMAT:
         raise SpecError(f"not a saved team strategy (expected format {FORMAT!r})", source=str(path))
     return load_team(meta, path)
+
+
+def _assignment(meta: dict[str, Any], path: Path) -> Any:
+    """An :class:`~reachavoid.teams.assignment.Assignment` whose units answer with the loaded strategies."""
+    from reachavoid.teams.assignment import Assignment
+    from reachavoid.teams.solve import TeamStrategy
+
+    units: dict[str, Any] = {}
+    for key, k in (("solo", 1), ("pair", 2)):
+        sub = meta["unit_teams"].get(key)
+        if sub is None:
+            units[key] = None
+            continue
+        one = {**meta, **sub, "semantics": meta["unit_semantics"], "k": k, "m": 1}
+        _need(one, ("players", "bits", "slot", "order", "layers", "bdd_file"), str(path))
+        game, roots = _joint(one, path)
+        layers = tuple(roots[f"layer_{i}"] for i in range(int(one["layers"])))
+        units[key] = SimpleNamespace(strategy=TeamStrategy(game, layers))
+    chosen = tuple((tuple(int(j) for j in dfd), int(i)) for dfd, i in meta["units"])
+    return Assignment(_team_view(meta), (), (), np.zeros((0, 0), bool), (), chosen, int(meta["bound"]),
+                      int(meta["bound"]), units["solo"], units["pair"])

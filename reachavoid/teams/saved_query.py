@@ -5,7 +5,8 @@
 the attacker's move, with ``TeamStrategy.next_many`` on the loaded BDDs.
 :class:`SavedAttackersStrategy` (several attackers): ``query(attackers, defenders,
 attackers_to)``, where an attacker out of the game is ``"captured"`` (or ``"out"``)
-or ``"scored"``, answers the value-minimising joint reply of ``AttackersValue.reply``.
+or ``"scored"``, answers the value-minimising joint reply of ``AttackersValue.reply`` (beyond the
+exact value's size: ``Assignment.reply``, each unit playing its 1v1 or 2v1 strategy).
 A bad query (unknown cell, illegal move, a state the strategy does not win, a game
 already over) raises :class:`reachavoid.export.QueryError`.
 """
@@ -139,7 +140,8 @@ class SavedAttackersStrategy:
     """Several attackers against k defenders: the exact value, loaded from disk."""
 
     meta: dict[str, Any]
-    value: Any  # an AttackersValue on the loaded array
+    value: Any  # an AttackersValue on the loaded array (kind "attackers"), or None
+    assignment: Any = None  # an Assignment on the loaded unit strategies (kind "assignment"), or None
 
     @property
     def k(self) -> int:
@@ -150,8 +152,15 @@ class SavedAttackersStrategy:
         return int(self.meta["m"])
 
     def reply(self, a: Any, d: Any, a_new: Any) -> tuple[int, ...]:
-        """The joint reply by statuses and cell indices, as ``AttackersValue.reply``."""
-        return self.value.reply(a, d, a_new)
+        """The joint reply by statuses and cell indices, as ``AttackersValue.reply`` (or ``Assignment.reply``:
+        a unit whose strategy has no move from this state raises QueryError)."""
+        if self.value is not None:
+            return self.value.reply(a, d, a_new)
+        try:
+            return self.assignment.reply(a, d, a_new)
+        except KeyError as exc:
+            raise _error(f"a unit of the assignment does not win from this state ({exc.args[0]}); the "
+                         "assignment's guarantee holds from the spec's starts", "defender") from None
 
     def _statuses(self, values: Any, what: str) -> np.ndarray:
         n = len(self.meta["cells"])
@@ -165,7 +174,8 @@ class SavedAttackersStrategy:
 
     def query(self, attackers: Any, defenders: Any, attackers_to: Any) -> dict[str, Any]:
         """JSON-ready: ``defenders_to``, the attackers' statuses after the round, ``value`` (at most that
-        many attackers score from the state asked), ``game_over``."""
+        many attackers score from the state asked; for an assignment ``bound``, from the spec's starts),
+        ``game_over``."""
         from reachavoid.teams.attackers import resolve
 
         names, n = self.meta["cells"], len(self.meta["cells"])
@@ -175,7 +185,7 @@ class SavedAttackersStrategy:
         if not np.array_equal(resolve(n, t, a[None], d[None])[0], a):
             raise _error("an attacker given by its cell is already captured (on a defender) or scored (on the "
                          "target): give it as 'out' or 'scored'", "attacker")
-        moves = self.value.team.abstraction.moves
+        moves = np.asarray(self.meta["moves"], dtype=np.int64).reshape(n, -1)
         for i, (x, y) in enumerate(zip(a, an)):
             ok = y == x if x >= n else bool(y < n and (moves[x] == y).any())
             if not ok:
@@ -186,8 +196,9 @@ class SavedAttackersStrategy:
         dn = np.array(self.reply(a, d, an), dtype=np.int64)
         swap = self.meta["semantics"]["capture"] == "swap"
         after = resolve(n, t, an[None], dn[None], a[None] if swap else None, d[None] if swap else None)[0]
-        value = int(self.value.value.reshape(-1)[self.value.index(a[None], d[None])[0]])
+        claim = {"bound": int(self.meta["bound"])} if self.value is None else \
+            {"value": int(self.value.value.reshape(-1)[self.value.index(a[None], d[None])[0]])}
         word = lambda c: names[c] if c < n else _WORD[c - n]  # noqa: E731
         return {"attackers": [word(x) for x in a], "defenders": [names[x] for x in d],
                 "attackers_to": [word(x) for x in an], "defenders_to": [names[int(x)] for x in dn],
-                "attackers_after": [word(x) for x in after], "value": value, "game_over": bool((after >= n).all())}
+                "attackers_after": [word(x) for x in after], **claim, "game_over": bool((after >= n).all())}

@@ -113,15 +113,15 @@ def test_saved_attackers_answer_as_the_exact_value(tmp_path):
     _refused(saved.query, ["P46", "P66"], ["P45", "P11"], ["P46", "P56"], match="already captured")
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("spec,data", [("pincer", "strategy.bdd.json"), ("teams_2v2", "strategy.npz")])
+@pytest.mark.parametrize("spec,data", [("pincer", "strategy.bdd.json"),
+                                       pytest.param("teams_2v2", "strategy.npz", marks=pytest.mark.slow)])
 def test_synth_writes_the_team_strategies(spec, data, tmp_path):
     from reachavoid.cli import main
 
     out = tmp_path / spec
-    assert main(["synth", str(ROOT / f"specs/{spec}.py"), "--out", str(out), "--json"]) == 0
+    assert main(["synth", str(ROOT / f"specs/{spec}.py"), "--out", str(out), "--json", "--no-figures"]) == 0
     files = set(json.loads((out / "summary.json").read_text())["files"])
-    assert {"strategy.json", data} <= files
+    assert {"strategy.json", data} <= files and not any(f.endswith((".png", ".gif")) for f in files)
     assert reachavoid.load_strategy(out).meta["scenario"] == spec
 
 
@@ -207,18 +207,17 @@ def test_saved_assignment_answers_as_the_in_memory_assignment(tmp_path):
         np.array([names.index("P36"), names.index("P56")]))]
 
 
-@pytest.mark.slow
 def test_synth_beyond_the_exact_value_saves_the_assignment(tmp_path, capsys):
     from reachavoid.cli import main
 
-    spec = tmp_path / "three.py"  # 66^3 * 64^2 joint states: above the exact solver's limit
-    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=8, "
-                    'cols=8), target="P88", attackers=("P11", "P18", "P81"), defenders=("P78", "P87"), '
+    spec = tmp_path / "three.py"  # 38^3 * 36^2 = 7.1e7 joint states: above the exact solver's limit
+    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=6, "
+                    'cols=6), target="P66", attackers=("P11", "P16", "P61"), defenders=("P56", "P65"), '
                     'objective="reach-avoid", stay=True, defender_moves="free")\n')
     out = tmp_path / "o"
-    assert main(["synth", str(spec), "--out", str(out), "--json"]) == 0
-    capsys.readouterr()
+    assert main(["synth", str(spec), "--out", str(out), "--json", "--no-figures"]) == 0
+    assert json.loads(capsys.readouterr().out)["outputs"] == {"strategy": "strategy.json"}  # no pictures asked
     assert reachavoid.load_strategy(out).meta["kind"] == "assignment"
-    assert main(["next", str(out), "--attacker", "P11,P18,P81", "--defender", "P78,P87",
-                 "--attacker-to", "P12,P28,P71"]) == 0
+    assert main(["next", str(out), "--attacker", "P11,P16,P61", "--defender", "P56,P65",
+                 "--attacker-to", "P12,P26,P51"]) == 0
     assert "at most 1 score from the starts" in capsys.readouterr().out

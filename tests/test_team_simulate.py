@@ -107,12 +107,12 @@ def test_simulate_refuses_a_start_the_team_does_not_win(name, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_simulate_several_attackers_beyond_the_exact_value_plays_the_assignment(tmp_path, capsys):
-    """Three attackers and two defenders on 8x8: 66^3 * 64^2 = 1.2e9 joint states, above the exact
+    """Three attackers and two defenders on 6x6: 38^3 * 36^2 = 7.1e7 joint states, above the exact
     solver's limit; each defender starts on a cell next to the target, so it beats every attacker
     1v1 from afar (reach-avoid with stay: it steps onto the target), and two of three are covered."""
     spec = tmp_path / "three.py"
-    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=8, "
-                    'cols=8), target="P88", attackers=("P11", "P18", "P81"), defenders=("P78", "P87"), '
+    spec.write_text("from reachavoid import GridArena, Scenario\nscenario = Scenario(arena=GridArena(rows=6, "
+                    'cols=6), target="P66", attackers=("P11", "P16", "P61"), defenders=("P56", "P65"), '
                     'objective="reach-avoid", stay=True, defender_moves="free")\n')
     assert main(["simulate", str(spec), "--out", str(tmp_path / "a")]) == 2
     assert "up to 1 of 3 attackers score (assignment" in capsys.readouterr().err

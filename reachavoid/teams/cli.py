@@ -28,10 +28,10 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
         if team.m > 1:
             from reachavoid.teams.attackers_report import synth_attackers
 
-            data = synth_attackers(team, st)
+            data = synth_attackers(team, st, pictures=getattr(args, "figures", True))
             lines = data.pop("_lines")
         else:
-            data, lines = _defenders(team, st)
+            data, lines = _defenders(team, st, getattr(args, "figures", True))
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -40,7 +40,7 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
     return 0
 
 
-def _defenders(team, st) -> tuple[dict, list[str]]:
+def _defenders(team, st, pictures: bool = True) -> tuple[dict, list[str]]:
     from reachavoid.teams.check import check_team
     from reachavoid.teams.report import write_team_outputs
     from reachavoid.teams.solve import solve_team
@@ -59,7 +59,7 @@ def _defenders(team, st) -> tuple[dict, list[str]]:
     from reachavoid.teams.saved import save_defenders
 
     save_defenders(res, st.dir)  # strategy.json + strategy.bdd.json: `reachavoid next`, load_strategy
-    data = write_team_outputs(res, check, st)
+    data = write_team_outputs(res, check, st, pictures=pictures)
     names = team.abstraction.partition.names
     verdict = "REALIZABLE: the defenders win" if res.realizable else "UNREALIZABLE: the attacker wins"
     lines = [

@@ -126,7 +126,7 @@ def simulate_team(arenas: tuple, xa: Any, xds: Any, team: Any, attacker: Any, se
         start = time.perf_counter()
         motions = team(t0, xa, xds)
         ms.append((time.perf_counter() - start) * 1e3)
-        modes.append(getattr(team, "modes", ["?"])[-1] if getattr(team, "modes", None) else motions[0].mode)
+        modes.append(team.modes[-1] if getattr(team, "modes", None) else motions[0].mode)
         near = int(np.argmin(np.linalg.norm(xds - xa, axis=1)))
         times = np.linspace(t0, t0 + settings.tau, settings.substeps + 1)
         a_t, a_p = (np.asarray(v, float) for v in attacker.plan(AttackerView(step, times, xa.copy(), motions[near], ar)))

@@ -21,24 +21,27 @@ import numpy as np
 
 from reachavoid.errors import SpecError
 
-__all__ = ["simulate_team_spec", "team_lines", "chasers"]
+__all__ = ["simulate_team_spec", "team_lines", "Chasers"]
 
 
-def chasers(res: Any) -> Any:
+class Chasers:
     """The fallback team: each defender at full speed toward the attacker's sampled position."""
-    from reachavoid.continuous.control import DefenderController
-    from reachavoid.continuous.policies import ChaserDefender
-    from reachavoid.continuous.simulate import Observation
-    from reachavoid.continuous.team_loop import team_arenas
 
-    arenas = team_arenas(res)
-    ctrls = [DefenderController(a.defender_speed, res.team.tau, norm=a.norm, arena=a) for a in arenas]
+    def __init__(self, res: Any) -> None:
+        from reachavoid.continuous.control import DefenderController
+        from reachavoid.continuous.team_loop import team_arenas
 
-    def team(t: float, xa: np.ndarray, xds: np.ndarray) -> list[Any]:
+        self.arenas = team_arenas(res)
+        self.ctrls = [DefenderController(a.defender_speed, res.team.tau, norm=a.norm, arena=a) for a in self.arenas]
+        self.modes: list[str] = []
+
+    def __call__(self, t: float, xa: np.ndarray, xds: np.ndarray) -> list[Any]:
+        from reachavoid.continuous.policies import ChaserDefender
+        from reachavoid.continuous.simulate import Observation
+
+        self.modes.append("chase")
         return [ChaserDefender(c, a)(Observation(0, float(t), xa.copy(), xd.copy()))
-                for c, a, xd in zip(ctrls, arenas, xds)]
-
-    return team
+                for c, a, xd in zip(self.ctrls, self.arenas, xds)]
 
 
 def _play(res: Any, name: str, certified: bool, seed: int) -> Any:
@@ -54,7 +57,7 @@ def _play(res: Any, name: str, certified: bool, seed: int) -> Any:
     strict = arenas[0].capture_radius - geo.slack(sc) / 2 if certified else None
     settings = SimSettings(tau=res.team.tau, substeps=5, horizon=horizon, check_radius=strict)
     policy = ATTACKERS[name](seed=seed) if name == "random" else ATTACKERS[name]()
-    team = CertifiedTeam(res) if certified else chasers(res)
+    team = CertifiedTeam(res) if certified else Chasers(res)
     return simulate_team(arenas, sc.attacker, sc.defenders, team, policy, settings)
 
 

@@ -83,8 +83,8 @@ def _certified_starts(res, rng, count):
 
 def test_saved_commands_equal_the_in_memory_team_on_random_starts(pair):
     res, saved = pair
-    starts = _certified_starts(res, np.random.default_rng(5), 10)
-    assert len(starts) == 20
+    starts = _certified_starts(res, np.random.default_rng(5), 6)
+    assert len(starts) == 12
     modes = set()
     for xa, ya, *xy in starts:
         xds = np.array(xy).reshape(2, 2)

@@ -61,7 +61,7 @@ def test_simulate_plays_every_attacker_policy_against_the_continuous_team(tmp_pa
     assert sum(p["name"] + ".gif" in p["files"] for p in plays) == 1
 
 
-@pytest.mark.parametrize("policy", some_slow(["path", "greedy", "random"], 1))
+@pytest.mark.parametrize("policy", some_slow(["path", "greedy", "random"], 0))
 def test_grid_team_policies_and_no_gif(policy, tmp_path, capsys):
     out = tmp_path / "o"
     how = ["--attacker-path", "P33,P34,P35"] if policy == "path" else ["--attacker-policy", policy]
@@ -99,6 +99,7 @@ def test_simulate_refuses_a_start_the_team_does_not_win(name, tmp_path, capsys):
                  "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert "chasers" in data["defender_policy"] or "do not win" in data["defender_policy"]
+    assert not any(f.endswith(".gif") for f in data["files"]) and (tmp_path / "b" / data["files"][0]).is_file()
     if name == "continuous.py":
         assert not data["certified_start"] and data["winner"] == "attacker"
     elif name == "one_attacker.py":

@@ -61,11 +61,17 @@ def _play(res: Any, name: str, certified: bool, seed: int) -> Any:
     return simulate_team(arenas, sc.attacker, sc.defenders, team, policy, settings)
 
 
-def _robots(play: Any) -> list[Any]:
+def _robots(play: Any, times: np.ndarray | None = None) -> list[Any]:
+    """The robots' paths, at the play's breakpoints or (``times``) interpolated on that clock."""
     from reachavoid.viz.team_scene import Robot
 
-    out = [Robot("attacker", True, 0, play.attacker)]
-    return out + [Robot(f"defender {i + 1}", False, i, d) for i, d in enumerate(play.defenders)]
+    def at(xy: np.ndarray) -> np.ndarray:
+        if times is None:
+            return xy
+        return np.column_stack([np.interp(times, play.times, xy[:, 0]), np.interp(times, play.times, xy[:, 1])])
+
+    out = [Robot("attacker", True, 0, at(play.attacker))]
+    return out + [Robot(f"defender {i + 1}", False, i, at(d)) for i, d in enumerate(play.defenders)]
 
 
 def _outcome(play: Any) -> str:
@@ -106,7 +112,8 @@ def simulate_team_spec(res: Any, out_dir: Path, policies: list[str] | None, seed
         title = f"{sc.name}, {who} team, attacker {name}"
         team_png(out_dir / f"{name}.png", domain, draw, _robots(play), f"{title}\n{_outcome(play)}")
         if gif and k == 0:
-            team_gif(out_dir / f"{name}.gif", domain, draw, _robots(play), play.times, sc.name, _outcome(play),
+            clock = np.linspace(float(play.times[0]), float(play.times[-1]), 80)  # frames evenly in time
+            team_gif(out_dir / f"{name}.gif", domain, draw, _robots(play, clock), clock, sc.name, _outcome(play),
                      ring=float(sc.capture_radius))
         out.append(data)
     return out

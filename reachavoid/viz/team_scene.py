@@ -179,7 +179,7 @@ def team_gif(path: PathLike, domain: np.ndarray, draw: Background, robots: Seque
         text = f"{title}: t = {times[k]:.1f}" + (f"  ({end_text})" if k == frames[-1] else "")
         g.text((img.width / 2, 17 * u), text, font=_font(_px(10, 80 * u)), fill=(0, 0, 0), anchor="mm")
         images.append(img)
-    palette = images[-1].quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    palette = images[-1].quantize(colors=128, method=Image.Quantize.MEDIANCUT)
     frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     durations = [50] * len(frames_p)
     durations[-1] += 500

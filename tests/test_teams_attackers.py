@@ -16,8 +16,9 @@ from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.cli import main
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.solve.synthesis import synthesize
+from reachavoid.teams.check.attackers import check_attackers
+from reachavoid.teams.control.attackers_play import multi_play
 from reachavoid.teams.model.team import team_of
-from reachavoid.teams.report.attackers import check_attackers, multi_play
 from reachavoid.teams.solve.assignment import assign
 from reachavoid.teams.solve.attackers import solve_attackers
 

@@ -26,7 +26,7 @@ from reachavoid.continuous.solve.team_result import (
     solve_team_continuous,
 )
 
-__all__ = ["synth", "query", "summary", "header", "TeamSlice"]
+__all__ = ["synth", "query", "simulate", "summary", "header", "TeamSlice"]
 
 
 def header(k: int) -> list[str]:
@@ -126,7 +126,7 @@ def _pictures(res: TeamResult, folder: Any) -> dict[str, dict[str, int]]:
 
 
 def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
-    """Solve; write summary.json and region slices (each defender moving; the attacker moving)."""
+    """Solve; write the saved strategy, summary.json and region slices (each defender moving; the attacker moving)."""
     from reachavoid.cli.continuous_input import out_path
     from reachavoid.common.staging import output_folder
     from reachavoid.continuous.report.summary import class_lines, print_summary, write_summary
@@ -143,6 +143,9 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
             raise exc.located(args.spec) from None
         args.clock.add("solve", time.perf_counter() - t0)
         t0 = time.perf_counter()
+        from reachavoid.continuous.control.team_saved import save_continuous_team
+
+        save_continuous_team(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
         classes = _pictures(res, st.dir)
         args.clock.add("outputs", time.perf_counter() - t0)
         data = write_summary(args, {**summary(res), "classes": classes,
@@ -222,4 +225,33 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     else:
         print(f"defender_wins: {data['defender_wins']}")
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+    return 0
+
+
+def simulate(args: argparse.Namespace, sc: ContinuousScenario, policies: list[str] | None) -> int:
+    """Closed-loop team plays from the spec's start points (:mod:`reachavoid.cli.continuous_team_simulate`);
+    an uncertified start is refused unless ``--allow-fallback`` (chasing defenders, labelled)."""
+    from reachavoid.cli.continuous_team_simulate import simulate_team_spec, team_lines
+    from reachavoid.common.staging import output_folder
+
+    if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
+        raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
+                        field="defenders")
+    from reachavoid.cli.continuous_input import out_path
+
+    with output_folder(out_path(args, sc.name)) as st:
+        res = _solve(args, sc)
+        xy = [c for p in (sc.attacker, *sc.defenders) for c in p]
+        certified = bool(res.defender_wins(*xy))
+        if not certified and not args.allow_fallback:
+            raise SpecError("the start is not a certified win of the defenders, so there is no strategy to "
+                            "simulate; --allow-fallback plays chasing defenders instead (labelled)",
+                            source=args.spec, field="defenders")
+        results = simulate_team_spec(res, st.dir, policies, args.seed, getattr(args, "gif", True), certified)
+    if args.json:
+        json.dump(results if len(results) > 1 else results[0], sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print("\n".join(team_lines(results)))
+    print(f"  files: {st.out}/ (" + ", ".join(sorted({f for r in results for f in r["files"]})) + ")")
     return 0

@@ -16,6 +16,10 @@ def run(args: argparse.Namespace) -> int:
     from reachavoid.grid.control.export import load_strategy
 
     strat = load_strategy(args.dir)
+    from reachavoid.cli.teams_next import is_team, next_team
+
+    if is_team(strat):  # grid or continuous, several robots
+        return next_team(args, strat)
     from reachavoid.cli.continuous_next import grid_args, is_continuous
 
     if is_continuous(strat):
@@ -45,9 +49,9 @@ def run(args: argparse.Namespace) -> int:
 def add(sub: Any) -> None:
     x = sub.add_parser("next", help="the defender's next move from a saved strategy (synth writes it)")
     x.add_argument("dir", metavar="DIR", help="a synth output folder, or a strategy*.json file")
-    x.add_argument("--attacker", help="the attacker's cell (grid game)")
-    x.add_argument("--defender", help="the defender's cell (grid game)")
-    x.add_argument("--attacker-to", dest="attacker_to", help="the attacker's new cell (grid game)")
+    x.add_argument("--attacker", help="the attacker's cell (grid game; teams: A1,A2,...)")
+    x.add_argument("--defender", help="the defender's cell (grid game; teams: D1,D2,...)")
+    x.add_argument("--attacker-to", dest="attacker_to", help="the attacker's new cell (grid game; teams: one per attacker)")
     x.add_argument("--json", action="store_true", help='print {"defender_to": ..., ...}')
     from reachavoid.cli.continuous_next import add_options as add_next_options
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -331,3 +333,20 @@ def dump_json(bdd, path, roots: Mapping[str, object]) -> None:
         dump(u)
     with open(path, "w") as fh:
         fh.write(head + "".join(lines) + "\n}\n")
+
+
+def load_json(path: Path, bdd) -> dict[str, Any]:
+    """dd's JSON load (``BDD.load``) with an in-memory cache instead of its ``shelve`` folder.
+
+    ``BDD.load`` keeps the nodes it has read in a ``shelve`` database in the
+    folder ``__shelve__`` of the *working directory*: two commands run at once
+    from one folder collide on it (``File exists: '__shelve__'``). dd's own
+    reader takes any mapping for that; here it gets a dict.
+    """
+    from dd import _copy
+
+    with open(path) as fd:
+        roots = _copy._load_json(fd, bdd, False, {})
+    if not isinstance(roots, dict):
+        raise ValueError("the BDD file holds a list of roots, not named ones")
+    return roots

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.common.bddops import dump_json
+from reachavoid.common.bddops import dump_json, load_json
 from reachavoid.common.errors import QueryError, SpecError, VerificationError
 
 __all__ = ["FORMAT", "TABLE_LIMIT", "QueryError", "SavedStrategy", "save_strategy", "load_strategy"]
@@ -86,23 +86,6 @@ def _atomic(path: Path, write) -> None:
     from reachavoid.common.staging import atomic_file
 
     atomic_file(path, write)
-
-
-def _load_json(path: Path, bdd) -> dict[str, Any]:
-    """dd's JSON load (``BDD.load``) with an in-memory cache instead of its ``shelve`` folder.
-
-    ``BDD.load`` keeps the nodes it has read in a ``shelve`` database in the
-    folder ``__shelve__`` of the *working directory*: two commands run at once
-    from one folder collide on it (``File exists: '__shelve__'``). dd's own
-    reader takes any mapping for that; here it gets a dict.
-    """
-    from dd import _copy
-
-    with open(path) as fd:
-        roots = _copy._load_json(fd, bdd, False, {})
-    if not isinstance(roots, dict):
-        raise ValueError("the BDD file holds a list of roots, not named ones")
-    return roots
 
 
 def _json_text(meta: dict[str, Any]) -> str:
@@ -312,7 +295,8 @@ def load_strategy(path: str | os.PathLike) -> Any:
 
     A continuous ``synth`` output (``"game": "continuous"`` in strategy.json) loads as a
     :class:`reachavoid.continuous.control.strategy.SavedContinuousStrategy`
-    (:mod:`reachavoid.continuous.control.saved`); a grid one as a :class:`SavedStrategy`.
+    (:mod:`reachavoid.continuous.control.saved`); a team's (``"team"``, ``"continuous-team"``) as
+    :func:`reachavoid.teams.control.saved.load_any_team` says; a grid one as a :class:`SavedStrategy`.
 
     Raises
     ------
@@ -331,6 +315,10 @@ def load_strategy(path: str | os.PathLike) -> Any:
         raise SpecError(missing_reason(p), source=src) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise SpecError(f"cannot read the saved strategy: {exc}", source=src) from None
+    if isinstance(meta, dict) and meta.get("game") in ("team", "continuous-team"):  # several robots
+        from reachavoid.teams.control.saved import load_any_team
+
+        return load_any_team(meta, p)
     if isinstance(meta, dict) and meta.get("game") == "continuous":  # the robots' game
         from reachavoid.continuous.control import saved
 
@@ -352,7 +340,7 @@ def load_strategy(path: str | os.PathLike) -> Any:
     bdd.configure(reordering=False)
     bdd_file = p.with_name(meta["bdd_file"])
     try:
-        roots = _load_json(bdd_file, bdd)
+        roots = load_json(bdd_file, bdd)
     except Exception as exc:  # dd raises what its parser meets; all of it means a bad file
         raise SpecError(f"cannot load the BDDs: {exc}", source=str(bdd_file)) from None
     want = ["sys_eff", "env_trans", "winning"] + [f"layer_{i}" for i in range(int(meta["layers"]))]

@@ -1,109 +1,23 @@
-"""Several attackers: plays, the sampled check of the exact value, and ``reachavoid synth``'s files."""
+"""Several attackers: ``reachavoid synth``'s files (the play and the check come from control and check)."""
 
 from __future__ import annotations
 
-import itertools
-import random
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from reachavoid.common.errors import SizeLimitError, SpecError, VerificationError
-from reachavoid.teams.control.play import graph_distance
+from reachavoid.common.errors import SizeLimitError, SpecError
+from reachavoid.teams.check.attackers import check_attackers
+from reachavoid.teams.control.attackers_play import MultiPlay, multi_play
 from reachavoid.teams.model.team import Team
 from reachavoid.teams.solve.attackers import (
     AttackersValue,
-    resolve,
     solve_attackers,
     validate_attackers,
 )
 
-__all__ = ["MultiPlay", "multi_play", "check_attackers", "synth_attackers"]
-
-
-@dataclass(frozen=True)
-class MultiPlay:
-    """Per round: attacker statuses (cell, or -1 once out) and defender cells; the final tally."""
-
-    attackers: np.ndarray  # (T, m), -1 once out
-    defenders: np.ndarray  # (T, k)
-    scored: int
-    captured: int
-    policy: str
-
-
-def multi_play(team: Team, starts: tuple[tuple[int, ...], tuple[int, ...]], reply, policy: str,
-               rounds: int = 40) -> MultiPlay:
-    """Attackers walk greedily toward the target; ``reply(a, d, a_new)`` gives the defenders' moves."""
-    ab = team.abstraction
-    n, t = ab.partition.size, ab.target
-    swap = team.scenario.capture == "swap"
-    dist = graph_distance(ab.moves, t)
-    a0, d0 = (np.array(x, dtype=np.int64) for x in starts)
-    a = resolve(n, t, a0[None], d0[None], a0[None] if swap else None, d0[None] if swap else None)[0]
-    d = d0.copy()
-    hist_a, hist_d = [np.where(a < n, a, -1)], [d.copy()]
-    for _ in range(rounds):
-        if (a >= n).all():
-            break
-        a_new = a.copy()
-        for i in np.nonzero(a < n)[0]:
-            cand = ab.moves[a[i]][ab.moves[a[i]] >= 0]
-            a_new[i] = cand[np.argmin(dist[cand])]
-        d_new = np.array(reply(a, d, a_new), dtype=np.int64)
-        was = a < n  # drawn in the cell where it was captured or scored, then -1
-        a = resolve(n, t, a_new[None], d_new[None], a[None] if swap else None, d[None] if swap else None)[0]
-        d = d_new
-        hist_a.append(np.where(was, a_new, -1))
-        hist_d.append(d.copy())
-    return MultiPlay(np.array(hist_a), np.array(hist_d), int((a == n + 1).sum()), int((a == n).sum()), policy)
-
-
-def check_attackers(sol: AttackersValue, samples: int = 500, seed: int = 0) -> dict[str, Any]:
-    """Re-check the value on sampled states by explicit enumeration of joint moves.
-
-    For each sampled resolved state: the number scored is at most its value; the
-    value equals ``max_{a'} min_{d'}`` of the next values (the fixpoint
-    equation, computed here move by move); and the defenders' reply keeps the
-    value from rising for every joint attacker move. Raises on a violation.
-    """
-    team = sol.team
-    ab = team.abstraction
-    n, t = ab.partition.size, ab.target
-    swap = team.scenario.capture == "swap"
-    rng = random.Random(seed)
-    flat = sol.value.reshape(-1)
-    total = int(np.prod(sol.value.shape, dtype=np.float64))
-    count = min(samples, total)
-    checked = 0
-    for _ in range(count):
-        a = np.array([rng.randrange(n + 2) for _ in range(team.m)], dtype=np.int64)
-        d = np.array([rng.randrange(n) for _ in range(team.k)], dtype=np.int64)
-        a = resolve(n, t, a[None], d[None])[0]
-        v = int(flat[sol.index(a[None], d[None])[0]])
-        if int((a == n + 1).sum()) > v:
-            raise VerificationError(f"{team.scenario.name}: a state's value is below its score")
-        opts = [ab.moves[x][ab.moves[x] >= 0] if x < n else np.array([x]) for x in a]
-        att = np.array(list(itertools.product(*opts)), dtype=np.int64)
-        dfd = np.array(list(itertools.product(*(ab.moves[x][ab.moves[x] >= 0] for x in d))), dtype=np.int64)
-        an = np.repeat(att, len(dfd), axis=0)
-        dn = np.tile(dfd, (len(att), 1))
-        old_a = np.repeat(a[None], len(an), 0) if swap else None
-        old_d = np.repeat(d[None], len(an), 0) if swap else None
-        vals = flat[sol.index(resolve(n, t, an, dn, old_a, old_d), dn)].reshape(len(att), len(dfd))
-        if int(vals.min(axis=1).max()) != v:
-            raise VerificationError(f"{team.scenario.name}: the value is not a fixpoint at a sampled state")
-        for x in att:
-            rep = np.array(sol.reply(a, d, x), dtype=np.int64)
-            if not all((ab.moves[y] == z).any() for y, z in zip(d, rep)):
-                raise VerificationError(f"{team.scenario.name}: the defenders' reply is illegal")
-            nx = resolve(n, t, x[None], rep[None], a[None] if swap else None, d[None] if swap else None)
-            if int(flat[sol.index(nx, rep[None])[0]]) > v:
-                raise VerificationError(f"{team.scenario.name}: the defenders' reply lets the value rise")
-            checked += 1
-    return {"method": "sampled explicit", "states": count, "attacker_moves": checked}
+__all__ = ["synth_attackers"]
 
 
 def _exact(team: Team) -> tuple[AttackersValue | None, str]:
@@ -162,6 +76,16 @@ def synth_attackers(team: Team, st: Any, pictures: bool = True) -> dict[str, Any
     else:
         data["assignment"] = {"bound": None, "why": why_asg}
     files: dict[str, str] = {}
+    if sol is not None:  # the exact value's strategy: `reachavoid next`, load_strategy
+        from reachavoid.teams.control.saved import save_attackers
+
+        save_attackers(sol, out)
+        files["strategy"] = "strategy.json"
+    elif asg is not None:  # beyond the exact value: the assignment's units
+        from reachavoid.teams.control.saved import save_assignment
+
+        save_assignment(asg, out)
+        files["strategy"] = "strategy.json"
     if sol is not None or asg is not None:
         play = multi_play(team, sol.starts if sol is not None else (asg.starts_a, asg.starts_d),  # type: ignore[union-attr]
                           sol.reply if sol is not None else asg.reply,  # type: ignore[union-attr]

@@ -72,7 +72,7 @@ def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
     from reachavoid.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    sc = loaded if loaded is not None else load_spec(args.spec, max_memory=limit)
+    sc = loaded if loaded is not None else _load(args, limit)
     if not isinstance(sc, Scenario):
         raise SpecError(f"'{args.command}' needs a grid or polygon-cell spec (Scenario); this one is a "
                         "ContinuousScenario (use synth, query)", source=args.spec)
@@ -92,6 +92,26 @@ def _scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
         from reachavoid import progress
 
         progress.expect(require_time(sc, getattr(args, "max_time", None), source=args.spec, engine=engine))
+    return sc
+
+
+#: The command-line flags that set a scenario field: ``--set`` must not set the same field.
+_FLAG_FIELDS = (*OPTIONS, "resolution", "tau", "cells_per_period")
+
+
+def _load(args: argparse.Namespace, limit: int | None) -> Any:
+    """The spec's scenario with the ``--set`` overrides (:mod:`reachavoid.overrides`); records them
+    as ``args.overrides`` for summary.json."""
+    from reachavoid.overrides import SOURCE, apply_overrides, overrides_json
+
+    pairs = getattr(args, "set", None) or []
+    for text in pairs:
+        path = text.partition("=")[0].strip()
+        if path in _FLAG_FIELDS and getattr(args, path, None) is not None:
+            raise SpecError(f"give --set {path}=... or --{path.replace('_', '-')}, not both", source=SOURCE,
+                            field=path)
+    sc = apply_overrides(load_spec(args.spec, max_memory=limit), pairs)
+    args.overrides = overrides_json(sc, pairs)
     return sc
 
 
@@ -198,6 +218,7 @@ def _continuous(args: argparse.Namespace, loaded: Any) -> Any:
 def _cmd_synth(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     from reachavoid.continuous.scenario import ContinuousScenario
+    from reachavoid.overrides import record
     from reachavoid.resources import parse_size
     from reachavoid.staging import output_folder
 
@@ -205,7 +226,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     clock.add("imports", time.perf_counter() - t0)
     t0 = time.perf_counter()
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    loaded = load_spec(args.spec, max_memory=limit)
+    loaded = _load(args, limit)
     if isinstance(loaded, ContinuousScenario):
         clock.add("load", time.perf_counter() - t0)
         return int(_continuous(args, loaded).synth(args, loaded))
@@ -224,6 +245,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
             raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
                             "use --check auto or symbolic", source="<command line>", field="check")
     with output_folder(_out_path(args, sc.name)) as st:
+        record(args, st)
         clock.add("load", time.perf_counter() - t0)
         lines = _synth_grid(args, sc, limit, st)
     print("\n".join(lines))
@@ -280,7 +302,7 @@ def _cmd_query(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
     from reachavoid.resources import parse_size
 
-    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
+    loaded = _load(args, parse_size(args.max_memory) if args.max_memory else None)
     if not isinstance(loaded, ContinuousScenario):
         raise SpecError("query needs a continuous spec (ContinuousScenario)", source=args.spec)
     return int(_continuous(args, loaded).query(args, loaded))
@@ -339,7 +361,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachavoid.continuous.scenario import ContinuousScenario
     from reachavoid.resources import parse_size
 
-    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
+    loaded = _load(args, parse_size(args.max_memory) if args.max_memory else None)
     if isinstance(loaded, ContinuousScenario):
         return int(_continuous(args, loaded).simulate(args, loaded))
     return _simulate_grid(args, loaded)
@@ -566,6 +588,10 @@ def _parser() -> argparse.ArgumentParser:
     _add_matrix(sub)
     _add_simulate(sub)
     _add_next(sub)
+    from reachavoid.overrides import add_set_option
+
+    for name in ("games", "synth", "query", "matrix", "simulate"):  # every command that takes a SPEC
+        add_set_option(sub.choices[name])
 
     from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
 

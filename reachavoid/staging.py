@@ -102,6 +102,8 @@ class Staged:
         self._created: list[Path] = []
         self._aside: Path | None = None
         self._committing = self._committed = self._done = False
+        #: Entries :meth:`write_last` adds to its JSON (the command's ``--set`` overrides, for one).
+        self.summary_extra: dict = {}
         self.dir = self._open()
 
     @property
@@ -115,7 +117,9 @@ class Staged:
 
     def write_last(self, name: str, data: dict) -> dict:
         """Write ``data`` as the JSON file ``name`` with ``files``: every file of the folder, itself
-        included (names relative to ``--out``); call it after the other files are written."""
+        included (names relative to ``--out``), and :attr:`summary_extra`; call it after the other
+        files are written."""
+        data.update(self.summary_extra)
         data["files"] = sorted({*self.names(), name})
         text = json.dumps(data, indent=2) + "\n"
         atomic_file(self.dir / name, lambda tmp: tmp.write_text(text))

@@ -119,6 +119,9 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         return team_cli.synth(args, _scenario(args, spec))
     sc = _scenario(args, spec)
     with output_folder(out_path(args, sc.name)) as st:
+        from reachavoid.overrides import record
+
+        record(args, st)
         t0 = time.perf_counter()
         res = solve_continuous(sc)
         args.clock.add("solve", time.perf_counter() - t0)

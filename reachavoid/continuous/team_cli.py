@@ -130,7 +130,10 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
         raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
                         field="defenders")
+    from reachavoid.overrides import record
+
     with output_folder(out_path(args, sc.name)) as st:
+        record(args, st)
         t0 = time.perf_counter()
         try:
             res = solve_team_continuous(sc)

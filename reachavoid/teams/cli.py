@@ -22,9 +22,11 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
         raise SpecError("teams are solved by the joint fixpoint engine only; drop --engine",
                         source="<command line>", field="engine")
     team = team_of(sc)
+    from reachavoid.overrides import record
     from reachavoid.staging import output_folder
 
     with output_folder(Path(args.out) if args.out else Path("build") / sc.name) as st:
+        record(args, st)
         if team.m > 1:
             from reachavoid.teams.attackers_report import synth_attackers
 

@@ -507,7 +507,7 @@ def _add_synth(sub: Any) -> None:
                         "rank check (explicit engine; --check symbolic forces the closure), plus the "
                         "explicit one on small arenas (auto) or up to 10^6 pairs (explicit)")
     y.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
-                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 100 cells); "
+                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 4096 cells); "
                         "about 1-3 s")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     y.add_argument("--nearest", action=argparse.BooleanOptionalAction, default=None,

@@ -26,8 +26,9 @@ __all__ = ["summary", "write_outputs", "atomic_write", "WINNING_LIST_LIMIT", "DR
 WINNING_LIST_LIMIT = 10_000
 #: Automata enumerated and drawn up to this many states.
 DRAW_LIMIT = 400
-#: winning_region.png is drawn up to this many cells (with labels in every cell).
-REGION_LIMIT = 100
+#: winning_region.png is drawn up to this many cells (labels in every cell up to
+#: viz._light.LABEL_LIMIT); measured 0.4-0.9 s up to 400 cells and 0.7 s at 4096 (Pillow).
+REGION_LIMIT = 4096
 #: games.csv is written by ``synth`` up to this many games (about 1 s); larger
 #: tables only on request, with ``reachavoid games --table``.
 REPORT_CSV_LIMIT = 100_000
@@ -180,7 +181,7 @@ def _region(res: SynthesisResult, out: Path, note, figures: bool) -> None:
         return
     if size > REGION_LIMIT:
         note("winning_region", None, f"{size} cells: the picture is drawn up to {REGION_LIMIT} cells "
-             "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
+             "(`reachavoid.viz.plot_winning_region` draws it)")
         return
     from reachavoid.viz.raster import winning_region_png  # Pillow: no matplotlib to import
 

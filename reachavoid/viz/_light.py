@@ -16,6 +16,7 @@ from typing import Any
 from reachavoid.scenario import Scenario
 
 __all__ = ["ATTACKER", "DEFENDER", "TARGET", "TARGET_EDGE", "OBSTACLE", "CELL", "EDGE", "LABEL_LIMIT",
+           "CLASS_COLOURS", "CLASS_LABELS",
            "PathLike", "_atomic", "_outcome_text", "_path_text", "_traj_scenario"]
 
 #: Colour of the attacker (lines, markers, "attacker wins" cells).
@@ -27,6 +28,11 @@ TARGET_EDGE = "#b8860b"
 OBSTACLE = "#9e9e9e"
 CELL = "#f4f4f4"
 EDGE = "#606060"
+#: The one legend of every region picture (grid, continuous, team): colour and label by verdict
+#: code (0 no claim, 1 certified defender, 2 certified attacker). The grid's fraction map runs
+#: from the attacker's colour to the defender's.
+CLASS_COLOURS = ("#d9d9d9", "#67a9cf", "#ef8a62")
+CLASS_LABELS = ("no claim", "certified defender", "certified attacker")
 #: Partitions with more cells than this are drawn without per-cell labels.
 LABEL_LIMIT = 400
 

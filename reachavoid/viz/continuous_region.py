@@ -3,7 +3,8 @@
 Two slices of the 4-D set of start pairs: the defender positions against a fixed
 attacker start, and the attacker positions against a fixed defender start, each
 coloured by the three-valued verdict (``ContinuousResult.winner``): certified
-defender (blue), certified attacker (red), no claim (grey). A result without
+defender (blue), certified attacker (red), no claim (grey), in the colours and with the
+legend of every region picture (:data:`reachavoid.viz._light.CLASS_COLOURS`). A result without
 ``winner`` has only the first and the last. Only consumes a
 :class:`reachavoid.continuous.result.ContinuousResult`.
 """
@@ -15,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachavoid.viz._light import ATTACKER, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE
+from reachavoid.viz._light import ATTACKER, CLASS_COLOURS, CLASS_LABELS, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -25,9 +26,6 @@ __all__ = ["region_slice", "plot_region_slice", "SAMPLES", "CLASS_COLOURS", "CLA
 #: Sample points per axis of a slice.
 SAMPLES = 240
 
-#: Colours and legend labels by verdict code (0 no claim, 1 defender, 2 attacker).
-CLASS_COLOURS = ("#d9d9d9", "#c6dcf2", "#f2a7a7")
-CLASS_LABELS = ("no claim", "certified defender", "certified attacker")
 
 
 def region_slice(res: Any, fixed: tuple[float, float], moving: str, samples: int = SAMPLES) -> tuple:

@@ -27,15 +27,17 @@ from reachavoid.viz._light import (
     OBSTACLE,
     TARGET,
     TARGET_EDGE,
+    CLASS_COLOURS,
+    CLASS_LABELS,
     PathLike,
     _atomic,
 )
 
-__all__ = ["winning_region_png"]
+__all__ = ["winning_region_png", "class_legend"]
 
 _SS = 2  # supersampling factor
 #: The colour map of the winning-region figures: red (the attacker wins) to blue (the defender).
-_STOPS = ("#ef8a62", "#f7f7f7", "#67a9cf")
+_STOPS = (CLASS_COLOURS[2], "#f7f7f7", CLASS_COLOURS[1])
 
 
 @cache
@@ -221,6 +223,15 @@ def _colourbar(img: Image.Image, x: float, top: float, height: float, caption: s
     img.paste(label, (int(x + w + 70 * _SS), int(top + (height - label.height) / 2)), label)
 
 
+def class_legend(no_claim: str = "") -> list[tuple[str, Any]]:
+    """The legend entries of the three verdicts, as in every region picture (``no_claim``: a note
+    after "no claim", e.g. that the grid game has none)."""
+    def key(colour: str) -> Any:
+        return lambda d, b: d.rectangle(b, fill=_rgb(colour), outline=_rgb("#808080"))
+
+    return [(CLASS_LABELS[k] + (no_claim if k == 0 else ""), key(CLASS_COLOURS[k])) for k in (1, 2, 0)]
+
+
 def _region_legend(part: Partition, target: str) -> list[tuple[str, Any]]:
     items: list[tuple[str, Any]] = [
         (f"target {target}", lambda d, b: d.rectangle(b, outline=_rgb(TARGET_EDGE), width=5 * _SS))]
@@ -250,6 +261,7 @@ def winning_region_png(result: Any, path: PathLike) -> Path:
     bar_h = 0.8 * m.height
     _colourbar(img, m.left + m.width + 50 * s, m.top + (m.height - bar_h) / 2, bar_h,
                "fraction of defender cells that win")
-    _legend(img, m.top + m.height + 60 * s, _region_legend(part, sc.target))
+    _legend(img, m.top + m.height + 45 * s, class_legend(" (none: every grid pair is decided)"))
+    _legend(img, m.top + m.height + 80 * s, _region_legend(part, sc.target))
     out = _finish(img)
     return _atomic(path, lambda tmp: out.save(tmp, format="PNG", compress_level=3))

@@ -138,6 +138,9 @@ def write_outputs(
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
     _region(res, out, note, figures)
+    from reachavoid.values_report import write_grid_values  # values.npz, values.png
+
+    extra["values"] = write_grid_values(res, out, note, figures)
     return extra, written
 
 

@@ -71,6 +71,9 @@ def synth_lines(res, report, data: dict, stages: Mapping[str, float], total: flo
         lines.append("  attacker's evasion (attacker/defender cells) against a chasing defender: "
                      + format_play(data["counterstrategy_play"]))
     lines += _nearest_lines(data)
+    from reachavoid.values_report import value_lines
+
+    lines += value_lines(data)
     how = f"chosen: {res.choice.reason}" if res.choice is not None else "--engine"
     lines.append(f"  engine: {res.engine} ({how})")
     checked = [x for x, ok in (("strategy", report.strategy_checked),

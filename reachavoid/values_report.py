@@ -34,7 +34,7 @@ def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
     from reachavoid.staging import atomic_file
 
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, allow_pickle=False, **arrays)
     return atomic_file(path, lambda tmp: tmp.write_bytes(buf.getvalue()))
 
 

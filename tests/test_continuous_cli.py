@@ -65,8 +65,9 @@ def test_query_csv_and_single_pair(tmp_path: Path, capsys) -> None:
     out = tmp_path / "out.csv"
     assert main(["query", str(spec), "--pairs", str(pairs), "--out", str(out)]) == 0
     lines = out.read_text().splitlines()
-    assert lines[0] == "xa,ya,xd,yd,defender_wins,winner,margin"
+    assert lines[0] == "xa,ya,xd,yd,defender_wins,winner,margin,time,slack,certificate"
     assert [line.split(",")[4] for line in lines[1:]] == ["1", "0", "0"]
+    assert lines[2].split(",")[7:] == ["0.0", lines[2].split(",")[6], "escape"]  # inside T: arrives at once
     assert [line.split(",")[5] for line in lines[1:2]] == ["defender"]
     assert lines[2].split(",")[5] == "attacker"  # the attacker starts inside the target, far from capture
     capsys.readouterr()

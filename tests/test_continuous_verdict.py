@@ -132,7 +132,7 @@ def test_unknown_margin_and_query_columns(tmp_path, capsys) -> None:
                               resolution=None, tau=None, cells_per_period=None)
     assert cli.query(args, sc) == 0
     rows = out.read_text().splitlines()
-    assert rows[0] == "xa,ya,xd,yd,defender_wins,winner,margin"
+    assert rows[0] == "xa,ya,xd,yd,defender_wins,winner,margin,time,slack,certificate"
     winners = [r.split(",")[5] for r in rows[1:]]
     res = solve_continuous(sc)
     expect = res.winner(np.array([1, 6.5, 3.0]), np.array([1, 6, 3.0]), np.array([9, 1, 3.5]),

@@ -131,11 +131,16 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         save_continuous(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
         classes, outputs = _region_slices(res, st.dir, getattr(args, "figures", True))
         args.clock.add("outputs", time.perf_counter() - t0)
-        data = write_summary(args, {**summary(res, classes), "outputs": outputs}, st)
+        from reachavoid.continuous.values_report import start_value, value_text
+
+        value = start_value(res)
+        data = write_summary(args, {**summary(res, classes), "value": value, "outputs": outputs}, st)
     p = res.parameters()
     lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
     lines += class_lines(classes, data["obstructions"])
+    if value is not None:
+        lines.append("value at the start: " + value_text(value) + " (values.npz, values.png)")
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
 
 
@@ -149,19 +154,22 @@ def class_lines(classes: dict[str, dict[str, int]], obstructions: list[str]) -> 
 def _region_slices(res: ContinuousResult, folder: Path, figures: bool) -> tuple[dict, dict[str, str]]:
     """Both slices' verdict counts (summary.json's ``*_slice``), and their pictures unless
     ``--no-figures``; returns (counts, summary.json's ``outputs``: a file name or why not)."""
-    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
+    from reachavoid.continuous.values_report import slice_values, write_values
+    from reachavoid.viz.continuous_region import plot_region_slice
 
     sc = res.scenario
-    classes, outputs = {}, {}
+    classes, outputs, slices = {}, {}, []
     for key, fixed, moving in (("region_defender", sc.attacker, "defender"),
                                ("region_attacker", sc.defender, "attacker")):
-        values = region_slice(res, _anchor(fixed), moving)
+        slices.append(slice_values(res, _anchor(fixed), moving))  # the verdicts and their values
+        values = (slices[-1]["xs"], slices[-1]["ys"], slices[-1]["code"])
         classes[f"{moving}_slice"] = _slice_counts(values[2])
         if figures:
             plot_region_slice(res, _anchor(fixed), moving, folder / f"{key}.png", values=values)
             outputs[key] = f"{key}.png"
         else:
             outputs[key] = "not written: figures were not asked for (--no-figures)"
+    outputs.update(write_values(res, slices, folder, figures))
     return classes, outputs
 
 
@@ -261,7 +269,9 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
             res = solve_continuous(_scenario(args, spec))
             _check_free(res, pts, args.pairs)
             ver = res.winner(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
-            write_pairs(st.path, ["xa", "ya", "xd", "yd"], pts, ver)
+            from reachavoid.continuous.values import pair_values
+
+            write_pairs(st.path, ["xa", "ya", "xd", "yd"], pts, ver, pair_values(res, pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3], ver))
         c = ver.counts()
         print(f"{res.scenario.name}: {c['defender']} of {len(pts)} pairs certified for the defender, "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
@@ -275,6 +285,11 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     xa, ya, xd, yd = (float(c) for c in pts[0])
     data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0]),
                             "winner": str(names[0]), "margin": float(ver.margin[0])}
+    from reachavoid.continuous.values import pair_values
+    from reachavoid.continuous.values_report import value_json, value_text
+
+    val = pair_values(res, pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3], verdict=ver)
+    data.update(value_json(float(val.time[0]), float(val.slack[0]), int(val.how[0])))
     if win[0]:
         data["first_action"] = res.defender_action(xa, ya, xd, yd).to_json()
     if args.json:
@@ -284,6 +299,7 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         print(f"defender_wins: {data['defender_wins']}"
               + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+        print(f"value: {value_text(data)}")
     return 0
 
 
@@ -295,8 +311,10 @@ def _check_out_flag(args: argparse.Namespace, one: bool) -> None:
                         "--defender-at) is printed", source="<command line>", field="--out")
 
 
-def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any) -> None:
-    """The query's answer file: the start columns, then defender_wins (0/1), winner and margin.
+def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any, values: Any = None) -> None:
+    """The query's answer file: the start columns, then defender_wins (0/1), winner and margin,
+    and with ``values`` (:class:`reachavoid.continuous.values.Values`) time (seconds; ``inf``:
+    holds forever, ``nan``: no claim), slack and certificate.
 
     ``ver`` is a three-valued ``Verdict``, or a boolean array of defender wins (teams).
     """
@@ -309,9 +327,12 @@ def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any) -> None:
         for row, v in zip(pts, ver):
             w.writerow([*(repr(float(c)) for c in row), int(v)])
     else:
-        w.writerow([*head, "defender_wins", "winner", "margin"])
-        for row, v, n, m in zip(pts, ver.code == 1, ver.names(), ver.margin):
-            w.writerow([*(repr(float(c)) for c in row), int(v), n, repr(float(m))])
+        more = [] if values is None else ["time", "slack", "certificate"]
+        w.writerow([*head, "defender_wins", "winner", "margin", *more])
+        for k, (row, v, n, m) in enumerate(zip(pts, ver.code == 1, ver.names(), ver.margin)):
+            extra = [] if values is None else [repr(float(values.time[k])), repr(float(values.slack[k])),
+                                               str(values.certificates()[k])]
+            w.writerow([*(repr(float(c)) for c in row), int(v), n, repr(float(m)), *extra])
     atomic_write(path, buf.getvalue())
 
 

@@ -16,7 +16,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachavoid.viz._light import ATTACKER, CLASS_COLOURS, CLASS_LABELS, DEFENDER, OBSTACLE, TARGET, TARGET_EDGE
+from reachavoid.viz._light import (
+    ATTACKER,
+    CLASS_COLOURS,
+    CLASS_LABELS,
+    DEFENDER,
+    OBSTACLE,
+    TARGET,
+    TARGET_EDGE,
+)
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -22,13 +22,13 @@ from PIL import Image, ImageDraw, ImageFont
 
 from reachavoid.partition import Partition
 from reachavoid.viz._light import (
+    CLASS_COLOURS,
+    CLASS_LABELS,
     EDGE,
     LABEL_LIMIT,
     OBSTACLE,
     TARGET,
     TARGET_EDGE,
-    CLASS_COLOURS,
-    CLASS_LABELS,
     PathLike,
     _atomic,
 )

@@ -34,7 +34,18 @@ def _grid_label(who: str, t: float) -> str:
 
 def grid_values_png(result: Any, values: Any, path: PathLike) -> Path:
     """values.png of the grid game (module docstring). Returns the path."""
-    from reachavoid.viz.raster import _SS, _arena, _finish, _labels, _legend, _Map, _rgb, _target, _text, class_legend
+    from reachavoid.viz.raster import (
+        _SS,
+        _arena,
+        _finish,
+        _labels,
+        _legend,
+        _Map,
+        _rgb,
+        _target,
+        _text,
+        class_legend,
+    )
 
     part = result.spec.abstraction.partition
     sc = result.scenario

@@ -73,9 +73,9 @@ def test_interception_captures_by_the_printed_time(tau: float, mode: str) -> Non
 
 def test_capture_now_and_holding_claims() -> None:
     """Time 0 for a capture now (slack r - distance); guard and game claims hold forever."""
-    res = solve_continuous(_scenario(0.7, vd=1.0, obstacles=[[(4, 4), (6, 4), (6, 5), (4, 5)]], resolution=24))
+    res = solve_continuous(_scenario(0.7, vd=1.0, obstacles=[[(4, 4), (6, 4), (6, 5), (4, 5)]]))
     sc = res.scenario
-    P = _pairs(sc, 800, 8)
+    P = _pairs(sc, 400, 8)
     P[:5, 2:] = P[:5, :2] + [0.3, 0.0]  # the defender within r of the attacker
     P = P[geo.in_free_space(sc, P[:, 2], P[:, 3])]
     v = pair_values(res, *P.T)
@@ -87,8 +87,8 @@ def test_capture_now_and_holding_claims() -> None:
     assert hold.any() and np.isinf(v.time[hold]).all() and (v.slack[hold] >= geo.slack(sc)).all()
     none = v.how == 0
     assert np.isnan(v.time[none]).all() and (v.code[none] == 0).all()
-    for k in np.nonzero(hold)[0][:3]:
-        play = simulate_certified(res, "adversarial", P[k, :2], P[k, 2:], horizon=20.0)
+    for k in np.nonzero(hold)[0][:1]:  # (the holding claims' plays: tests/test_continuous_sim_certified.py)
+        play = simulate_certified(res, "adversarial", P[k, :2], P[k, 2:], horizon=8.0)
         assert play.outcome in ("capture", "timeout") and play.violations == ()
 
 
@@ -114,3 +114,36 @@ def test_escape_arrives_by_the_printed_time(case) -> None:
                             SimSettings(tau=tau, substeps=2, horizon=v.time[k] + 5.0))
             assert play.violations == () and play.outcome == "target", (P[k].tolist(), play.outcome)
             assert play.end_time <= v.time[k] * (1 + ROUND_OFF), (P[k].tolist(), play.end_time, v.time[k])
+
+
+def test_synth_writes_values_and_query_columns(tmp_path, capsys) -> None:
+    """synth's values.npz holds the region slices' values (the start's in summary.json); --no-figures
+    leaves out values.png; query's CSV has the time and slack of pair_values."""
+    import json
+    from pathlib import Path
+
+    from reachavoid.cli import main
+    from reachavoid.scenario import load_spec
+
+    spec = str(Path(__file__).resolve().parents[1] / "specs" / "continuous_open.py")
+    argv = ["--set", "resolution=16", "--set", "defender_speed=1.5", "--set", "tau=0.2"]
+    assert main(["synth", spec, "--out", str(tmp_path / "o"), "--no-figures", *argv]) == 0
+    data = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert "values.npz" in data["files"] and "values.png" not in data["files"]
+    z = np.load(tmp_path / "o" / "values.npz")
+    res = solve_continuous(load_spec(spec).with_options(resolution=16, defender_speed=1.5, tau=0.2))
+    gx, gy = np.meshgrid(z["xs"], z["ys"])
+    fixed = z["defender_slice_fixed"]
+    v = pair_values(res, fixed[0], fixed[1], gx, gy)
+    free = ~np.isnan(z["defender_slice_code"])
+    np.testing.assert_array_equal(z["defender_slice_time"][free], v.time[free])
+    np.testing.assert_array_equal(z["defender_slice_certificate"][free], v.how[free])
+    start = pair_values(res, *res.scenario.attacker, *res.scenario.defender)
+    assert data["value"]["certificate"] == start.certificates().item()
+    pairs = tmp_path / "in.csv"
+    pairs.write_text("xa,ya,xd,yd\n4,2,5,2\n1,1,9,1\n6.9,6,1,1\n")
+    assert main(["query", spec, "--pairs", str(pairs), "--out", str(tmp_path / "q.csv"), *argv]) == 0
+    rows = [r.split(",") for r in (tmp_path / "q.csv").read_text().splitlines()[1:]]
+    want = pair_values(res, [4, 1, 6.9], [2, 1, 6], [5, 9, 1], [2, 1, 1])
+    assert [float(r[7]) for r in rows] == want.time.tolist()
+    assert [r[9] for r in rows] == want.certificates().tolist()

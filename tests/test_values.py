@@ -8,9 +8,11 @@ attacker's time) is the exact value the tool must report.
 
 from __future__ import annotations
 
+import json
 import math
 import random
 
+import numpy as np
 import oracle
 import pytest
 from scenarios import random_grid, some_slow
@@ -69,13 +71,51 @@ def test_grid_times_are_the_oracles_round_counts(seed: int, engine: str) -> None
     n = len(val.names)
     for a in range(n):
         for d in range(n):
-            who, t = val.at(a, d)
-            if a == d:  # captured: the defender's, at once
-                assert (who, t) == ("defender", math.inf if safety else 0.0)
-                continue
-            s = (idx[a], idx[d])
-            if safety:
-                want = ("attacker", float(times[s])) if s in times else ("defender", math.inf)
-            else:
-                want = ("defender", float(times[s])) if s in times else ("attacker", math.inf)
-            assert (who, t) == want, (seed, engine, sc.objective, val.names[a], val.names[d])
+            want = _oracle_time(times, (idx[a], idx[d]), safety, a, d)
+            assert val.at(a, d) == want, (seed, engine, sc.objective, val.names[a], val.names[d])
+    _check_start_values(res, val, times, idx, safety)
+
+
+def _oracle_time(times: dict, s, safety: bool, a: int, d: int) -> tuple[str, float]:
+    if a == d:
+        return "defender", math.inf if safety else 0.0
+    if safety:
+        return ("attacker", float(times[s])) if s in times else ("defender", math.inf)
+    return ("defender", float(times[s])) if s in times else ("attacker", math.inf)
+
+
+def _check_start_values(res, val, times: dict, idx: list, safety: bool) -> None:
+    """summary.json's ``values`` from the oracle's counts: the winner's guarantee from the starts."""
+    from reachavoid.values_report import start_values
+
+    ab = res.spec.abstraction
+    a0, d0 = ab.initial("attacker"), ab.initial("defender")
+    table = {(a, d): _oracle_time(times, (idx[a], idx[d]), safety, a, d) for a in a0 for d in d0}
+    got = start_values(res, val)
+    if res.realizable:
+        want = max(min(t for d in d0 for w, t in [table[a, d]] if w == "defender") for a in a0)
+    else:
+        lost = [a for a in a0 if all(table[a, d][0] == "attacker" for d in d0)]
+        want = min(max(table[a, d][1] for d in d0) for a in lost)
+    assert got["side"] == ("defender" if res.realizable else "attacker")
+    assert got["holds_forever"] == math.isinf(want) and got["rounds"] == (None if math.isinf(want) else int(want))
+
+
+def test_synth_writes_the_values(tmp_path, capsys) -> None:
+    """values.npz holds grid_values' arrays; summary.json and the screen give the start's value."""
+    from pathlib import Path
+
+    from reachavoid.cli import main
+    from reachavoid.scenario import load_spec
+
+    spec = str(Path(__file__).resolve().parents[1] / "specs" / "corridor8.py")
+    assert main(["synth", spec, "--out", str(tmp_path / "o"), "--quiet", "--set", "objective=capture"]) == 0
+    out = capsys.readouterr().out
+    data = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert {"values.npz", "values.png"} <= set(data["files"])
+    z = np.load(tmp_path / "o" / "values.npz")
+    val = grid_values(synthesize(load_spec(spec).with_options(objective="capture")))
+    assert list(z["cells"]) == list(val.names)
+    np.testing.assert_array_equal(z["defender_rounds"], val.defender)
+    np.testing.assert_array_equal(z["attacker_rounds"], val.attacker)
+    assert data["values"]["unit"] == "rounds" and "  value: " in out

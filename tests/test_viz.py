@@ -217,7 +217,7 @@ def test_plot_winning_region_default(tmp_path: Path, won: SynthesisResult) -> No
 
 def test_plot_winning_region_slices(won: SynthesisResult) -> None:
     words = texts(viz.plot_winning_region(won, defender_cell="P31"))
-    assert "defender wins" in words and "attacker wins" in words
+    assert {"certified defender", "certified attacker", "no claim (none on a grid)"} <= set(words)
     assert any("defender in P31" in w for w in words)
     words = texts(viz.plot_winning_region(won, attacker_cell="P11"))
     assert any("attacker in P11" in w for w in words)

@@ -19,6 +19,7 @@ from matplotlib.patches import Patch
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
 from reachavoid.synthesis import SynthesisResult
+from reachavoid.viz._light import CLASS_COLOURS, CLASS_LABELS
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
@@ -141,7 +142,7 @@ def plot_winning_region(
     own = ax is None
     fig, ax = _axes(ax, part, extra=1.2 if fixed is None else 0.0)
     cmap = colors.LinearSegmentedColormap.from_list(
-        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+        "attacker_defender", [CLASS_COLOURS[2], "#f7f7f7", CLASS_COLOURS[1]]
     )
     handles: list[Any] = []
     if fixed is None:
@@ -151,13 +152,11 @@ def plot_winning_region(
         sm = _scalar_mappable(cmap, 0.0, 1.0)
         cbar = fig.colorbar(sm, ax=ax, shrink=0.8, pad=0.02)
         cbar.set_label("fraction of defender cells that win")
+        handles += _class_patches()
     else:
         _draw_cells(ax, part, facecolors=[cmap(1.0) if v else cmap(0.0) for v in values])
         _labels(ax, part, dy=0.12)
-        handles += [
-            Patch(facecolor=cmap(1.0), edgecolor=EDGE, label="defender wins"),
-            Patch(facecolor=cmap(0.0), edgecolor=EDGE, label="attacker wins"),
-        ]
+        handles += _class_patches()
         assert cell is not None
         marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
         ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)  # towards the bottom
@@ -187,6 +186,14 @@ def plot_winning_region(
     return _maybe_save(fig, path)
 
 
+def _class_patches() -> list[Patch]:
+    """The three verdicts of every region picture (:data:`reachavoid.viz._light.CLASS_COLOURS`);
+    the grid game has no "no claim" pairs: every pair is decided."""
+    return [Patch(facecolor=CLASS_COLOURS[1], edgecolor=EDGE, label=CLASS_LABELS[1]),
+            Patch(facecolor=CLASS_COLOURS[2], edgecolor=EDGE, label=CLASS_LABELS[2]),
+            Patch(facecolor=CLASS_COLOURS[0], edgecolor=EDGE, label=CLASS_LABELS[0] + " (none on a grid)")]
+
+
 def _scalar_mappable(cmap: Any, lo: float, hi: float) -> ScalarMappable:
     return ScalarMappable(norm=colors.Normalize(lo, hi), cmap=cmap)
 
@@ -206,7 +213,7 @@ def compare_regions(
     axes = fig.subplots(1, 2)
     n = part.size
     cmap = colors.LinearSegmentedColormap.from_list(
-        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+        "attacker_defender", [CLASS_COLOURS[2], "#f7f7f7", CLASS_COLOURS[1]]
     )
     for ax, res in zip(axes, (result_game, result_free)):
         counts = res.winning_mask().sum(axis=1)

@@ -158,21 +158,7 @@ def plot_winning_region(
         _labels(ax, part, dy=0.12)
         handles += _class_patches()
         assert cell is not None
-        marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
-        ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)  # towards the bottom
-        ax.plot(x, y, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
-        handles.append(
-            Line2D(
-                [],
-                [],
-                ls="none",
-                marker=marker,
-                ms=9,
-                color=colour,
-                mec="black",
-                label=f"{fixed} in {part.names[cell]}",
-            )
-        )
+        handles.append(_fixed_marker(ax, part, fixed, cell))
     _draw_target(ax, part, sc.target, fill=False)
     handles = _legend_patches(part, sc.target) + handles
     handles[0] = Patch(facecolor="none", edgecolor=TARGET_EDGE, lw=2.5, label=f"target {sc.target}")
@@ -184,6 +170,15 @@ def plot_winning_region(
     )
     _legend(ax, handles, ncol=min(len(handles), 4), own=own)
     return _maybe_save(fig, path)
+
+
+def _fixed_marker(ax: Axes, part: Partition, fixed: str, cell: int) -> Line2D:
+    """Mark the fixed player's cell (towards its bottom); its legend entry."""
+    marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
+    ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)
+    ax.plot(x, y, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
+    return Line2D([], [], ls="none", marker=marker, ms=9, color=colour, mec="black",
+                  label=f"{fixed} in {part.names[cell]}")
 
 
 def _class_patches() -> list[Patch]:

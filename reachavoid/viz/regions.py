@@ -19,7 +19,6 @@ from matplotlib.patches import Patch
 from reachavoid.partition import Partition
 from reachavoid.scenario import Scenario
 from reachavoid.synthesis import SynthesisResult
-from reachavoid.viz._light import CLASS_COLOURS, CLASS_LABELS
 from reachavoid.viz._common import (
     ATTACKER,
     DEFENDER,
@@ -38,6 +37,7 @@ from reachavoid.viz._common import (
     _starts,
     _toward,
 )
+from reachavoid.viz._light import CLASS_COLOURS, CLASS_LABELS
 
 __all__ = ["compare_regions", "plot_partition", "plot_winning_region"]
 

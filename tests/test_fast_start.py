@@ -121,7 +121,7 @@ def test_continuous_synth_no_figures_draws_no_region(tmp_path) -> None:
     )
     assert "matplotlib" not in _loaded(code)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["files"] == ["strategy.json", "strategy.npz", "summary.json"]  # no picture
-    for key in ("region_defender", "region_attacker"):
+    assert summary["files"] == ["strategy.json", "strategy.npz", "summary.json", "values.npz"]  # no picture
+    for key in ("region_defender", "region_attacker", "values_png"):
         assert summary["outputs"][key] == "not written: figures were not asked for (--no-figures)"
     assert {"defender_slice", "attacker_slice"} <= set(summary["classes"])

@@ -27,11 +27,13 @@ import numpy as np
 
 from reachavoid.errors import SizeLimitError
 
-__all__ = ["GridValues", "grid_values", "VALUES_LIMIT"]
+__all__ = ["GridValues", "grid_values", "VALUES_LIMIT", "BDD_VALUES_LIMIT"]
 
-#: Cell pairs whose values are computed (the ranks are read pair by pair from BDDs for the
-#: BDD engines; the explicit engine's are arrays).
-VALUES_LIMIT = 1_000_000
+#: Cell pairs whose values are computed from the explicit engine's rank arrays (read, not computed).
+VALUES_LIMIT = 4_000_000
+#: ... and from the BDD engines' layers, evaluated pair by pair: measured 0.9 s for 160,000 pairs
+#: and 3-10 s for 923,000 (2 shared cores, load 16).
+BDD_VALUES_LIMIT = 100_000
 
 
 @dataclass(frozen=True)
@@ -93,8 +95,11 @@ def grid_values(res: Any) -> GridValues:
     """
     part = res.spec.abstraction.partition
     n = part.size
-    if n * n > VALUES_LIMIT:
-        raise SizeLimitError(f"{n * n} cell pairs: values are computed up to {VALUES_LIMIT}")
+    explicit = getattr(res.strategy, "ranks", None) is not None
+    limit = VALUES_LIMIT if explicit else BDD_VALUES_LIMIT
+    if n * n > limit:
+        more = "" if explicit else f" from the BDD engines' layers ({VALUES_LIMIT} from the explicit engine's ranks)"
+        raise SizeLimitError(f"{n * n} cell pairs: values are computed up to {limit}{more}")
     if res.strategy is None or (res.attacker is None and res.counter is None):
         raise SizeLimitError(f"engine {res.engine!r} keeps no ranks")
     a, d, k = _pairs(n)

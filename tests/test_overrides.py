@@ -116,3 +116,4 @@ def test_query_answers_for_the_overridden_game(capsys) -> None:
     fast = json.loads(out)
     assert rc == rc2 == 0
     assert slow["winner"] == "defender" and fast["winner"] == "attacker"
+    assert fast["certificate"] == "escape" and fast["time"] > 0 and fast["slack"] == fast["margin"]

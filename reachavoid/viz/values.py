@@ -59,8 +59,8 @@ def grid_values_png(result: Any, values: Any, path: PathLike) -> Path:
     _labels(img, m, part, [f"{n}\n{_grid_label(w, t)}" for n, (w, t) in zip(part.names, cells)], corner=False)
     _target(img, m, part, sc.target, fill=False)
     d = ImageDraw.Draw(img)
-    cx, cy = part.centres[a]
-    ac = m.xy(np.array([cx, cy - 0.6 * (cy - part.vertices[a][:, 1].min())]))[0]  # below the label
+    low = part.vertices[a][np.argmin(part.vertices[a][:, 1])]  # halfway to the lowest vertex: in the
+    ac = m.xy(part.centres[a] + 0.55 * (low - part.centres[a]))[0]  # (convex) cell, below the label
     r = 11 * s
     d.polygon([(ac[0], ac[1] - r), (ac[0] - r, ac[1] + r * 0.8), (ac[0] + r, ac[1] + r * 0.8)],
               fill=_rgb(ATTACKER), outline=(0, 0, 0))

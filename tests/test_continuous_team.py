@@ -160,7 +160,7 @@ def test_cli_synth_and_query(tmp_path, capsys):
     pairs.write_text("xa,ya,xd1,yd1,xd2,yd2\n1,1,8,4,4,8\n9.5,9.5,0.5,0.5,0.5,0.6\n")
     assert main(["query", spec, "--pairs", str(pairs), "--out", str(tmp_path / "out.csv")]) == 0
     rows = (tmp_path / "out.csv").read_text().splitlines()
-    assert rows[0] == "xa,ya,xd1,yd1,xd2,yd2,defender_wins,winner,margin" and ",1,defender," in rows[1]
+    assert rows[0] == "xa,ya,xd1,yd1,xd2,yd2,defender_wins,winner,margin,time,slack,certificate" and ",1,defender," in rows[1]
     pairs.write_text("xa,ya,xd,yd\n1,1,8,4\n")
     assert main(["query", spec, "--pairs", str(pairs), "--out", str(tmp_path / "o2.csv")]) == 2
     capsys.readouterr()

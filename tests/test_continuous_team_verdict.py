@@ -154,7 +154,7 @@ def test_team_query_columns_and_synth_lines(tmp_path, capsys) -> None:
     pairs.write_text("xa,ya,xd1,yd1,xd2,yd2\n6.5,6,1,1,1,2\n7,5.5,7,5.6,1,1\n3,3,9,9,9,8\n")
     assert main(["query", str(spec), "--pairs", str(pairs), "--out", str(tmp_path / "out.csv")]) == 0
     rows = (tmp_path / "out.csv").read_text().splitlines()
-    assert rows[0] == "xa,ya,xd1,yd1,xd2,yd2,defender_wins,winner,margin"
+    assert rows[0] == "xa,ya,xd1,yd1,xd2,yd2,defender_wins,winner,margin,time,slack,certificate"
     from reachavoid import load_spec
 
     res = solve_team_continuous(load_spec(str(spec)))

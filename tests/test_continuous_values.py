@@ -147,3 +147,37 @@ def test_synth_writes_values_and_query_columns(tmp_path, capsys) -> None:
     want = pair_values(res, [4, 1, 6.9], [2, 1, 6], [5, 9, 1], [2, 1, 1])
     assert [float(r[7]) for r in rows] == want.time.tolist()
     assert [r[9] for r in rows] == want.certificates().tolist()
+
+
+def test_team_values_capture_now_hold_and_escape_arrival() -> None:
+    """Two defenders: a capture now is time 0, other team claims hold forever, and the attacker's one
+    run arrives by l / v_a against either defender played in the simulator."""
+    from reachavoid.continuous.team import proxy
+    from reachavoid.continuous.team_result import solve_team_continuous
+    from reachavoid.continuous.values import team_pair_values
+
+    sc = ContinuousScenario(domain=(0, 0, 10, 10), target=(7.0, 6.0), target_radius=0.3, capture_radius=0.8,
+                            attacker=(1.0, 1.0), defenders=((9.0, 1.0), (1.0, 9.0)), resolution=8,
+                            cells_per_period=2.0)
+    res = solve_team_continuous(sc)
+    P = np.random.default_rng(4).uniform(0.0, 10.0, (300, 6))
+    P[:3, 4:] = P[:3, :2] + [0.5, 0.0]  # defender 2 within r of the attacker
+    P = P[np.all([geo.in_free_space(sc, P[:, j], P[:, j + 1]) for j in (0, 2, 4)], axis=0)]
+    v = team_pair_values(res, *P.T)
+    now = v.how == CERTIFICATES.index("captured")
+    assert now.sum() >= 3 and (v.time[now] == 0).all()
+    team = v.how == CERTIFICATES.index("team")
+    assert np.isinf(v.time[team]).all() and (v.code[team] == 1).all()
+    esc = np.nonzero(v.how == CERTIFICATES.index("escape"))[0]
+    esc = esc[np.argsort(v.slack[esc])][:2]
+    assert len(esc) == 2
+    tau = float(res.team.tau)
+    defs = [(P[esc, 2 + 2 * i], P[esc, 3 + 2 * i], sc.speeds[i]) for i in range(2)]
+    paths, _ = escape.best_team_escape(sc, P[esc, 0], P[esc, 1], defs)
+    for j, path in zip(esc, paths):
+        for i in range(2):
+            arena = arena_from_scenario(proxy(sc, i, tau))
+            ctrl = DefenderController(arena.defender_speed, tau, norm=arena.norm, arena=arena)
+            play = simulate(arena, P[j, :2], P[j, 2 + 2 * i: 4 + 2 * i], ChaserDefender(ctrl, arena),
+                            PathAttacker(path), SimSettings(tau=tau, substeps=2, horizon=v.time[j] + 5.0))
+            assert play.outcome == "target" and play.end_time <= v.time[j] * (1 + ROUND_OFF)

@@ -202,22 +202,31 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
                             f"{header(k)[2 * j][1:]} is not in the free space", source=source)
     if not one:
         from reachavoid.continuous.cli import write_pairs
+        from reachavoid.continuous.values import team_pair_values
         from reachavoid.staging import output_file
 
         with output_file(args.out) as st:
-            ver = _solve(args, sc).winner(*pts.T)
-            write_pairs(st.path, header(k), pts, ver)
+            res = _solve(args, sc)
+            ver = res.winner(*pts.T)
+            write_pairs(st.path, header(k), pts, ver, team_pair_values(res, *pts.T, verdict=ver))
         c = ver.counts()
         print(f"{sc.name}: {c['defender']} of {len(pts)} starts certified for the defenders ({k}), "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
         return 0
-    ver = _solve(args, sc).winner(*pts.T)
+    from reachavoid.continuous.values import team_pair_values
+    from reachavoid.continuous.values_report import value_json, value_text
+
+    res = _solve(args, sc)
+    ver = res.winner(*pts.T)
+    val = team_pair_values(res, *pts.T, verdict=ver)
     data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(ver.code[0] == 1),
-            "winner": str(ver.names()[0]), "margin": float(ver.margin[0])}
+            "winner": str(ver.names()[0]), "margin": float(ver.margin[0]),
+            **value_json(float(val.time[0]), float(val.slack[0]), int(val.how[0]))}
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         print(f"defender_wins: {data['defender_wins']}")
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+        print(f"value: {value_text(data)}")
     return 0

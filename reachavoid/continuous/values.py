@@ -18,6 +18,10 @@ names a certificate; each gives a time bound (docs/SEMANTICS.md, "Values"):
   l / v_a (l the path's length); slack: the escape margin m (>= delta);
 - no claim: time and slack ``nan``.
 
+Several defenders (:func:`team_pair_values`): a capture now by any defender (time 0),
+any other team claim holds forever (``team``), and the attacker's one run against every
+defender (:func:`reachavoid.continuous.escape.best_team_escape`) enters T by l / v_a.
+
 Only reads a :class:`reachavoid.continuous.result.ContinuousResult`.
 """
 
@@ -31,10 +35,10 @@ import numpy as np
 from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.verdict import ATTACKER, DEFENDER
 
-__all__ = ["Values", "pair_values", "CERTIFICATES", "intercept_time"]
+__all__ = ["Values", "pair_values", "team_pair_values", "CERTIFICATES", "intercept_time"]
 
-#: The certificate behind each pair's value, by code (0: no claim).
-CERTIFICATES = ("none", "captured", "intercept", "guard", "game", "escape")
+#: The certificate behind each pair's value, by code (0: no claim; "team": a team's certificate).
+CERTIFICATES = ("none", "captured", "intercept", "guard", "game", "escape", "team")
 
 
 @dataclass(frozen=True)
@@ -116,4 +120,27 @@ def pair_values(res: Any, xa: Any, ya: Any, xd: Any, yd: Any, verdict: Any = Non
     if a.any():
         time[a] = _escape_times(res, xa[a], ya[a], xd[a], yd[a])
         slack[a], how[a] = np.asarray(ver.margin)[a], 5
+    return Values(code, time, slack, how)
+
+
+def team_pair_values(res: Any, xa: Any, ya: Any, *xy: Any, verdict: Any = None) -> Values:
+    """The values of a team's starts ``xa, ya, xd1, yd1, ..., xdk, ydk`` (module docstring)."""
+    from reachavoid.continuous.escape import best_team_escape
+
+    pts = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, *xy)))
+    sc, k = res.scenario, len(xy) // 2
+    ver = res.winner(*pts) if verdict is None else verdict
+    code, margin = np.asarray(ver.code), np.asarray(ver.margin)
+    dist = np.min([np.hypot(pts[0] - pts[2 + 2 * i], pts[1] - pts[3 + 2 * i]) for i in range(k)], axis=0)
+    d = code == DEFENDER
+    now = d & (dist <= sc.capture_radius - geo.slack(sc))
+    time = np.where(now, 0.0, np.where(d, np.inf, np.nan))
+    slack = np.where(now, sc.capture_radius - dist, np.where(d, margin, np.nan))
+    how = np.where(now, 1, np.where(d, CERTIFICATES.index("team"), 0)).astype(np.int8)
+    a = code == ATTACKER
+    if a.any():
+        defs = [(pts[2 + 2 * i][a], pts[3 + 2 * i][a], sc.speeds[i]) for i in range(k)]
+        paths, _ = best_team_escape(sc, pts[0][a], pts[1][a], defs)
+        length = np.hypot(*np.diff(paths, axis=1).transpose(2, 0, 1)).sum(axis=1)
+        time[a], slack[a], how[a] = length / float(sc.attacker_speed), margin[a], CERTIFICATES.index("escape")
     return Values(code, time, slack, how)

@@ -18,7 +18,7 @@ import numpy as np
 
 from reachavoid.continuous.values import CERTIFICATES, pair_values
 
-__all__ = ["slice_values", "write_values", "value_json", "start_value"]
+__all__ = ["slice_values", "write_values", "value_json", "value_text", "start_value"]
 
 
 def slice_values(res: Any, fixed: tuple[float, float], moving: str, samples: int | None = None) -> dict[str, Any]:
@@ -90,5 +90,6 @@ def value_text(v: dict[str, Any]) -> str:
     if how == "escape":
         return f"the attacker enters the target by t = {v['time']:.4g} s (escape, slack {v['slack']:.4g})"
     if v["holds_forever"]:
-        return f"the defender holds forever ({how}; no capture time promised, slack {v['slack']:.4g})"
+        who = "the defenders hold" if how == "team" else "the defender holds"
+        return f"{who} forever ({how}; no capture time promised, slack {v['slack']:.4g})"
     return f"the defender captures by t = {v['time']:.4g} s ({how}, slack {v['slack']:.4g})"

@@ -10,8 +10,8 @@ module level or inside a function. The rules:
 
 - no import circle between modules;
 - data flows one way: a module imports only from its own layer or a lower one.
-  The layers, lowest first: ``common`` (what every game uses); the games' ``model``
-  and ``specfile``; ``solve``; ``check``; ``control``; ``report`` and ``viz``;
+  The layers, lowest first: ``common`` (what every game uses); the games' ``model``,
+  ``specfile`` and ``overrides``; ``solve``; ``check``; ``control``; ``report`` and ``viz``;
   ``sweep``; ``cli``; the package's ``__init__`` files (the public API).
 """
 
@@ -64,7 +64,7 @@ def layer(name: str) -> int:
     top = parts[0]
     if top == "common":
         return 0
-    if top == "specfile":
+    if top in ("specfile", "overrides"):
         return 1
     if top in GAMES:
         return 1 + STAGES.index(parts[1])

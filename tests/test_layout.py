@@ -37,7 +37,7 @@ def test_each_game_has_its_stage_packages():
     for game, stages in (("grid", arch.STAGES), ("teams", arch.STAGES),
                          ("continuous", ("model", "solve", "control", "report"))):
         assert sorted(p.name for p in (pkg / game).iterdir() if p.is_dir() and p.name != "__pycache__") == sorted(stages)
-    assert not [p.name for p in pkg.glob("*.py") if p.name not in ("__init__.py", "specfile.py")]
+    assert not [p.name for p in pkg.glob("*.py") if p.name not in ("__init__.py", "specfile.py", "overrides.py")]
 
 
 def test_module_table_of_the_docs_is_current():

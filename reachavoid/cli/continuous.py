@@ -74,6 +74,9 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         return team_cli.synth(args, _scenario(args, spec))
     sc = _scenario(args, spec)
     with output_folder(out_path(args, sc.name)) as st:
+        from reachavoid.overrides import record
+
+        record(args, st)
         t0 = time.perf_counter()
         res = solve_continuous(sc)
         args.clock.add("solve", time.perf_counter() - t0)
@@ -83,11 +86,16 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         save_continuous(res, st.dir)  # strategy.json + strategy.npz: `reachavoid next`, load_strategy
         classes, outputs = region_slices(res, st.dir, getattr(args, "figures", True))
         args.clock.add("outputs", time.perf_counter() - t0)
-        data = write_summary(args, {**summary(res, classes), "outputs": outputs}, st)
+        from reachavoid.continuous.report.values import start_value, value_text
+
+        value = start_value(res)
+        data = write_summary(args, {**summary(res, classes), "value": value, "outputs": outputs}, st)
     p = res.parameters()
     lines = [f"{p['nx']}x{p['ny']} cells of side {p['cell_side_h']:.4g}, tau {p['tau']:.4g}, "
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
     lines += class_lines(classes, data["obstructions"])
+    if value is not None:
+        lines.append("value at the start: " + value_text(value) + " (values.npz, values.png)")
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
 
 
@@ -122,7 +130,10 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
             res = solve_continuous(_scenario(args, spec))
             _check_free(res, pts, args.pairs)
             ver = res.winner(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
-            write_pairs(st.path, ["xa", "ya", "xd", "yd"], pts, ver)
+            from reachavoid.continuous.solve.values import pair_values
+
+            write_pairs(st.path, ["xa", "ya", "xd", "yd"], pts, ver,
+                        pair_values(res, pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3], ver))
         c = ver.counts()
         print(f"{res.scenario.name}: {c['defender']} of {len(pts)} pairs certified for the defender, "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
@@ -136,6 +147,11 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
     xa, ya, xd, yd = (float(c) for c in pts[0])
     data: dict[str, Any] = {"xa": xa, "ya": ya, "xd": xd, "yd": yd, "defender_wins": int(win[0]),
                             "winner": str(names[0]), "margin": float(ver.margin[0])}
+    from reachavoid.continuous.report.values import value_json, value_text
+    from reachavoid.continuous.solve.values import pair_values
+
+    val = pair_values(res, pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3], verdict=ver)
+    data.update(value_json(float(val.time[0]), float(val.slack[0]), int(val.how[0])))
     if win[0]:
         data["first_action"] = res.defender_action(xa, ya, xd, yd).to_json()
     if args.json:
@@ -145,6 +161,7 @@ def query(args: argparse.Namespace, spec: ContinuousScenario) -> int:
         print(f"defender_wins: {data['defender_wins']}"
               + (f" (first action: {data['first_action']['mode']})" if win[0] else ""))
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+        print(f"value: {value_text(data)}")
     return 0
 
 

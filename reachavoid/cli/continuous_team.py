@@ -135,7 +135,10 @@ def synth(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     if not all(_is_point(v) for v in (sc.attacker, *sc.defenders)):
         raise SpecError("several defenders need start points (x, y), not regions", source=args.spec,
                         field="defenders")
+    from reachavoid.overrides import record
+
     with output_folder(out_path(args, sc.name)) as st:
+        record(args, st)
         t0 = time.perf_counter()
         try:
             res = solve_team_continuous(sc)
@@ -208,23 +211,32 @@ def query(args: argparse.Namespace, sc: ContinuousScenario) -> int:
     if not one:
         from reachavoid.common.staging import output_file
         from reachavoid.continuous.report.summary import write_pairs
+        from reachavoid.continuous.solve.values import team_pair_values
 
         with output_file(args.out) as st:
-            ver = _solve(args, sc).winner(*pts.T)
-            write_pairs(st.path, header(k), pts, ver)
+            res = _solve(args, sc)
+            ver = res.winner(*pts.T)
+            write_pairs(st.path, header(k), pts, ver, team_pair_values(res, *pts.T, verdict=ver))
         c = ver.counts()
         print(f"{sc.name}: {c['defender']} of {len(pts)} starts certified for the defenders ({k}), "
               f"{c['attacker']} for the attacker, {c['unknown']} no claim; wrote {st.out}")
         return 0
-    ver = _solve(args, sc).winner(*pts.T)
+    from reachavoid.continuous.report.values import value_json, value_text
+    from reachavoid.continuous.solve.values import team_pair_values
+
+    res = _solve(args, sc)
+    ver = res.winner(*pts.T)
+    val = team_pair_values(res, *pts.T, verdict=ver)
     data = {**dict(zip(header(k), (float(c) for c in pts[0]))), "defender_wins": int(ver.code[0] == 1),
-            "winner": str(ver.names()[0]), "margin": float(ver.margin[0])}
+            "winner": str(ver.names()[0]), "margin": float(ver.margin[0]),
+            **value_json(float(val.time[0]), float(val.slack[0]), int(val.how[0]))}
     if args.json:
         json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         print(f"defender_wins: {data['defender_wins']}")
         print(f"winner: {data['winner']} (margin {data['margin']:.6g})")
+        print(f"value: {value_text(data)}")
     return 0
 
 

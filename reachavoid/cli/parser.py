@@ -33,6 +33,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in (games, synth, query, matrix, simulate, next_move):  # one module per command
         command.add(sub)
+    from reachavoid.overrides import add_set_option
+
+    for name in ("games", "synth", "query", "matrix", "simulate"):  # every command that takes a SPEC
+        add_set_option(sub.choices[name])
 
     from reachavoid.cli.sweep import add_parser as add_sweep  # dask only inside the command
 

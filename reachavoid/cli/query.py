@@ -6,15 +6,15 @@ import argparse
 from typing import Any
 
 from reachavoid.cli.limits import add_limit_options
+from reachavoid.cli.shared import load
 from reachavoid.common.errors import SpecError
-from reachavoid.specfile import load_spec
 
 
 def run(args: argparse.Namespace) -> int:
     from reachavoid.common.resources import parse_size
     from reachavoid.continuous.model.scenario import ContinuousScenario
 
-    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
+    loaded = load(args, parse_size(args.max_memory) if args.max_memory else None)
     if not isinstance(loaded, ContinuousScenario):
         raise SpecError("query needs a continuous spec (ContinuousScenario)", source=args.spec)
     from reachavoid.cli.continuous import checked as continuous_module

@@ -56,7 +56,7 @@ def grid_scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
     from reachavoid.common.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    sc = loaded if loaded is not None else load_spec(args.spec, max_memory=limit)
+    sc = loaded if loaded is not None else load(args, limit)
     if not isinstance(sc, Scenario):
         raise SpecError(f"'{args.command}' needs a grid or polygon-cell spec (Scenario); this one is a "
                         "ContinuousScenario (use synth, query)", source=args.spec)
@@ -99,3 +99,23 @@ def progress_printer(quiet: bool):
 def out_path(args: argparse.Namespace, name: str) -> Path:
     """``--out``, else ``build/<spec name>``."""
     return Path(args.out) if args.out else Path("build") / name
+
+
+#: The command-line flags that set a scenario field: ``--set`` must not set the same field.
+_FLAG_FIELDS = (*OPTIONS, "resolution", "tau", "cells_per_period")
+
+
+def load(args: argparse.Namespace, limit: int | None) -> Any:
+    """The spec's scenario with the ``--set`` overrides (:mod:`reachavoid.overrides`); records them
+    as ``args.overrides`` for summary.json."""
+    from reachavoid.overrides import SOURCE, apply_overrides, overrides_json
+
+    pairs = getattr(args, "set", None) or []
+    for text in pairs:
+        path = text.partition("=")[0].strip()
+        if path in _FLAG_FIELDS and getattr(args, path, None) is not None:
+            raise SpecError(f"give --set {path}=... or --{path.replace('_', '-')}, not both", source=SOURCE,
+                            field=path)
+    sc = apply_overrides(load_spec(args.spec, max_memory=limit), pairs)
+    args.overrides = overrides_json(sc, pairs)
+    return sc

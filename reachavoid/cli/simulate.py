@@ -10,20 +10,20 @@ from typing import Any
 from reachavoid.cli.shared import (
     LazyChoices,
     grid_scenario,
+    load,
     out_path,
     print_json,
     semantic_options,
 )
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.model.scenario import Scenario
-from reachavoid.specfile import load_spec
 
 
 def run(args: argparse.Namespace) -> int:
     from reachavoid.common.resources import parse_size
     from reachavoid.continuous.model.scenario import ContinuousScenario
 
-    loaded = load_spec(args.spec, max_memory=parse_size(args.max_memory) if args.max_memory else None)
+    loaded = load(args, parse_size(args.max_memory) if args.max_memory else None)
     if isinstance(loaded, ContinuousScenario):
         from reachavoid.cli.continuous import checked as continuous_module
 

@@ -10,13 +10,13 @@ from typing import Any
 
 from reachavoid.cli.shared import (
     grid_scenario,
+    load,
     out_path,
     progress_printer,
     semantic_options,
 )
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.model.scenario import Scenario
-from reachavoid.specfile import load_spec
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     clock.add("imports", time.perf_counter() - t0)
     t0 = time.perf_counter()
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
-    loaded = load_spec(args.spec, max_memory=limit)
+    loaded = load(args, limit)
     if isinstance(loaded, ContinuousScenario):
         clock.add("load", time.perf_counter() - t0)
         from reachavoid.cli.continuous import checked as continuous_module
@@ -50,6 +50,9 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError(f"--check explicit runs up to {CHECK_LIMIT} cell pairs, this arena has {pairs}; "
                             "use --check auto or symbolic", source="<command line>", field="check")
     with output_folder(out_path(args, sc.name)) as st:
+        from reachavoid.overrides import record
+
+        record(args, st)
         clock.add("load", time.perf_counter() - t0)
         lines = _synth_grid(args, sc, limit, st)
     print("\n".join(lines))
@@ -116,7 +119,7 @@ def add(sub: Any) -> None:
                         "rank check (explicit engine; --check symbolic forces the closure), plus the "
                         "explicit one on small arenas (auto) or up to 10^6 pairs (explicit)")
     y.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
-                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 100 cells); "
+                   help="draw strategy.png (up to 400 states) and winning_region.png (up to 4096 cells); "
                         "about 1-3 s")
     y.add_argument("--quiet", action="store_true", help="no progress line")
     y.add_argument("--nearest", action=argparse.BooleanOptionalAction, default=None,

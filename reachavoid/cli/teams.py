@@ -23,8 +23,10 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
                         source="<command line>", field="engine")
     team = team_of(sc)
     from reachavoid.common.staging import output_folder
+    from reachavoid.overrides import record
 
     with output_folder(Path(args.out) if args.out else Path("build") / sc.name) as st:
+        record(args, st)
         if team.m > 1:
             from reachavoid.teams.report.attackers import synth_attackers
 

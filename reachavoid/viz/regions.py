@@ -37,6 +37,7 @@ from reachavoid.viz._common import (
     _starts,
     _toward,
 )
+from reachavoid.viz._light import CLASS_COLOURS, CLASS_LABELS
 
 __all__ = ["compare_regions", "plot_partition", "plot_winning_region"]
 
@@ -141,7 +142,7 @@ def plot_winning_region(
     own = ax is None
     fig, ax = _axes(ax, part, extra=1.2 if fixed is None else 0.0)
     cmap = colors.LinearSegmentedColormap.from_list(
-        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+        "attacker_defender", [CLASS_COLOURS[2], "#f7f7f7", CLASS_COLOURS[1]]
     )
     handles: list[Any] = []
     if fixed is None:
@@ -151,29 +152,13 @@ def plot_winning_region(
         sm = _scalar_mappable(cmap, 0.0, 1.0)
         cbar = fig.colorbar(sm, ax=ax, shrink=0.8, pad=0.02)
         cbar.set_label("fraction of defender cells that win")
+        handles += _class_patches()
     else:
         _draw_cells(ax, part, facecolors=[cmap(1.0) if v else cmap(0.0) for v in values])
         _labels(ax, part, dy=0.12)
-        handles += [
-            Patch(facecolor=cmap(1.0), edgecolor=EDGE, label="defender wins"),
-            Patch(facecolor=cmap(0.0), edgecolor=EDGE, label="attacker wins"),
-        ]
+        handles += _class_patches()
         assert cell is not None
-        marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
-        ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)  # towards the bottom
-        ax.plot(x, y, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
-        handles.append(
-            Line2D(
-                [],
-                [],
-                ls="none",
-                marker=marker,
-                ms=9,
-                color=colour,
-                mec="black",
-                label=f"{fixed} in {part.names[cell]}",
-            )
-        )
+        handles.append(_fixed_marker(ax, part, fixed, cell))
     _draw_target(ax, part, sc.target, fill=False)
     handles = _legend_patches(part, sc.target) + handles
     handles[0] = Patch(facecolor="none", edgecolor=TARGET_EDGE, lw=2.5, label=f"target {sc.target}")
@@ -185,6 +170,23 @@ def plot_winning_region(
     )
     _legend(ax, handles, ncol=min(len(handles), 4), own=own)
     return _maybe_save(fig, path)
+
+
+def _fixed_marker(ax: Axes, part: Partition, fixed: str, cell: int) -> Line2D:
+    """Mark the fixed player's cell (towards its bottom); its legend entry."""
+    marker, colour = ("s", DEFENDER) if fixed == "defender" else ("^", ATTACKER)
+    ((x, y),) = _toward(part, [cell], lambda v: -v[:, 1], 0.5)
+    ax.plot(x, y, marker=marker, ms=12, color=colour, mec="black", ls="none", zorder=6)
+    return Line2D([], [], ls="none", marker=marker, ms=9, color=colour, mec="black",
+                  label=f"{fixed} in {part.names[cell]}")
+
+
+def _class_patches() -> list[Patch]:
+    """The three verdicts of every region picture (:data:`reachavoid.viz._light.CLASS_COLOURS`);
+    the grid game has no "no claim" pairs: every pair is decided."""
+    return [Patch(facecolor=CLASS_COLOURS[1], edgecolor=EDGE, label=CLASS_LABELS[1]),
+            Patch(facecolor=CLASS_COLOURS[2], edgecolor=EDGE, label=CLASS_LABELS[2]),
+            Patch(facecolor=CLASS_COLOURS[0], edgecolor=EDGE, label=CLASS_LABELS[0] + " (none on a grid)")]
 
 
 def _scalar_mappable(cmap: Any, lo: float, hi: float) -> ScalarMappable:
@@ -206,7 +208,7 @@ def compare_regions(
     axes = fig.subplots(1, 2)
     n = part.size
     cmap = colors.LinearSegmentedColormap.from_list(
-        "attacker_defender", ["#ef8a62", "#f7f7f7", "#67a9cf"]
+        "attacker_defender", [CLASS_COLOURS[2], "#f7f7f7", CLASS_COLOURS[1]]
     )
     for ax, res in zip(axes, (result_game, result_free)):
         counts = res.winning_mask().sum(axis=1)

@@ -57,19 +57,22 @@ def class_lines(classes: dict[str, dict[str, int]], obstructions: list[str]) -> 
 def region_slices(res: ContinuousResult, folder: Path, figures: bool) -> tuple[dict, dict[str, str]]:
     """Both slices' verdict counts (summary.json's ``*_slice``), and their pictures unless
     ``--no-figures``; returns (counts, summary.json's ``outputs``: a file name or why not)."""
-    from reachavoid.viz.continuous_region import plot_region_slice, region_slice
+    from reachavoid.continuous.report.values import slice_values, write_values
+    from reachavoid.viz.continuous_region import plot_region_slice
 
     sc = res.scenario
-    classes, outputs = {}, {}
+    classes, outputs, slices = {}, {}, []
     for key, fixed, moving in (("region_defender", sc.attacker, "defender"),
                                ("region_attacker", sc.defender, "attacker")):
-        values = region_slice(res, anchor(fixed), moving)
+        slices.append(slice_values(res, anchor(fixed), moving))  # the verdicts and their values
+        values = (slices[-1]["xs"], slices[-1]["ys"], slices[-1]["code"])
         classes[f"{moving}_slice"] = slice_counts(values[2])
         if figures:
             plot_region_slice(res, anchor(fixed), moving, folder / f"{key}.png", values=values)
             outputs[key] = f"{key}.png"
         else:
             outputs[key] = "not written: figures were not asked for (--no-figures)"
+    outputs.update(write_values(res, slices, folder, figures))
     return classes, outputs
 
 
@@ -102,8 +105,10 @@ def print_summary(args: argparse.Namespace, data: dict[str, Any], out: Path, win
     return 0
 
 
-def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any) -> None:
-    """The query's answer file: the start columns, then defender_wins (0/1), winner and margin.
+def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any, values: Any = None) -> None:
+    """The query's answer file: the start columns, then defender_wins (0/1), winner and margin,
+    and with ``values`` (:class:`reachavoid.continuous.solve.values.Values`) time (seconds; ``inf``:
+    holds forever, ``nan``: no claim), slack and certificate.
 
     ``ver`` is a three-valued ``Verdict``, or a boolean array of defender wins (teams).
     """
@@ -116,7 +121,10 @@ def write_pairs(path: Path, head: list[str], pts: np.ndarray, ver: Any) -> None:
         for row, v in zip(pts, ver):
             w.writerow([*(repr(float(c)) for c in row), int(v)])
     else:
-        w.writerow([*head, "defender_wins", "winner", "margin"])
-        for row, v, n, m in zip(pts, ver.code == 1, ver.names(), ver.margin):
-            w.writerow([*(repr(float(c)) for c in row), int(v), n, repr(float(m))])
+        more = [] if values is None else ["time", "slack", "certificate"]
+        w.writerow([*head, "defender_wins", "winner", "margin", *more])
+        for k, (row, v, n, m) in enumerate(zip(pts, ver.code == 1, ver.names(), ver.margin)):
+            extra = [] if values is None else [repr(float(values.time[k])), repr(float(values.slack[k])),
+                                               str(values.certificates()[k])]
+            w.writerow([*(repr(float(c)) for c in row), int(v), n, repr(float(m)), *extra])
     atomic_write(path, buf.getvalue())

@@ -17,6 +17,7 @@ from reachavoid.common.staging import atomic_write
 from reachavoid.grid.check.verify import CheckReport
 from reachavoid.grid.control.automaton import counter_play, enumerate_automaton
 from reachavoid.grid.model.games import CSV_LIMIT
+from reachavoid.grid.report.limits import REGION_LIMIT
 from reachavoid.grid.solve.spectext import TEXT_LIMIT, spec_text
 from reachavoid.grid.solve.synthesis import SynthesisResult
 
@@ -26,8 +27,6 @@ __all__ = ["summary", "write_outputs", "WINNING_LIST_LIMIT", "DRAW_LIMIT"]
 WINNING_LIST_LIMIT = 10_000
 #: Automata enumerated and drawn up to this many states.
 DRAW_LIMIT = 400
-#: winning_region.png is drawn up to this many cells (with labels in every cell).
-REGION_LIMIT = 100
 #: games.csv is written by ``synth`` up to this many games (about 1 s); larger
 #: tables only on request, with ``reachavoid games --table``.
 REPORT_CSV_LIMIT = 100_000
@@ -129,6 +128,9 @@ def write_outputs(
         play = counter_play(res)
         extra["counterstrategy_play"] = [list(x) for x in play]
     _region(res, out, note, figures)
+    from reachavoid.grid.report.values import write_grid_values  # values.npz, values.png
+
+    extra["values"] = write_grid_values(res, out, note, figures)
     return extra, written
 
 
@@ -172,7 +174,7 @@ def _region(res: SynthesisResult, out: Path, note, figures: bool) -> None:
         return
     if size > REGION_LIMIT:
         note("winning_region", None, f"{size} cells: the picture is drawn up to {REGION_LIMIT} cells "
-             "(1-3 s above; `reachavoid.viz.plot_winning_region` draws it)")
+             "(`reachavoid.viz.plot_winning_region` draws it)")
         return
     from reachavoid.viz.raster import winning_region_png  # Pillow: no matplotlib to import
 

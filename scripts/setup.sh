@@ -13,6 +13,15 @@ if ! command -v dot >/dev/null 2>&1; then
     if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
     $SUDO apt-get update -qq && $SUDO apt-get install -y -qq graphviz >/dev/null
 fi
+# the viewer's browser tests (tests/test_view_browser.py) drive Debian's chromium; without
+# it they are skipped with that reason, so a failed install does not stop the setup
+if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then
+    echo "setup: installing Debian's chromium and chromium-driver (for the viewer's browser tests)"
+    if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
+    { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq chromium chromium-driver >/dev/null; } \
+        || { [ "${CI:-}" != true ] || { echo "setup: CI needs chromium (apt-get failed)" >&2; exit 1; }
+             echo "setup: warning: chromium not installed; the browser tests will be skipped" >&2; }
+fi
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 VPIP=".venv/bin/python -m pip"
 # this machine's pip configuration may name local indexes that do not exist

@@ -5,7 +5,7 @@ RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 BENCH_STAMP := .venv/.bench-installed
 
-.PHONY: setup synth matrix games simulate notebooks docs test test-all lint pytest pytest-all fuzz lock upgrade bench bench-quick bench-teams clean
+.PHONY: setup synth matrix games simulate view notebooks docs test test-all lint pytest pytest-all fuzz lock upgrade bench bench-quick bench-teams clean
 
 $(STAMP): pyproject.toml scripts/setup.sh requirements/lock.txt requirements/tulip.txt
 	bash scripts/setup.sh
@@ -23,6 +23,10 @@ games: $(STAMP)
 
 simulate: $(STAMP)
 	$(RA) simulate specs/$(SPEC).py --out build/$(SPEC)
+
+# the game in a browser (docs/viewer.md): prints a URL with its token; Ctrl-C stops it
+view: $(STAMP)
+	$(RA) view specs/$(SPEC).py
 
 # a parameter study on a local Dask cluster (resumable: run it again to finish an interrupted one)
 .PHONY: sweep-example

@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``, ``reachavoid next DIR``,
+"""Command line: ``reachavoid games|synth|query|matrix|simulate|view SPEC [options]``, ``reachavoid next DIR``,
 ``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
@@ -568,8 +568,10 @@ def _parser() -> argparse.ArgumentParser:
     _add_next(sub)
 
     from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
+    from reachavoid.view.server import add_parser as add_view  # starlette only inside the command
 
     add_sweep(sub)
+    add_view(sub)
     return p
 
 
@@ -587,7 +589,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.clock = clock
         from reachavoid import progress
 
-        if args.command == "sweep":  # its own Ctrl-C handling (settled cases are kept) and progress line
+        if args.command in ("sweep", "view"):  # their own Ctrl-C handling (sweep keeps settled cases)
             with progress.shown(True):
                 return int(args.func(args))
         from reachavoid.abort import guarded

@@ -60,12 +60,16 @@ def _error(status: int, msg: str, **more: Any) -> JSONResponse:
 
 async def _body(req: Request) -> dict[str, Any]:
     """The request's JSON object (400 when it is not one, 413 when too large)."""
-    size = req.headers.get("content-length")
-    if size is not None and (not size.isdigit() or int(size) > MAX_BODY):
+    parts, size = [], 0
+    async for chunk in req.stream():  # read to the end (a reset connection would hide the answer)
+        size += len(chunk)
+        if size <= MAX_BODY:
+            parts.append(chunk)
+        elif size > 64 * MAX_BODY:
+            break
+    if size > MAX_BODY:
         raise HTTPException(413, f"the body must be at most {MAX_BODY} bytes")
-    raw = await req.body()
-    if len(raw) > MAX_BODY:
-        raise HTTPException(413, f"the body must be at most {MAX_BODY} bytes")
+    raw = b"".join(parts)
     try:
         data = json.loads(raw or b"{}")
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -73,6 +77,17 @@ async def _body(req: Request) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise HTTPException(400, "the body must be a JSON object")
     return data
+
+
+def _guarded(answer: Any) -> Response:
+    """``answer()``, or a 500 with one line for an unexpected failure (SpecError stays a 400)."""
+    try:
+        return answer()
+    except (SpecError, HTTPException, NotReady):
+        raise
+    except Exception as exc:  # noqa: BLE001 - the client gets one line, the server goes on
+        kind = type(exc).__name__ if isinstance(exc, (ReachAvoidError, OSError)) else "internal error"
+        return _error(500, f"{kind}: {exc}".splitlines()[0])
 
 
 def _static(name: str) -> bytes:
@@ -100,7 +115,7 @@ def build_app(session: Session, token: str) -> ASGIApp:
             body = await _body(req)
             model = session.model()
             with session.lock:
-                return JSONResponse(getattr(model, method)(body))
+                return _guarded(lambda: JSONResponse(getattr(model, method)(body)))
 
         return route
 
@@ -109,13 +124,14 @@ def build_app(session: Session, token: str) -> ASGIApp:
         if not hasattr(model, "automaton_svg"):
             raise HTTPException(404, "this game has no automaton picture")
         with session.lock:
-            return Response(model.automaton_svg(), media_type="image/svg+xml")
+            return _guarded(lambda: Response(model.automaton_svg(), media_type="image/svg+xml"))
 
     async def edit(req: Request) -> Response:
         return JSONResponse(session.edit((await _body(req)).get("changes")))
 
     async def save(req: Request) -> Response:
-        return JSONResponse(session.save((await _body(req)).get("name")))
+        name = (await _body(req)).get("name")
+        return _guarded(lambda: JSONResponse(session.save(name)))
 
     routes = [Route("/", page), Route("/static/{name}", static), Route("/api/status", status),
               Route("/api/region", query("region"), methods=["POST"]),

@@ -66,6 +66,8 @@ class ContinuousModel:
 
             self.kind, self.res = "continuous", solve_continuous(sc)
             self.strategy = SavedContinuousStrategy(meta={}, result=self.res)
+            import cvxpy  # noqa: F401 - the first step's import (the controller's), done while solving
+            import reachavoid.continuous.closed_loop  # noqa: F401
             self.tau = float(self.res.abstraction.tau)
 
     def describe(self) -> dict[str, Any]:

@@ -9,7 +9,7 @@
   const S = {
     status: "loading", scene: null, editable: null, legend: [], choices: {}, generation: -1,
     attacker: null, defenders: [], moving: 0, region: null, regions: 0, mode: "setup",
-    play: null, aim: null, steps: [], changes: {}, drag: null, node: null, timer: null, busy: false,
+    play: null, aim: null, steps: [], changes: {}, message: "", drag: null, node: null, timer: null, busy: false,
   };
   window.RA = { S: S, toCanvas: toCanvas, fromCanvas: fromCanvas };
 
@@ -22,7 +22,7 @@
       return r.json().then((j) => (r.ok ? j : Promise.reject(Object.assign(new Error(j.error), { status: r.status }))));
     });
   }
-  function say(text, ok) { const m = $("message"); m.textContent = text || ""; m.style.color = ok ? "#225" : "#a00"; }
+  function say(text, ok) { S.message = text || ""; const m = $("message"); m.textContent = text || ""; m.style.color = ok ? "#225" : "#a00"; }
   function setStatus(s, text) { S.status = s; document.body.dataset.status = s; $("status").textContent = text || s; }
 
   // ---------------------------------------------------------------- geometry
@@ -296,5 +296,6 @@
   $("save").addEventListener("click", save);
   $("moving").addEventListener("change", (ev) => { S.moving = Number(ev.target.value); refreshRegion(); });
   window.RA.step = stepOnce;
+  window.RA.regionBusy = () => regionBusy || regionAgain;
   poll();
 })();

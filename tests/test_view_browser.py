@@ -20,8 +20,20 @@ from typing import Any
 import numpy as np
 import pytest
 from scenarios import some_slow
-from view_browser import (MISSING, ROOT, browser, button, click, drag, open_page, press, settled,
-                          state, until, viewer)
+from view_browser import (
+    MISSING,
+    ROOT,
+    browser,
+    button,
+    click,
+    drag,
+    open_page,
+    press,
+    settled,
+    state,
+    until,
+    viewer,
+)
 
 from reachavoid.cli import main
 

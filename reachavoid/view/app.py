@@ -54,8 +54,8 @@ class TokenGate:
         await self.app(scope, receive, send)
 
 
-def _error(status: int, msg: str, **more: Any) -> JSONResponse:
-    return JSONResponse({"error": msg, **more}, status_code=status)
+def _error(code: int, msg: str, **more: Any) -> JSONResponse:
+    return JSONResponse({"error": msg, **more}, status_code=code)
 
 
 async def _body(req: Request) -> dict[str, Any]:

@@ -27,6 +27,14 @@ SAMPLES = 96
 TEAM_SAMPLES = 64
 
 
+def _warm() -> None:
+    """Import the controller's modules (cvxpy) while solving, not in the first step (2 s under load)."""
+    import importlib
+
+    for name in ("cvxpy", "reachavoid.continuous.closed_loop"):
+        importlib.import_module(name)
+
+
 def _start(v: Any) -> list[float]:
     """A start point, or the centroid of a start region."""
     if len(v) == 2 and not isinstance(v[0], (list, tuple)):
@@ -55,6 +63,8 @@ class ContinuousModel:
 
     def __init__(self, sc: Any) -> None:
         self.sc = sc
+        self.res: Any
+        self.strategy: Any
         if sc.team:
             from reachavoid.continuous.team_result import solve_team_continuous
 
@@ -66,8 +76,7 @@ class ContinuousModel:
 
             self.kind, self.res = "continuous", solve_continuous(sc)
             self.strategy = SavedContinuousStrategy(meta={}, result=self.res)
-            import cvxpy  # noqa: F401 - the first step's import (the controller's), done while solving
-            import reachavoid.continuous.closed_loop  # noqa: F401
+            _warm()
             self.tau = float(self.res.abstraction.tau)
 
     def describe(self) -> dict[str, Any]:

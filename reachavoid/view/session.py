@@ -114,7 +114,9 @@ class Session:
         self.written: set[Path] = set()
         self.lock = threading.Lock()  # the model's queries, one at a time
         self._state = threading.Lock()
-        self.generation, self.scenario, self._model, self._error = 0, sc, None, None
+        self.generation, self.scenario = 0, sc
+        self._model: Any = None
+        self._error: str | None = None
         self.seconds: float | None = None
         self._solve_async(sc)
 
@@ -126,7 +128,8 @@ class Session:
 
     def _solve(self, sc: Any, gen: int) -> None:
         t0 = time.perf_counter()
-        model, error = None, None
+        model: Any = None
+        error: str | None = None
         try:
             model = make_model(sc)
         except (SpecError, ReachAvoidError, ValueError, MemoryError) as exc:

@@ -150,7 +150,8 @@
 
   // ---------------------------------------------------------------- play
   function stepOnce() {
-    if (S.busy || !S.scene || !S.scene.playable) return Promise.resolve();
+    if (!S.scene || !S.scene.playable) { if (S.scene) say(S.scene.not_playable); return Promise.resolve(); }
+    if (S.busy) return Promise.resolve();
     if (S.mode !== "play") { S.mode = "play"; S.play = { t: 0, state: null, start: [S.attacker, S.defenders.slice()] }; S.aim = S.aim || posOf(S.attacker); }
     const req = { attacker: S.attacker, defenders: S.defenders, toward: S.aim || posOf(S.attacker), t: S.play.t, state: S.play.state };
     S.busy = true;

@@ -151,3 +151,28 @@ def test_ctrl_c_stops_it_cleanly() -> None:
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err
     assert err.strip() == "reachavoid view: stopped"
+
+
+def test_a_continuous_edit_moves_the_obstacle_target_start_and_radius(tmp_path) -> None:
+    with served("specs/continuous_obstacles.py", tmp_path) as (base, session):
+        first = ready(base)
+        moved = [[x + 1.0, y - 2.0] for x, y in first["scene"]["obstacles"][0]]
+        changes = {"obstacles": [moved], "target": [8.0, 8.0], "capture_radius": 0.8, "attacker": [1.5, 1.0]}
+        assert request(base + "/api/edit", {"changes": changes})[0] == 200
+        after = ready(base)["scene"]
+        assert after["obstacles"] == [moved] and after["target"]["centre"] == [8.0, 8.0]
+        assert after["capture_radius"] == 0.8 and after["attacker"] == [1.5, 1.0]
+        status, _, body = request(base + "/api/edit", {"changes": {"capture_radius": -1}})
+        assert status == 400 and "capture_radius" in json.loads(body)["error"]
+        status, _, body = request(base + "/api/save", {"name": "moved"})
+        assert status == 200 and load_spec(tmp_path / "moved.py") == session.scenario
+
+
+def test_a_grid_edit_toggles_obstacles(tmp_path) -> None:
+    with served(SPEC, tmp_path) as (base, session):
+        ready(base)
+        assert request(base + "/api/edit", {"changes": {"obstacles": ["P23", "P33"]}})[0] == 200
+        scene = ready(base)["scene"]
+        assert scene["obstacle_names"] == ["P23", "P33"] and len(scene["cells"]) == 34
+        status, _, body = request(base + "/api/edit", {"changes": {"obstacles": ["P26"]}})  # the target
+        assert status == 400, body

@@ -176,3 +176,15 @@ def test_a_grid_edit_toggles_obstacles(tmp_path) -> None:
         assert scene["obstacle_names"] == ["P23", "P33"] and len(scene["cells"]) == 34
         status, _, body = request(base + "/api/edit", {"changes": {"obstacles": ["P26"]}})  # the target
         assert status == 400, body
+
+
+@pytest.mark.parametrize("code,want", [
+    ("from reachavoid.cli import _parser; _parser().parse_args(['view', 'x.py'])", "[]"),
+    ("import reachavoid.view.app", "['anyio', 'starlette']"),  # the probe sees them when they load
+])
+def test_the_parser_does_not_import_the_web_libraries(code: str, want: str) -> None:
+    probe = f"import sys; {code}; " + \
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'starlette', 'uvicorn', 'anyio'}))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                          cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert done.stdout.strip() == want

@@ -233,6 +233,18 @@ def _check_slice(res: Any, st: dict[str, Any]) -> None:
     assert (want == 1).any()
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Equal JSON, numbers to 1e-6: the guard's and the cell move's controller (cvxpy) solves to a
+    tolerance, and two processes need not agree in the last bits (the discrete parts must be equal)."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and abs(a - b) <= 1e-6
+    return a == b
+
+
 def check_continuous(driver, st: dict[str, Any], spec: str, tmp: Path, capsys) -> None:
     saved = _synth(spec, tmp / "synth")
     st = _drag_continuous(driver, st)
@@ -245,7 +257,7 @@ def check_continuous(driver, st: dict[str, Any], spec: str, tmp: Path, capsys) -
         extra = [] if s["state"] is None else ["--state", json.dumps(s["state"])]
         ans = _next(capsys, str(tmp / "synth"), f"--attacker-at={xa!r},{ya!r}", f"--defender-at={xd!r},{yd!r}",
                     f"--time={s['t']!r}", *extra)
-        assert ans == s["command"], s
+        assert _same(ans, s["command"]), (ans, s)
         assert s["defenders_to"] == [s["command"]["end"]]
         reach = saved.scenario.attacker_speed * saved.tau * (1 + 1e-9)
         step = np.subtract(s["attacker_to"], s["attacker"])

@@ -136,7 +136,6 @@ def build_app(session: Session, token: str) -> ASGIApp:
     routes = [Route("/", page), Route("/static/{name}", static), Route("/api/status", status),
               Route("/api/region", query("region"), methods=["POST"]),
               Route("/api/step", query("step"), methods=["POST"]),
-              Route("/api/locate", query("locate_request"), methods=["POST"]),
               Route("/api/automaton.svg", automaton), Route("/api/edit", edit, methods=["POST"]),
               Route("/api/save", save, methods=["POST"])]
     return TokenGate(Starlette(routes=routes, exception_handlers=_handlers()), token)

@@ -128,10 +128,6 @@ class GridModel(_Cells):
         codes = np.where(self.win[a], DEFENDER, lose)
         return {"attacker": self.names[a], "moving": 0, "codes": codes.astype(int).tolist()}
 
-    def locate_request(self, req: dict[str, Any]) -> dict[str, Any]:
-        k = self.locate(point(req.get("at"), "at"))
-        return {"cell": None if k is None else self.names[k]}
-
     def state_node(self, a: int, d: int) -> str | None:
         """The automaton's node of the state (a, d) (None: not among its states)."""
         from reachavoid.viz.automaton import SUMMARY_LIMIT
@@ -198,10 +194,6 @@ class GridTeamModel(_Cells):
         if not isinstance(ds, list) or len(ds) != self.res.team.k:
             raise RequestError(f"must be a list of {self.res.team.k} cells", field="defenders")
         return ds
-
-    def locate_request(self, req: dict[str, Any]) -> dict[str, Any]:
-        k = self.locate(point(req.get("at"), "at"))
-        return {"cell": None if k is None else self.names[k]}
 
     def step(self, req: dict[str, Any]) -> dict[str, Any]:
         from reachavoid.simulate import attacker_moves

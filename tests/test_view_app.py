@@ -139,7 +139,8 @@ def test_bad_input_exits_2_with_one_line(args, words) -> None:
     assert len(lines) == 1 and lines[0].startswith("reachavoid: error:") and words in lines[0], err
 
 
-def test_ctrl_c_stops_it_cleanly() -> None:
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_stops_it_cleanly(sig) -> None:
     p = _cli(SPEC, "--no-browser")
     line = p.stdout.readline()
     assert line.startswith("reachavoid view: http://127.0.0.1:") and "?token=" in line
@@ -147,7 +148,7 @@ def test_ctrl_c_stops_it_cleanly() -> None:
     base = url.split("/?")[0]
     assert request(base + "/api/status", token=None)[0] == 403
     assert request(url, token=None)[0] == 200
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err
     assert err.strip() == "reachavoid view: stopped"

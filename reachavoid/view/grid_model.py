@@ -12,6 +12,7 @@ legal cell nearest to where the user points) and the in-memory strategy's answer
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -92,14 +93,14 @@ class GridModel(_Cells):
         self.report = check(self.res, "auto")  # raises VerificationError if a claim fails
         self.ab = self.res.spec.abstraction
         self.win = self.res.winning_mask()
-        self.automaton = self._automaton()
+        self.has_automaton = bool(self.res.realizable) and self.part.size <= AUTOMATON_CELLS
 
-    def _automaton(self) -> Any:
+    @cached_property
+    def automaton(self) -> Any:
+        """The defender's automaton, enumerated when first asked for (None where it is not drawn)."""
         from reachavoid.automaton import enumerate_automaton
 
-        if not self.res.realizable or self.part.size > AUTOMATON_CELLS:
-            return None
-        return enumerate_automaton(self.res)
+        return enumerate_automaton(self.res) if self.has_automaton else None
 
     def automaton_svg(self) -> bytes:
         """The defender's automaton (Fig. 3) as SVG, node ``s<k>`` for state k."""
@@ -119,7 +120,7 @@ class GridModel(_Cells):
         return {**_scene(self.sc, self.part), "kind": self.kind, "attacker": self.names[a],
                 "defenders": [self.names[d]], "realizable": bool(self.res.realizable),
                 "playable": self.res.strategy is not None, "engine": self.res.engine,
-                "winning_count": int(self.win.sum()), "automaton": self.automaton is not None,
+                "winning_count": int(self.win.sum()), "automaton": self.has_automaton,
                 "checked": self.report.method}
 
     def region(self, req: dict[str, Any]) -> dict[str, Any]:

@@ -10,6 +10,7 @@ SIGTERM) stops the server and the command exits with status 0.
 from __future__ import annotations
 
 import argparse
+import signal
 import socket
 import sys
 import threading
@@ -21,6 +22,14 @@ from reachavoid.errors import SpecError
 __all__ = ["add_parser", "command", "listen"]
 
 _CLI = "<command line>"
+
+
+class _Stopped(Exception):
+    """SIGTERM, once uvicorn has shut down."""
+
+
+def _stop(signum: int, frame: Any) -> None:
+    raise _Stopped
 
 
 def add_parser(sub: Any) -> None:
@@ -90,11 +99,15 @@ def command(args: argparse.Namespace) -> int:
         import webbrowser
 
         threading.Thread(target=webbrowser.open, args=(url,), daemon=True).start()
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGTERM, _stop) if main else None  # uvicorn restores it, raises it again
     try:
         server.run(sockets=[sock])
-    except KeyboardInterrupt:  # uvicorn re-raises the signal it caught, after its clean shutdown
+    except (KeyboardInterrupt, _Stopped):  # the signal uvicorn caught, raised after its clean shutdown
         pass
     finally:
+        if main:
+            signal.signal(signal.SIGTERM, old)
         sock.close()
     print("reachavoid view: stopped", file=sys.stderr)
     return 0

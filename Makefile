@@ -93,6 +93,7 @@ bench: $(BENCH_STAMP)
 	$(PY) bench/continuous_vs_hj.py
 	$(PY) bench/teams.py
 	$(PY) bench/memory.py
+	$(PY) bench/view_startup.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
@@ -103,6 +104,7 @@ bench-quick: $(BENCH_STAMP)
 	$(PY) bench/continuous.py --quick
 	$(PY) bench/continuous_vs_hj.py --quick
 	$(PY) bench/teams.py --quick
+	$(PY) bench/view_startup.py --repeat 1 specs/example1.py specs/continuous_open.py
 
 clean:
 	rm -rf build

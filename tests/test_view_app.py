@@ -155,10 +155,11 @@ def test_ctrl_c_stops_it_cleanly(sig) -> None:
 
 
 def test_a_continuous_edit_moves_the_obstacle_target_start_and_radius(tmp_path) -> None:
-    with served("specs/continuous_obstacles.py", tmp_path) as (base, session):
+    with served("specs/continuous_box.py", tmp_path) as (base, session):
         first = ready(base)
         moved = [[x + 1.0, y - 2.0] for x, y in first["scene"]["obstacles"][0]]
-        changes = {"obstacles": [moved], "target": [8.0, 8.0], "capture_radius": 0.8, "attacker": [1.5, 1.0]}
+        changes = {"obstacles": [moved], "target": [8.0, 8.0], "capture_radius": 0.8, "attacker": [1.5, 1.0],
+                   "resolution": 24}
         assert request(base + "/api/edit", {"changes": changes})[0] == 200
         after = ready(base)["scene"]
         assert after["obstacles"] == [moved] and after["target"]["centre"] == [8.0, 8.0]

@@ -22,7 +22,7 @@ MISSING = None if CHROMIUM.exists() and DRIVER.exists() else (
     "scripts/setup.sh installs them with apt-get)")
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--window-size=1060,800", "--hide-scrollbars")
+         "--window-size=1060,880", "--hide-scrollbars")
 WAIT = 90  # seconds a page may take to solve and draw (polled, never timed)
 
 

@@ -27,14 +27,6 @@ SAMPLES = 96
 TEAM_SAMPLES = 64
 
 
-def _warm() -> None:
-    """Import the controller's modules (cvxpy) while solving, not in the first step (2 s under load)."""
-    import importlib
-
-    for name in ("cvxpy", "reachavoid.continuous.closed_loop"):
-        importlib.import_module(name)
-
-
 def _start(v: Any) -> list[float]:
     """A start point, or the centroid of a start region."""
     if len(v) == 2 and not isinstance(v[0], (list, tuple)):
@@ -76,8 +68,15 @@ class ContinuousModel:
 
             self.kind, self.res = "continuous", solve_continuous(sc)
             self.strategy = SavedContinuousStrategy(meta={}, result=self.res)
-            _warm()
             self.tau = float(self.res.abstraction.tau)
+
+    def warm(self) -> None:
+        """Import the controller's modules (cvxpy) now, not in the first step (about 1 s)."""
+        import importlib
+
+        if self.strategy is not None:
+            for name in ("cvxpy", "reachavoid.continuous.closed_loop"):
+                importlib.import_module(name)
 
     def describe(self) -> dict[str, Any]:
         why = None if self.strategy is not None else (

@@ -137,6 +137,8 @@ class Session:
         with self._state:
             if gen == self.generation:
                 self._model, self._error, self.seconds = model, error, time.perf_counter() - t0
+        if model is not None and hasattr(model, "warm"):  # after the model is served
+            model.warm()
 
     def model(self) -> Any:
         """The solved model, or :class:`NotReady`."""

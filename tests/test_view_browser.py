@@ -39,7 +39,7 @@ from reachavoid.cli import main
 
 pytestmark = pytest.mark.skipif(MISSING is not None, reason=MISSING or "")
 
-SPECS = ["warehouse_obstacles", "continuous_open", "example1", "corridor8", "hexagon", "pincer",
+SPECS = ["example1", "continuous_open", "warehouse_obstacles", "corridor8", "hexagon", "pincer",
          "teams_2v2", "continuous_obstacles", "continuous_box", "continuous_two_defenders"]
 FIGURES = {"continuous_obstacles": "viewer_continuous.png", "continuous_two_defenders": "viewer_team.png",
            "example1": "viewer_grid.png"}

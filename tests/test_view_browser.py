@@ -262,6 +262,34 @@ def check_continuous(driver, st: dict[str, Any], spec: str, tmp: Path, capsys) -
         reach = saved.scenario.attacker_speed * saved.tau * (1 + 1e-9)
         step = np.subtract(s["attacker_to"], s["attacker"])
         assert (np.max(np.abs(step)) if saved.scenario.speed_bound == "box" else np.hypot(*step)) <= reach
+    if Path(spec).stem == "continuous_box":
+        _edit_continuous(driver, state(driver))
+
+
+def _edit_continuous(driver, st: dict[str, Any]) -> None:
+    """Drag the obstacle by (1, -1), place the target, set the capture radius, re-solve: the new scene."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    button(driver, "reset")
+    tool = Select(driver.find_element(By.ID, "tool"))
+    obstacle = st["scene"]["obstacles"][0]
+    centre = np.mean(obstacle, axis=0).tolist()
+    tool.select_by_value("obstacle")
+    drag(driver, centre, [centre[0] + 1.0, centre[1] - 1.0])
+    tool.select_by_value("target")
+    click(driver, [8.5, 8.5])
+    radius = driver.find_element(By.ID, "field-capture_radius")
+    radius.clear()
+    radius.send_keys("0.7")
+    tool.select_by_value("robots")
+    before = state(driver)["generation"]
+    button(driver, "resolve")
+    until(driver, f"return RA.S.generation > {before} && document.body.dataset.status === 'ready'", "the edit")
+    scene = state(driver)["scene"]
+    moved = np.subtract(scene["obstacles"][0], obstacle)
+    assert np.allclose(moved, moved[0]) and np.allclose(moved[0], [1.0, -1.0], atol=0.1), moved[0]
+    assert np.allclose(scene["target"]["centre"], [8.5, 8.5], atol=0.1) and scene["capture_radius"] == 0.7
 
 
 def check_continuous_team(driver, st: dict[str, Any], spec: str, tmp: Path, capsys) -> None:

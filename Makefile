@@ -5,7 +5,7 @@ RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
 BENCH_STAMP := .venv/.bench-installed
 
-.PHONY: setup synth matrix games simulate notebooks docs test test-all lint pytest pytest-all fuzz lock upgrade bench bench-quick bench-teams clean
+.PHONY: setup synth matrix games simulate view notebooks docs test test-all lint pytest pytest-all fuzz lock upgrade bench bench-quick bench-teams clean
 
 $(STAMP): pyproject.toml scripts/setup.sh requirements/lock.txt requirements/tulip.txt
 	bash scripts/setup.sh
@@ -23,6 +23,10 @@ games: $(STAMP)
 
 simulate: $(STAMP)
 	$(RA) simulate specs/$(SPEC).py --out build/$(SPEC)
+
+# the game in a browser (docs/viewer.md): prints a URL with its token; Ctrl-C stops it
+view: $(STAMP)
+	$(RA) view specs/$(SPEC).py
 
 # a parameter study on a local Dask cluster (resumable: run it again to finish an interrupted one)
 .PHONY: sweep-example
@@ -90,6 +94,7 @@ bench: $(BENCH_STAMP)
 	$(PY) bench/continuous_vs_hj.py
 	$(PY) bench/teams.py
 	$(PY) bench/memory.py
+	$(PY) bench/view_startup.py
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
@@ -100,6 +105,7 @@ bench-quick: $(BENCH_STAMP)
 	$(PY) bench/continuous.py --quick
 	$(PY) bench/continuous_vs_hj.py --quick
 	$(PY) bench/teams.py --quick
+	$(PY) bench/view_startup.py --repeat 1 specs/example1.py specs/continuous_open.py
 
 clean:
 	rm -rf build

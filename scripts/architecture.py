@@ -12,7 +12,7 @@ module level or inside a function. The rules:
 - data flows one way: a module imports only from its own layer or a lower one.
   The layers, lowest first: ``common`` (what every game uses); the games' ``model``,
   ``specfile`` and ``overrides``; ``solve``; ``check``; ``control``; ``report`` and ``viz``;
-  ``sweep``; ``cli``; the package's ``__init__`` files (the public API).
+  ``sweep`` and ``view``; ``cli``; the package's ``__init__`` files (the public API).
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def layer(name: str) -> int:
         return 1
     if top in GAMES:
         return 1 + STAGES.index(parts[1])
-    return {"viz": 5, "sweep": 6, "cli": 7}.get(top, 9)
+    return {"viz": 5, "sweep": 6, "view": 6, "cli": 7}.get(top, 9)
 
 
 def circles(graph: dict[str, set[str]]) -> list[list[str]]:

@@ -33,8 +33,6 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in (games, synth, query, matrix, simulate, next_move):  # one module per command
         command.add(sub)
-    from reachavoid.overrides import add_set_option
-
 
     from reachavoid.cli.sweep import add_parser as add_sweep  # dask only inside the command
     from reachavoid.view.server import add_parser as add_view  # starlette only inside the command

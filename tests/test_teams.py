@@ -89,7 +89,7 @@ def test_one_defender_equals_the_single_engine() -> None:
 def test_checks_pass_and_catch_a_wrong_winning_set() -> None:
     caught = 0
     for sc, _arena, _rules in _cases(21, 12):
-        res = synthesize_team(sc)
+        res = synthesize_team(sc, engine="bdd")
         assert check_team(res).method == "explicit"
         check_symbolic(res)
         live = res.winning & ~res.game.captured

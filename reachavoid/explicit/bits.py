@@ -42,7 +42,7 @@ def pack(mask: np.ndarray) -> np.ndarray:
 def unpack(x: np.ndarray, n: int) -> np.ndarray:
     """Packed ``(..., words)`` to boolean ``(..., n)``."""
     raw = np.ascontiguousarray(x).view(np.uint8)
-    return np.unpackbits(raw, axis=-1, count=n, bitorder="little").astype(bool)
+    return np.unpackbits(raw, axis=-1, count=n, bitorder="little").view(bool)
 
 
 def count(x: np.ndarray) -> int:

@@ -211,11 +211,16 @@ def _check_counter(res: TeamResult, r: _Round, win: np.ndarray, a, D) -> int:
 
 
 def check_team(res: TeamResult) -> TeamCheck:
-    """Check a joint synthesis result explicitly (symbolically above ``CHECK_LIMIT``)."""
+    """Check a joint synthesis result explicitly; above ``CHECK_LIMIT`` symbolically (BDD engine) or
+    as a rank certificate (:func:`reachavoid.teams.rankcheck.check_team_ranks`, explicit engine)."""
     r = _Round(res)
     states = r.n ** (r.k + 1)
     replies = int(np.prod([max(r.ab.moves.shape[1], r.ab.game_moves.shape[1]) for _ in range(r.k)]))
     if states * r.ab.moves.shape[1] * replies > CHECK_LIMIT:
+        if res.bdd_nodes() is None:  # the explicit engine: its levels are a rank certificate
+            from reachavoid.teams.rankcheck import check_team_ranks
+
+            return check_team_ranks(res)
         return check_symbolic(res)
     a, D = _all_states(r)
     win = res.contains(a, D)

@@ -43,14 +43,15 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
 def _defenders(team, st) -> tuple[dict, list[str]]:
     from reachavoid.teams.check import check_team
     from reachavoid.teams.report import write_team_outputs
-    from reachavoid.teams.solve import solve_team
+    from reachavoid.teams.solve import solve_team, team_engine
 
     sc = team.scenario
     t = time.perf_counter()
     _ = team.games
     built = time.perf_counter() - t
+    size = "states" if team_engine(team) == "explicit" else "BDD nodes"
     res = solve_team(team, progress=lambda i, nodes: progress.tick(
-        f"joint fixpoint ({team.k} defenders): iteration {i}, {nodes} BDD nodes"))
+        f"joint fixpoint ({team.k} defenders): iteration {i}, {nodes} {size}"))
     progress.clear()
     res.timings["abstraction_and_games"] = built
     t = time.perf_counter()

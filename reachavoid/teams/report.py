@@ -33,14 +33,13 @@ def team_summary(res: TeamResult, check: TeamCheck, play: JointPlay | None = Non
         "defenders": team.k,
         "defender_starts": [list(d) for d in team.defenders],
         "semantics": sc.semantics(),
-        "engine": "fixpoint (joint, " + res.game.default_form() + " CPre)",
+        "engine": res.engine,
         "realizable": res.realizable,
         "solved": SOLVED[sc.objective],
         "initial": {names[a]: (None if w is None else [names[x] for x in w]) for a, w in res.witness.items()},
         "winning_count": res.winning_count(),
         "states": res.states(),
         "iterations": res.iterations,
-        "bdd_nodes": {"winning": len(res.winning), "manager": len(res.game.bdd)},
         "timings": {k: round(v, 6) for k, v in res.timings.items()},
         "check": {
             "method": check.method,
@@ -50,6 +49,8 @@ def team_summary(res: TeamResult, check: TeamCheck, play: JointPlay | None = Non
             "counterstrategy": check.counter_checked,
         },
     }
+    if res.bdd_nodes() is not None:
+        out["bdd_nodes"] = res.bdd_nodes()
     if play is not None:
         out["play"] = {"cells": play.named(names), "outcome": play.outcome, "policy": play.policy}
     return out

@@ -22,8 +22,9 @@ from reachavoid.bddops import evaluate
 from reachavoid.scenario import Scenario
 from reachavoid.teams.joint import JointGame, build_joint
 from reachavoid.teams.model import Team, team_of
+from reachavoid.teams.rankset import RankSet
 
-__all__ = ["TeamResult", "TeamStrategy", "TeamCounter", "solve_team", "synthesize_team", "Moves"]
+__all__ = ["TeamResult", "TeamStrategy", "TeamCounter", "solve_team", "synthesize_team", "team_engine", "Moves"]
 
 #: Joint replies evaluated at once per query batch.
 _CHUNK = 64
@@ -96,7 +97,14 @@ def state_columns(game: JointGame, a, D, primed: bool = False) -> dict[str, np.n
     return cols
 
 
-def rank_of(game: JointGame, layers: tuple, a, D) -> np.ndarray:
+def inside(game: Any, layer: Any, a, D) -> np.ndarray:
+    """Is each state in ``layer`` (a BDD of ``game``, or a :class:`~reachavoid.teams.rankset.RankSet`)?"""
+    if isinstance(layer, RankSet):
+        return layer.contains(a, D)
+    return evaluate(game.bdd, layer, state_columns(game, a, D))
+
+
+def rank_of(game: Any, layers: tuple, a, D) -> np.ndarray:
     """Index of the first (nested) layer holding each state; ``len(layers)`` if none."""
     a, D = np.asarray(a), np.asarray(D)
     lo = np.zeros(len(a), dtype=np.int64)
@@ -104,12 +112,12 @@ def rank_of(game: JointGame, layers: tuple, a, D) -> np.ndarray:
     while (lo < hi).any():
         mid = (lo + hi) // 2
         todo = lo < hi
-        inside = np.zeros(len(a), dtype=bool)
+        hit = np.zeros(len(a), dtype=bool)
         for m in np.unique(mid[todo]):
             idx = np.nonzero(todo & (mid == m))[0]
-            inside[idx] = evaluate(game.bdd, layers[m], state_columns(game, a[idx], D[idx]))
-        hi = np.where(todo & inside, mid, hi)
-        lo = np.where(todo & ~inside, mid + 1, lo)
+            hit[idx] = inside(game, layers[m], a[idx], D[idx])
+        hi = np.where(todo & hit, mid, hi)
+        lo = np.where(todo & ~hit, mid + 1, lo)
     return lo
 
 
@@ -125,9 +133,10 @@ def _combos(cands: list[np.ndarray]) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class TeamStrategy:
-    """The defenders' positional strategy: nested layers ``layers[-1] = W``."""
+    """The defenders' positional strategy: nested layers ``layers[-1] = W`` (BDDs of a
+    :class:`JointGame`, or :class:`RankSet` of a :class:`~reachavoid.teams.packed.PackedJoint`)."""
 
-    game: JointGame
+    game: Any
     layers: tuple
 
     def next_many(self, a, D, a_new) -> np.ndarray:
@@ -155,7 +164,7 @@ class TeamStrategy:
             good |= sw
             for m in np.unique(goal[rep[ok & ~sw]]):
                 sel = np.nonzero(ok & ~sw & (goal[rep] == m))[0]
-                good[sel] = evaluate(g.bdd, self.layers[m], state_columns(g, a_new[rep[sel]], dn[sel]))
+                good[sel] = inside(g, self.layers[m], a_new[rep[sel]], dn[sel])
             hit = good.reshape(len(rows), len(part))
             found = hit.any(axis=1)
             first = np.argmax(hit, axis=1)
@@ -182,7 +191,7 @@ class TeamCounter:
     joint reply lands in ``targets[i]`` (nor swaps with it).
     """
 
-    game: JointGame
+    game: Any
     rings: tuple
     targets: tuple
 
@@ -193,7 +202,7 @@ class TeamCounter:
         ring = np.full(len(a), -1, dtype=np.int64)
         for i, r in enumerate(self.rings):
             idx = np.nonzero(ring < 0)[0]
-            ring[idx[evaluate(g.bdd, r, state_columns(g, a[idx], D[idx]))]] = i
+            ring[idx[inside(g, r, a[idx], D[idx])]] = i
         out = np.full(len(a), -1, dtype=np.int64)
         stop = mv.frozen(a, D) & (ring >= 0)
         out[stop] = a[stop]  # the game is over: the attacker stands on the target
@@ -215,7 +224,7 @@ class TeamCounter:
                 hit = ok & mv.swapped(a[rows[rep]], D[rows[rep]], an[rep], dn)
                 for i in np.unique(ring[rows[rep[ok & ~hit]]]):
                     sel = np.nonzero(ok & ~hit & (ring[rows[rep]] == i))[0]
-                    hit[sel] = evaluate(g.bdd, self.targets[i], state_columns(g, an[rep[sel]], dn[sel]))
+                    hit[sel] = inside(g, self.targets[i], an[rep[sel]], dn[sel])
                 bad[np.unique(rep[hit])] = True
             out[rows[~bad]] = an[~bad]
         return out
@@ -269,6 +278,13 @@ class TeamResult:
     def states(self) -> int:
         return self.game.enc.part.size ** len(self.game.players)
 
+    @property
+    def engine(self) -> str:
+        return "fixpoint (joint, " + self.game.default_form() + " CPre)"
+
+    def bdd_nodes(self) -> dict[str, int] | None:
+        return {"winning": len(self.winning), "manager": len(self.game.bdd)}
+
 
 def _witness(game: JointGame, win: Any) -> dict[int, tuple[int, ...] | None]:
     team, enc = game.team, game.enc
@@ -289,8 +305,24 @@ def _witness(game: JointGame, win: Any) -> dict[int, tuple[int, ...] | None]:
     return out
 
 
-def solve_team(team: Team, form: str | None = None, progress: Callable | None = None) -> TeamResult:
-    """Solve the joint game of a team with one attacker."""
+def team_engine(team: Team, form: str | None = None) -> str:
+    """``explicit`` (bit-packed, :mod:`reachavoid.teams.packed`) where it applies and no CPre form is asked, else ``bdd``."""
+    from reachavoid.teams.packed import packed_supported
+
+    return "explicit" if form is None and packed_supported(team) else "bdd"
+
+
+def solve_team(team: Team, form: str | None = None, progress: Callable | None = None,
+               engine: str | None = None) -> Any:
+    """Solve the joint game of a team with one attacker (``engine``: ``bdd``, ``explicit``, default by :func:`team_engine`).
+
+    Returns a :class:`TeamResult` (BDDs) or a
+    :class:`~reachavoid.teams.packed_result.PackedTeamResult` (the same queries).
+    """
+    if (engine or team_engine(team, form)) == "explicit":
+        from reachavoid.teams.packed_result import solve_packed_team
+
+        return solve_packed_team(team, progress)
     t0 = time.perf_counter()
     game = build_joint(team)
     t1 = time.perf_counter()
@@ -313,12 +345,13 @@ def solve_team(team: Team, form: str | None = None, progress: Callable | None = 
     )
 
 
-def synthesize_team(sc: Scenario, form: str | None = None, progress: Callable | None = None) -> TeamResult:
+def synthesize_team(sc: Scenario, form: str | None = None, progress: Callable | None = None,
+                    engine: str | None = None) -> Any:
     """The whole pipeline for a scenario with ``defenders=(...)`` and one attacker (timed)."""
     t = time.perf_counter()
     team = team_of(sc)
     _ = team.games
     built = time.perf_counter() - t
-    res = solve_team(team, form, progress)
+    res = solve_team(team, form, progress, engine)
     res.timings["abstraction_and_games"] = built
     return res

@@ -20,18 +20,25 @@ from typing import Any
 
 from reachavoid.errors import SpecError
 
-__all__ = ["open_client", "running_tasks"]
+__all__ = ["open_client", "running_tasks", "KIND_VARIABLE"]
+
+#: Environment variable naming the one sweep kind a local worker's fork server preloads.
+KIND_VARIABLE = "REACHAVOID_SWEEP_KIND"
 
 
 @contextmanager
-def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> Iterator[Any]:
-    """A connected :class:`distributed.Client`; closes it (and the local cluster) on exit."""
+def open_client(scheduler: str | None, workers: int | None, dashboard: str,
+                kind: str | None = None) -> Iterator[Any]:
+    """A connected :class:`distributed.Client`; closes it (and the local cluster) on exit.
+
+    ``kind``: the sweep kind the local cluster's fork servers preload alone
+    (:mod:`reachavoid.sweep.zygote`; default every kind's modules)."""
     # a lost scheduler is reported by the sweep itself; the client's own report of it comes
     # from its event loop, even after close(), so the level is left as it is set here
     import distributed  # noqa: F401  (its import configures its loggers: set the level after)
 
     logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
-    client, cluster = _connect(scheduler, workers, dashboard)
+    client, cluster = _connect(scheduler, workers, dashboard, kind)
     try:
         yield client
     finally:
@@ -40,7 +47,7 @@ def open_client(scheduler: str | None, workers: int | None, dashboard: str) -> I
             cluster.close()
 
 
-def _connect(scheduler: str | None, workers: int | None, dashboard: str) -> tuple[Any, Any]:
+def _connect(scheduler: str | None, workers: int | None, dashboard: str, kind: str | None) -> tuple[Any, Any]:
     import dask
     from distributed import Client, LocalCluster
 
@@ -56,7 +63,8 @@ def _connect(scheduler: str | None, workers: int | None, dashboard: str) -> tupl
         warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=dashboard, silence_logs=logging.CRITICAL,
-                               preload=["reachavoid.sweep.preload"])
+                               preload=["reachavoid.sweep.preload"],
+                               env={KIND_VARIABLE: kind} if kind else None)
     return Client(cluster), cluster
 
 

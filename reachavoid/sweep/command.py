@@ -125,12 +125,12 @@ def _finish(sweep: Sweep, store: CaseStore, run: dict[str, Any], pairs: list) ->
     rows = store.rows(sweep)
     files = store.write_table(rows)
     if rows and pairs:
-        from reachavoid.viz.sweep import plot_sweep
+        from reachavoid.viz.sweep_raster import sweep_png
 
         for x, y in pairs:
             p = store.root / "plots" / f"{x}__{y or 'all'}.png"
             p.parent.mkdir(exist_ok=True)
-            plot_sweep(rows, x, y, title=sweep.name, path=p)
+            sweep_png(rows, x, y, sweep.name, p)
             files.append(p)
     files.append(store.write_manifest(sweep, rows, run))
     return rows, files
@@ -172,7 +172,7 @@ def _run(args: argparse.Namespace, sweep: Sweep, store: CaseStore, settings: Run
     line = ProgressLine(sys.stderr, len(sweep.cases), len(sweep.cases) - len(todo))
     try:
         if todo:
-            with open_client(args.scheduler, args.workers, args.dashboard) as client:
+            with open_client(args.scheduler, args.workers, args.dashboard, sweep.kind.name) as client:
                 print(f"  cluster: {client.scheduler.address}, {len(client.nthreads())} workers; "
                       f"dashboard {client.dashboard_link}", flush=True)
                 counts = run_cases(client, sweep, todo, store, settings, run_id,

@@ -34,7 +34,7 @@ from typing import Any
 
 from reachavoid.sweep.child import write_request
 
-__all__ = ["run_attempt", "STDERR_TAIL", "GRACE"]
+__all__ = ["run_attempt", "prestart", "STDERR_TAIL", "GRACE"]
 
 #: Characters of a fork server's standard error kept in a failure's reason.
 STDERR_TAIL = 400
@@ -42,6 +42,9 @@ STDERR_TAIL = 400
 GRACE = 30.0
 
 _LOCAL = threading.local()
+#: A fork server started ahead of the first attempt (:func:`prestart`), taken by the first thread that needs one.
+_SPARE: list[_Server] = []
+_SPARE_LOCK = threading.Lock()
 
 
 def _env() -> dict[str, str]:
@@ -101,12 +104,25 @@ class _Server:
                 stream.close()
 
 
+def prestart() -> None:
+    """Start a fork server now, for this process's first attempt to take (called by the local
+    cluster's worker preload, so that the server's imports overlap the cluster's start)."""
+    with _SPARE_LOCK:
+        if not _SPARE:
+            _SPARE.append(_Server())
+
+
 def _server() -> _Server:
     server = getattr(_LOCAL, "server", None)
     if server is None or server.proc.poll() is not None:
         if server is not None:
             server.close()
-        server = _LOCAL.server = _Server()
+        with _SPARE_LOCK:
+            spare = _SPARE.pop() if _SPARE else None
+        if spare is not None and spare.proc.poll() is not None:
+            spare.close()
+            spare = None
+        server = _LOCAL.server = spare or _Server()
     return server
 
 

@@ -13,6 +13,8 @@ Protocol on its standard streams (the worker's side is :mod:`reachavoid.sweep.ta
   (:func:`reachavoid.sweep.child.attempt`), or ``exit S`` and an empty line
   if it died without answering.
 
+It preloads the modules of every kind, or of the one kind named by
+``REACHAVOID_SWEEP_KIND`` (the local cluster sets it to its sweep's kind).
 Whatever the libraries print goes to standard error. The fork server and the
 attempt processes ask the kernel (Linux) to kill them when their parent dies,
 so nothing outlives the worker. BLAS libraries run single-threaded here (the
@@ -64,7 +66,9 @@ def main(argv: list[str]) -> int:
     os.dup2(2, 1)  # library output goes to stderr; stdout carries only the protocol
     from reachavoid.sweep.kinds import KINDS
 
-    for name in dict.fromkeys(m for kind in KINDS for m in kind.preload):
+    only = os.environ.get("REACHAVOID_SWEEP_KIND")  # set by the local cluster: its sweep's kind
+    kinds = [k for k in KINDS if k.name == only] or KINDS
+    for name in dict.fromkeys(m for kind in kinds for m in kind.preload):
         try:
             importlib.import_module(name)
         except ImportError:  # a kind whose package is not installed: it cannot be swept anyway

@@ -6,12 +6,12 @@ finished cases with those two values, over every other swept field: the
 left panel is the share of those cases the defender wins (realizable), the
 right one the mean share of (attacker, defender) cell pairs from which the
 defender wins. Each cell is labelled with its value and the number of cases;
-failed cases are left out and counted in the title.
+failed cases are left out and counted in the title. ``reachavoid sweep`` writes
+the same panels with Pillow (:func:`reachavoid.viz.sweep_raster.sweep_png`).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from typing import Any
 
@@ -20,39 +20,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from reachavoid.viz._common import ATTACKER, DEFENDER, PathLike, _maybe_save
+from reachavoid.viz.sweep_raster import PANELS, grid, levels
 
 __all__ = ["plot_sweep", "PANELS"]
-
-#: (record column, panel title) of the two panels.
-PANELS = (("realizable", "defender wins (share of cases)"),
-          ("winning_share", "winning pairs (mean share)"))
-
-
-def _levels(rows: Sequence[dict[str, Any]], field: str | None) -> list[str]:
-    if field is None:
-        return ["(all)"]
-    return list(dict.fromkeys(_text(r.get(field)) for r in rows))
-
-
-def _text(value: Any) -> str:
-    return value if isinstance(value, str) else json.dumps(value)
-
-
-def _grid(rows: Sequence[dict[str, Any]], x: str, y: str | None, column: str,
-          xs: list[str], ys: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    total = np.zeros((len(ys), len(xs)))
-    count = np.zeros((len(ys), len(xs)), dtype=int)
-    for r in rows:
-        value = r.get(column)
-        if r.get("status") != "ok" or value is None:
-            continue
-        i = ys.index(_text(r.get(y))) if y is not None else 0
-        j = xs.index(_text(r.get(x)))
-        total[i, j] += float(value)
-        count[i, j] += 1
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan), count
-
 
 def plot_sweep(rows: Sequence[dict[str, Any]], x: str, y: str | None = None,
                title: str = "", path: PathLike | None = None) -> Figure:
@@ -69,7 +39,7 @@ def plot_sweep(rows: Sequence[dict[str, Any]], x: str, y: str | None = None,
     """
     from matplotlib.colors import LinearSegmentedColormap
 
-    xs, ys = _levels(rows, x), _levels(rows, y)
+    xs, ys = levels(rows, x), levels(rows, y)
     cmap = LinearSegmentedColormap.from_list("who", [ATTACKER, "#f7f7f7", DEFENDER]).with_extremes(
         bad="#cccccc")
     width = max(4.0, 0.9 * len(xs) + 2.0)
@@ -78,7 +48,7 @@ def plot_sweep(rows: Sequence[dict[str, Any]], x: str, y: str | None = None,
     failed = sum(r.get("status") != "ok" for r in rows)
     for k, (column, label) in enumerate(PANELS):
         ax = fig.add_subplot(1, 2, k + 1)
-        mean, count = _grid(rows, x, y, column, xs, ys)
+        mean, count = grid(rows, x, y, column, xs, ys)
         im = ax.imshow(np.ma.masked_invalid(mean), cmap=cmap, vmin=0.0, vmax=1.0, aspect="auto",
                        origin="lower")
         for (i, j), v in np.ndenumerate(mean):

@@ -75,7 +75,7 @@ import math
 import time
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -233,9 +233,9 @@ class _Program:
 class TransitionController:
     """Convex programs steering a single integrator along discrete transitions.
 
-    Caches one cvxpy Problem per (source, destination); the entry step is a
-    parameter of it (see the module docstring for the formulation and why it is
-    sound).
+    Caches one cvxpy Problem per transition up to translation (on a grid, one per
+    move direction); the entry step is a parameter of it (see the module
+    docstring for the formulation and why it is sound).
 
     Parameters
     ----------
@@ -278,7 +278,7 @@ class TransitionController:
             for name in self._given:
                 self._cells[name] = _make_cell(name, self._given[name])
         self._facets: dict[tuple[str, str], _Facet] = {}
-        self._programs: dict[tuple[str, str], _Program] = {}
+        self._programs: dict[bytes, _Program] = {}
 
     @property
     def cell_names(self) -> tuple[str, ...]:
@@ -362,9 +362,9 @@ class TransitionController:
                 f"transition {move}: cell {destination} (inradius {dst.radius:.3g}) "
                 f"has no point at margin {s.margin} from its boundary"
             )
-        prog = self._program(source, destination)
-        prog.x0.value = x0
-        prog.goal.value = g
+        prog, origin = self._program(source, destination)
+        prog.x0.value = x0 - origin
+        prog.goal.value = g - origin
         if source == destination:
             status = self._run(prog, move)
             if status in _SOLVED:
@@ -482,15 +482,20 @@ class TransitionController:
         lateral = steps(max(f.lo + _EPS - tx, tx - f.hi + _EPS, 0.0), f.t)
         return max(0, cross, lateral)
 
-    def _program(self, source: str, destination: str) -> _Program:
-        key = (source, destination)
+    def _program(self, source: str, destination: str) -> tuple[_Program, np.ndarray]:
+        """The program of a transition and its origin: it is built in coordinates centred on the
+        source's Chebyshev centre, so transitions that are translates of each other (on a grid,
+        every move of one direction) share one program; its parameters are given relative to
+        the origin, and the result is rebuilt and checked in the cells' own coordinates."""
+        P = self._cell(source, "source")
+        o = P.centre
+        Q = None if source == destination else self._cell(destination, "destination")
+        f = None if Q is None else _shifted_facet(self._facet(source, destination), o)
+        cells = (_shifted_cell(P, o), None if Q is None else _shifted_cell(Q, o))
+        key = _shape_key(cells, f)
         if key not in self._programs:
-            if source == destination:
-                self._programs[key] = self._build(self._cell(source, "source"), None, None)
-            else:
-                f = self._facet(source, destination)
-                self._programs[key] = self._build(self._cell(source, "source"), self._cell(destination, "destination"), f)
-        return self._programs[key]
+            self._programs[key] = self._build(cells[0], cells[1], f)
+        return self._programs[key], o
 
     def _build(self, P: _Cell, Q: _Cell | None, f: _Facet | None) -> _Program:
         import cvxpy as cp  # heavy (about 1.3 s): only where a program is built
@@ -635,6 +640,28 @@ def _vertices(A: np.ndarray, b: np.ndarray, tol: float) -> np.ndarray:
     mid = V.mean(axis=0)
     order = np.argsort(np.arctan2(V[:, 1] - mid[1], V[:, 0] - mid[0]))
     return V[order]
+
+
+def _shifted_cell(P: _Cell, o: np.ndarray) -> _Cell:
+    """Cell ``P`` translated by ``-o``."""
+    return replace(P, b=P.b - P.A @ o, vertices=P.vertices - o, centre=P.centre - o)
+
+
+def _shifted_facet(f: _Facet, o: np.ndarray) -> _Facet:
+    """Facet ``f`` translated by ``-o``."""
+    return _Facet(v1=f.v1 - o, v2=f.v2 - o, t=f.t, n=f.n, c=f.c - float(f.n @ o),
+                  lo=f.lo - float(f.t @ o), hi=f.hi - float(f.t @ o))
+
+
+def _shape_key(cells: tuple[_Cell, _Cell | None], f: _Facet | None) -> bytes:
+    """Everything a program is built from, rounded to 1e-9 (equal keys: the same program)."""
+    parts = [np.array([len(cells)], float)]
+    for c in cells:
+        if c is not None:
+            parts += [np.array(c.A.shape, float), c.A.ravel(), c.b, c.vertices.ravel()]
+    if f is not None:
+        parts += [f.v1, f.v2, f.t, f.n, np.array([f.c, f.lo, f.hi])]
+    return np.round(np.concatenate(parts), 9).tobytes()
 
 
 def _make_cell(name: str, cell: Any) -> _Cell:

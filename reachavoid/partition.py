@@ -93,9 +93,32 @@ class Partition:
         """Cell name -> index."""
         return {n: k for k, n in enumerate(self.names)}
 
+    @functools.cached_property
+    def _grid_flat(self) -> np.ndarray:
+        """Row-major positions ``(i - 1) * cols + (j - 1)`` of the free cells of a grid (ascending)."""
+        assert self.grid is not None and self.rowcol is not None
+        rc = self.rowcol.astype(np.int64)
+        return (rc[:, 0] - 1) * self.grid[1] + (rc[:, 1] - 1)
+
+    def _grid_cell(self, name: str) -> int | None:
+        """Index of a grid cell name by arithmetic (no name table: a 1024x1024 grid has 10^6 names)."""
+        m = _GRID_NAME.match(name) or _GRID_NAME_SHORT.match(name)
+        if self.grid is None or self.rowcol is None or not m:
+            return None
+        i, j = int(m.group(1)), int(m.group(2))
+        if not (1 <= i <= self.grid[0] and 1 <= j <= self.grid[1]):
+            return None
+        flat = (i - 1) * self.grid[1] + (j - 1)
+        k = int(np.searchsorted(self._grid_flat, flat))
+        found = k < self.size and int(self._grid_flat[k]) == flat and self.names[k] == name
+        return k if found else None
+
     def cell(self, name: str, fieldname: str = "cell") -> int:
         """Index of a free cell; accepts ``P2_3`` for ``P23`` on small grids and vice versa."""
         key = self._canonical(name)
+        quick = self._grid_cell(key) if isinstance(key, str) else None
+        if quick is not None:
+            return quick
         if key in self.index:
             return self.index[key]
         if key in self.obstacles:
@@ -164,18 +187,17 @@ def _grid(arena: GridArena) -> Partition:
     ii, jj = np.meshgrid(np.arange(1, rows + 1), np.arange(1, cols + 1), indexing="ij")
     sep = grid_name(1, 1, rows, cols)[2:-1]  # "" or "_" (the same names as grid_name, built in bulk)
     names_all = [f"P{i}{sep}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
-    lookup = {n: k for k, n in enumerate(names_all)}
     obst = set()
     for name in arena.obstacles:
         m = _GRID_NAME.match(name) or _GRID_NAME_SHORT.match(name)
-        canon = grid_name(int(m.group(1)), int(m.group(2)), rows, cols) if m else name
-        if canon not in lookup:
+        i, j = (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+        if not (1 <= i <= rows and 1 <= j <= cols):
             raise SpecError(
                 f"obstacle {name!r} is not a cell of the {rows}x{cols} grid "
                 f"(valid: P11 .. {grid_name(rows, cols, rows, cols)})",
                 field="arena.obstacles",
             )
-        obst.add(lookup[canon])
+        obst.add((i - 1) * cols + j - 1)
     keep = np.ones(rows * cols, dtype=bool)
     keep[sorted(obst)] = False
     free = np.nonzero(keep)[0].astype(np.int64)

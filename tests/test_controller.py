@@ -354,3 +354,16 @@ def test_lazy_controller_checks_each_cell_when_used():
     assert "S" in ctrl.cell_names
     with pytest.raises(PartitionError):
         ctrl.vertices("S")
+
+
+def test_translated_transitions_share_one_program():
+    """Moves of one direction on a grid are translates: one program, results translated alike."""
+    ctrl = TransitionController(grid().cells, ControlSettings())
+    first = ctrl.solve("P00", "P01", np.array([0.1, 0.2]))
+    second = ctrl.solve("P21", "P22", np.array([1.1, -1.8]))
+    assert len(ctrl._programs) == 1
+    assert first.entry_step == second.entry_step
+    assert np.allclose(second.positions - first.positions, [1.0, -2.0], atol=1e-7)
+    ctrl.solve("P11", "P11", np.array([1.0, -1.0]))
+    ctrl.solve("P12", "P02", np.array([2.0, -1.0]))
+    assert len(ctrl._programs) == 3  # a stay and an upward move are other shapes

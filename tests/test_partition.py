@@ -188,3 +188,24 @@ def test_cli_synth_refuses_a_degenerate_cell(tmp_path, capsys) -> None:
     assert len(err) == 1 and err[0].startswith("reachavoid: error: ")
     assert str(spec) in err[0] and "field 'arena'" in err[0] and "cell Flat has no area" in err[0]
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("rows, cols", [(3, 4), (12, 10)])
+def test_grid_cells_are_found_by_name_with_obstacles(rows: int, cols: int) -> None:
+    """Grid names resolve by arithmetic, in both spellings; obstacles and strangers are refused."""
+    rng = random.Random(rows * cols)
+    long = max(rows, cols) >= 10
+    names = [f"P{i}_{j}" if long else f"P{i}{j}" for i in range(1, rows + 1) for j in range(1, cols + 1)]
+    obstacles = tuple(rng.sample(names, len(names) // 5))
+    part = partition_of(GridArena(rows, cols, obstacles=obstacles))
+    for k, name in enumerate(part.names):
+        assert part.cell(name) == k
+        i, j = (int(x) for x in name[1:].split("_")) if long else (int(name[1]), int(name[2]))
+        if i < 10 and j < 10:
+            assert part.cell(f"P{i}_{j}" if not long else f"P{i}{j}") == k
+    for name in obstacles:
+        with pytest.raises(SpecError, match="is an obstacle"):
+            part.cell(name)
+    for name in ("P0_1", f"P{rows + 1}_1", "Q11", "P1_"):
+        with pytest.raises(SpecError, match="unknown cell"):
+            part.cell(name)

@@ -125,3 +125,15 @@ def test_the_bdd_engine_is_used_where_the_explicit_one_does_not_apply() -> None:
         assert res.engine.startswith("explicit") == free
         kinds.add(free)
     assert kinds == {True, False}
+
+
+def test_the_explicit_engine_refuses_what_it_does_not_solve() -> None:
+    from reachavoid import GridArena, Scenario
+
+    sc = Scenario(arena=GridArena(3, 3), target="P33", attacker="P11", defenders=("P31", "P13"),
+                  defender_moves="free", capture="swap")
+    with pytest.raises(ValueError, match="same-cell"):
+        synthesize_team(sc, engine="explicit")
+    with pytest.raises(ValueError, match="CPre form"):
+        synthesize_team(sc.with_options(capture="same-cell"), form="slots", engine="explicit")
+    assert synthesize_team(sc).engine.startswith("fixpoint")

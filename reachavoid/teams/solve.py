@@ -319,8 +319,16 @@ def solve_team(team: Team, form: str | None = None, progress: Callable | None = 
     Returns a :class:`TeamResult` (BDDs) or a
     :class:`~reachavoid.teams.packed_result.PackedTeamResult` (the same queries).
     """
-    if (engine or team_engine(team, form)) == "explicit":
+    engine = engine or team_engine(team, form)
+    if engine not in ("bdd", "explicit"):
+        raise ValueError(f"unknown joint engine {engine!r}; valid: bdd, explicit")
+    if engine == "explicit":
+        from reachavoid.teams.packed import packed_supported
         from reachavoid.teams.packed_result import solve_packed_team
+
+        if form is not None or not packed_supported(team):
+            raise ValueError("the explicit joint engine takes free defenders with same-cell capture, "
+                             "one attacker and at most 2**25 joint positions, and no CPre form")
 
         return solve_packed_team(team, progress)
     t0 = time.perf_counter()

@@ -42,7 +42,7 @@ def _name(i: int, j: int, n: int) -> str:
 def row_joint(k: int, n: int, objective: str = "reach-avoid", moves: str = "free") -> dict:
     from reachavoid import GridArena, Scenario
     from reachavoid.teams.check.verify import check_team
-    from reachavoid.teams.solve.defenders import synthesize_team
+    from reachavoid.teams.solve.engine import synthesize_team
 
     sc = Scenario(arena=GridArena(n, n), target=_name(2, n, n), attacker=_name(1, 1, n),
                   defenders=tuple(_name(n, 1, n) for _ in range(k)), defender_moves=moves, objective=objective)
@@ -93,7 +93,7 @@ def row_pincers() -> dict:
     import numpy as np
 
     from reachavoid import GridArena, Scenario
-    from reachavoid.teams.solve.defenders import synthesize_team
+    from reachavoid.teams.solve.engine import synthesize_team
 
     rng = random.Random(3)
     out = {}

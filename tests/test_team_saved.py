@@ -19,7 +19,8 @@ from reachavoid.grid.control.export import QueryError
 from reachavoid.specfile import load_spec
 from reachavoid.teams.control.saved import save_attackers, save_defenders
 from reachavoid.teams.model.team import team_of
-from reachavoid.teams.solve.defenders import Moves, solve_team
+from reachavoid.teams.solve.defenders import Moves
+from reachavoid.teams.solve.engine import solve_team
 
 ROOT = Path(__file__).resolve().parents[1]
 

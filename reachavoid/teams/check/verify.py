@@ -23,28 +23,17 @@ defenders in the opposite order, not the engine's ``and_exists`` chain).
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 
 import numpy as np
 
 from reachavoid.common.errors import VerificationError
+from reachavoid.teams.check.result import TeamCheck
 from reachavoid.teams.solve.defenders import TeamResult
 
 __all__ = ["CHECK_LIMIT", "TeamCheck", "check_team", "check_symbolic"]
 
 #: Largest number of (state, attacker move, joint reply) triples checked explicitly.
 CHECK_LIMIT = 20_000_000
-
-
-@dataclass(frozen=True)
-class TeamCheck:
-    """What was checked: ``method`` is 'explicit' or 'symbolic'."""
-
-    method: str
-    states: int
-    transitions: int
-    strategy_checked: bool
-    counter_checked: bool
 
 
 class _Round:
@@ -211,11 +200,16 @@ def _check_counter(res: TeamResult, r: _Round, win: np.ndarray, a, D) -> int:
 
 
 def check_team(res: TeamResult) -> TeamCheck:
-    """Check a joint synthesis result explicitly (symbolically above ``CHECK_LIMIT``)."""
+    """Check a joint synthesis result explicitly; above ``CHECK_LIMIT`` symbolically (BDD engine) or
+    as a rank certificate (:func:`reachavoid.teams.check.rankcheck.check_team_ranks`, explicit engine)."""
     r = _Round(res)
     states = r.n ** (r.k + 1)
     replies = int(np.prod([max(r.ab.moves.shape[1], r.ab.game_moves.shape[1]) for _ in range(r.k)]))
     if states * r.ab.moves.shape[1] * replies > CHECK_LIMIT:
+        if res.bdd_nodes() is None:  # the explicit engine: its levels are a rank certificate
+            from reachavoid.teams.check.rankcheck import check_team_ranks
+
+            return check_team_ranks(res)
         return check_symbolic(res)
     a, D = _all_states(r)
     win = res.contains(a, D)

@@ -11,19 +11,17 @@ the layers on the candidate joint moves in numpy; nothing is enumerated.
 from __future__ import annotations
 
 import itertools
-import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from reachavoid.common.bddops import evaluate
-from reachavoid.grid.model.scenario import Scenario
-from reachavoid.teams.model.team import Team, team_of
-from reachavoid.teams.solve.joint import JointGame, build_joint
+from reachavoid.teams.model.team import Team
+from reachavoid.teams.solve.joint import JointGame
+from reachavoid.teams.solve.rankset import RankSet
 
-__all__ = ["TeamResult", "TeamStrategy", "TeamCounter", "solve_team", "synthesize_team", "Moves"]
+__all__ = ["TeamResult", "TeamStrategy", "TeamCounter", "Moves"]
 
 #: Joint replies evaluated at once per query batch.
 _CHUNK = 64
@@ -96,7 +94,14 @@ def state_columns(game: JointGame, a, D, primed: bool = False) -> dict[str, np.n
     return cols
 
 
-def rank_of(game: JointGame, layers: tuple, a, D) -> np.ndarray:
+def inside(game: Any, layer: Any, a, D) -> np.ndarray:
+    """Is each state in ``layer`` (a BDD of ``game``, or a :class:`~reachavoid.teams.solve.rankset.RankSet`)?"""
+    if isinstance(layer, RankSet):
+        return layer.contains(a, D)
+    return evaluate(game.bdd, layer, state_columns(game, a, D))
+
+
+def rank_of(game: Any, layers: tuple, a, D) -> np.ndarray:
     """Index of the first (nested) layer holding each state; ``len(layers)`` if none."""
     a, D = np.asarray(a), np.asarray(D)
     lo = np.zeros(len(a), dtype=np.int64)
@@ -104,12 +109,12 @@ def rank_of(game: JointGame, layers: tuple, a, D) -> np.ndarray:
     while (lo < hi).any():
         mid = (lo + hi) // 2
         todo = lo < hi
-        inside = np.zeros(len(a), dtype=bool)
+        hit = np.zeros(len(a), dtype=bool)
         for m in np.unique(mid[todo]):
             idx = np.nonzero(todo & (mid == m))[0]
-            inside[idx] = evaluate(game.bdd, layers[m], state_columns(game, a[idx], D[idx]))
-        hi = np.where(todo & inside, mid, hi)
-        lo = np.where(todo & ~inside, mid + 1, lo)
+            hit[idx] = inside(game, layers[m], a[idx], D[idx])
+        hi = np.where(todo & hit, mid, hi)
+        lo = np.where(todo & ~hit, mid + 1, lo)
     return lo
 
 
@@ -125,9 +130,10 @@ def _combos(cands: list[np.ndarray]) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class TeamStrategy:
-    """The defenders' positional strategy: nested layers ``layers[-1] = W``."""
+    """The defenders' positional strategy: nested layers ``layers[-1] = W`` (BDDs of a
+    :class:`JointGame`, or :class:`RankSet` of a :class:`~reachavoid.teams.solve.packed.PackedJoint`)."""
 
-    game: JointGame
+    game: Any
     layers: tuple
 
     def next_many(self, a, D, a_new) -> np.ndarray:
@@ -155,7 +161,7 @@ class TeamStrategy:
             good |= sw
             for m in np.unique(goal[rep[ok & ~sw]]):
                 sel = np.nonzero(ok & ~sw & (goal[rep] == m))[0]
-                good[sel] = evaluate(g.bdd, self.layers[m], state_columns(g, a_new[rep[sel]], dn[sel]))
+                good[sel] = inside(g, self.layers[m], a_new[rep[sel]], dn[sel])
             hit = good.reshape(len(rows), len(part))
             found = hit.any(axis=1)
             first = np.argmax(hit, axis=1)
@@ -182,7 +188,7 @@ class TeamCounter:
     joint reply lands in ``targets[i]`` (nor swaps with it).
     """
 
-    game: JointGame
+    game: Any
     rings: tuple
     targets: tuple
 
@@ -193,7 +199,7 @@ class TeamCounter:
         ring = np.full(len(a), -1, dtype=np.int64)
         for i, r in enumerate(self.rings):
             idx = np.nonzero(ring < 0)[0]
-            ring[idx[evaluate(g.bdd, r, state_columns(g, a[idx], D[idx]))]] = i
+            ring[idx[inside(g, r, a[idx], D[idx])]] = i
         out = np.full(len(a), -1, dtype=np.int64)
         stop = mv.frozen(a, D) & (ring >= 0)
         out[stop] = a[stop]  # the game is over: the attacker stands on the target
@@ -215,7 +221,7 @@ class TeamCounter:
                 hit = ok & mv.swapped(a[rows[rep]], D[rows[rep]], an[rep], dn)
                 for i in np.unique(ring[rows[rep[ok & ~hit]]]):
                     sel = np.nonzero(ok & ~hit & (ring[rows[rep]] == i))[0]
-                    hit[sel] = evaluate(g.bdd, self.targets[i], state_columns(g, an[rep[sel]], dn[sel]))
+                    hit[sel] = inside(g, self.targets[i], an[rep[sel]], dn[sel])
                 bad[np.unique(rep[hit])] = True
             out[rows[~bad]] = an[~bad]
         return out
@@ -269,56 +275,10 @@ class TeamResult:
     def states(self) -> int:
         return self.game.enc.part.size ** len(self.game.players)
 
+    @property
+    def engine(self) -> str:
+        return "fixpoint (joint, " + self.game.default_form() + " CPre)"
 
-def _witness(game: JointGame, win: Any) -> dict[int, tuple[int, ...] | None]:
-    team, enc = game.team, game.enc
-    n = enc.part.size
-    init = win
-    for i, p in enumerate(game.players[1:]):
-        mask = np.zeros(n, dtype=bool)
-        mask[team.initial("defenders", i)] = True
-        init &= enc.in_set(p, mask)
-    out: dict[int, tuple[int, ...] | None] = {}
-    for a0 in team.initial("attackers", 0).tolist():
-        u = init & enc.cell("a", a0)
-        if u == game.bdd.false:
-            out[a0] = None
-            continue
-        pick = next(enc.aut.pick_iter(u, care_vars=list(game.players)))
-        out[a0] = tuple(int(enc.cell_of_slot[pick[p]]) for p in game.players[1:])
-    return out
+    def bdd_nodes(self) -> dict[str, int] | None:
+        return {"winning": len(self.winning), "manager": len(self.game.bdd)}
 
-
-def solve_team(team: Team, form: str | None = None, progress: Callable | None = None) -> TeamResult:
-    """Solve the joint game of a team with one attacker."""
-    t0 = time.perf_counter()
-    game = build_joint(team)
-    t1 = time.perf_counter()
-    seq = game.fixpoint(form, progress)
-    win = seq[-1]
-    if game.safety:
-        layers: tuple = (win,)
-        rings = tuple([game.typed & ~game.safe] + [x & ~y for x, y in zip(seq, seq[1:])])
-        targets = tuple([game.bdd.false] + seq[:-1])
-    else:
-        layers = tuple(seq)
-        rings, targets = (game.typed & ~win,), (win,)
-    t2 = time.perf_counter()
-    witness = _witness(game, win)
-    realizable = all(w is not None for w in witness.values())
-    return TeamResult(
-        game=game, realizable=realizable, winning=win, strategy=TeamStrategy(game, layers),
-        counter=TeamCounter(game, rings, targets), witness=witness, iterates=tuple(seq),
-        timings={"relations": t1 - t0, "solve": t2 - t1, "initial": time.perf_counter() - t2},
-    )
-
-
-def synthesize_team(sc: Scenario, form: str | None = None, progress: Callable | None = None) -> TeamResult:
-    """The whole pipeline for a scenario with ``defenders=(...)`` and one attacker (timed)."""
-    t = time.perf_counter()
-    team = team_of(sc)
-    _ = team.games
-    built = time.perf_counter() - t
-    res = solve_team(team, form, progress)
-    res.timings["abstraction_and_games"] = built
-    return res

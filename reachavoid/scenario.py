@@ -143,6 +143,10 @@ class Scenario:
     ``defenders`` (``attackers``) replaces ``defender`` (``attacker``) for a team:
     one entry per robot, each a cell name or a collection of names; giving both
     is an error. Teams are solved by :mod:`reachavoid.teams`.
+
+    ``assumptions`` and ``guarantees`` are extra GR(1) formulas (strings) over
+    the players' cells, the named ``regions`` and ``captured``; they join the
+    built-in objective (:mod:`reachavoid.formulas`, docs/gr1.md).
     """
 
     arena: GridArena | PolygonArena
@@ -163,6 +167,9 @@ class Scenario:
     margin: float = 0.05
     defenders: Any = None
     attackers: Any = None
+    assumptions: Any = ()
+    guarantees: Any = ()
+    regions: Any = None
     name: str = field(default="scenario", compare=False)
 
     def __post_init__(self) -> None:
@@ -203,6 +210,21 @@ class Scenario:
         if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or not 2 <= self.horizon <= MAX_HORIZON:
             raise SpecError(f"must be an integer from 2 to {MAX_HORIZON} (controller steps per transition; "
                             f"each transition's program grows with it), got {self.horizon!r}", field="horizon")
+        self._formulas()
+
+    def _formulas(self) -> None:
+        """Validate (parse) the GR(1) formulas and store them as tuples of strings."""
+        from reachavoid.formulas import Regions, parse_all
+
+        regions = self.regions if isinstance(self.regions, Regions) else Regions(self.regions)
+        object.__setattr__(self, "regions", regions)
+        for side in ("assumptions", "guarantees"):
+            parse_all(getattr(self, side), regions, side)
+            value = getattr(self, side)
+            object.__setattr__(self, side, (value,) if isinstance(value, str) else tuple(value))
+        if (self.assumptions or self.guarantees) and (self.defenders is not None or self.attackers is not None):
+            raise SpecError("assumptions and guarantees are for one attacker and one defender, not teams",
+                            field="assumptions" if self.assumptions else "guarantees")
 
     def with_options(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again); unknown names are errors."""
@@ -278,7 +300,11 @@ def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
     require_memory(sc, max_memory, source=src)
 
     try:
-        build_partition(sc)
+        part = build_partition(sc)
+        if sc.assumptions or sc.guarantees:
+            from reachavoid.formulas import check_cells, scenario_formulas
+
+            check_cells(scenario_formulas(sc), part)
     except SpecError as exc:
         raise exc.located(src) from None
     return sc

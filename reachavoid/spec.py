@@ -69,6 +69,18 @@ class GR1Spec:
     on_target: Any
     typed: Any
     security: tuple = ()
+    formulas: Any = None  # reachavoid.formulas.Compiled: the scenario's own assumptions and guarantees
+
+    @property
+    def env_goals(self) -> tuple:
+        """The attacker's liveness assumptions ``[]<> J_e`` (none: the built-in game has none)."""
+        return self.formulas.env_live if self.formulas is not None else ()
+
+    @property
+    def sys_goals(self) -> tuple:
+        """The defender's liveness goals: the built-in one (unless TRUE and others exist), then the scenario's."""
+        own = self.formulas.sys_live if self.formulas is not None else ()
+        return own if own and self.goal == self.encoding.bdd.true else (self.goal, *own)
 
     @property
     def aut(self):
@@ -156,6 +168,16 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
         sys_init &= bdd.apply("<=>", enc.flag(), same)
     if safety:
         sys_init &= safe
+    formulas = None
+    if sc.assumptions or sc.guarantees:  # the scenario's own GR(1) formulas join the objective
+        from reachavoid.formulas import compile_scenario
+
+        cap_next = enc.flag(True) if swap else enc.equal(True, True)
+        formulas = compile_scenario(sc, enc, part, (captured, cap_next))
+        env_init &= formulas.env_init
+        env_trans &= formulas.env_safe
+        sys_init &= formulas.sys_init
+        sys_trans &= formulas.sys_safe
     spec = GR1Spec(
         abstraction=ab,
         games=games,
@@ -170,6 +192,7 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
         on_target=on_target,
         typed=typed,
         security=security,
+        formulas=formulas,
     )
     _configure(spec, swap)
     return spec
@@ -185,8 +208,9 @@ def _configure(spec: GR1Spec, swap: bool) -> None:
     aut.init["sys"] = spec.sys_init
     aut.action["env"] = spec.env_trans
     aut.action["sys"] = spec.sys_trans & spec.prime(spec.safe)
-    aut.win["<>[]"] = [aut.false]  # negated attacker liveness: the attacker has none, (14)
-    aut.win["[]<>"] = [spec.goal]  # defender liveness (20), TRUE when there is none
+    # negated attacker liveness (none in the built-in game, (14)); defender liveness (20), TRUE when none
+    aut.win["<>[]"] = [~g for g in spec.env_goals] or [aut.false]
+    aut.win["[]<>"] = list(spec.sys_goals)
     aut.moore = False
     aut.plus_one = False
     aut.qinit = "\\A \\E"

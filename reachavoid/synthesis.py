@@ -572,6 +572,10 @@ def solve(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = N
     """
     if engine not in ENGINES + ("auto",):
         raise ValueError(f"unknown engine {engine!r}; valid: auto, {', '.join(ENGINES)}")
+    if spec.formulas is not None:  # the scenario's own formulas: the general GR(1) engine
+        from reachavoid.gr1 import solve_gr1
+
+        return solve_gr1(spec, engine, progress, memory_limit)  # type: ignore[return-value]
     choice = None
     if engine == "auto":
         from reachavoid.engine_choice import choose

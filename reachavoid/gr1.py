@@ -1,0 +1,334 @@
+"""The general GR(1) engine over BDDs: several defender goals and attacker liveness assumptions.
+
+The three nested fixpoints of Bloem et al. (2012), "Synthesis of Reactive(1)
+designs", sec. 3, with the Mealy predecessor of :mod:`reachavoid.synthesis`
+(``CPre(X) = \\A a'. EnvTrans => \\E d'. SysTrans /\\ Safe' /\\ X'``, the attacker's
+assumptions and the defender's guarantees of the scenario conjoined to the two
+relations by :mod:`reachavoid.spec`)::
+
+    Z = nu Z. /\\_j mu Y. \\/_i nu X. (J^s_j /\\ CPre(Z)) \\/ CPre(Y) \\/ (~J^e_i /\\ CPre(X))
+
+over the typed states, the ``J^s_j`` the defender's goals
+(:attr:`reachavoid.spec.GR1Spec.sys_goals`) and the ``J^e_i`` the attacker's
+liveness assumptions (none: ``~J^e = FALSE`` and the inner fixpoint is its
+``unless`` term). The outer iteration updates ``Z`` goal by goal (as omega's
+``solve_streett_game`` does); the iterates of the last pass, which leaves ``Z``
+unchanged, are kept: ``Y^j_r`` and ``X^j_{r,i}``, and they give the strategy of
+sec. 5 with a goal counter as memory (:class:`GR1Strategy`).
+
+Without the scenario's own safety formulas the predecessor is the dedicated
+engine's (:meth:`reachavoid.synthesis._Game.cpre`, per move slot); with them
+it is the relational one through the conjoined relations.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from reachavoid.bddops import evaluate, gc_paused
+from reachavoid.spec import GR1Spec
+
+__all__ = ["Iterates", "GR1Strategy", "GR1Result", "fixpoint", "cpre_of", "solve_gr1", "initial_verdict"]
+
+Progress = Callable[[str, int, int, float], None]
+
+
+@dataclass(frozen=True, eq=False)
+class Iterates:
+    """The fixpoint ``z`` and, for every goal j of the last pass, ``starts[j] = J^s_j /\\ CPre(z)``,
+    ``ys[j] = (Y_1, ..., Y_m)`` (nested) and ``xs[j][r][i]`` (``X`` of ``Y_{r+1}`` for assumption i)."""
+
+    z: Any
+    starts: tuple
+    ys: tuple
+    xs: tuple
+    iterations: int
+
+
+def cpre_of(spec: GR1Spec) -> Callable[[Any], Any]:
+    """The Mealy controllable predecessor of ``spec`` (see the module docstring)."""
+    from reachavoid.synthesis import _Game
+
+    game = _Game.of(spec)
+    f = spec.formulas
+    own_safety = f is not None and (f.env_safe != spec.encoding.bdd.true or f.sys_safe != spec.encoding.bdd.true)
+    return game.cpre_relational if own_safety else game.cpre
+
+
+def _trap(unless: Any, hold: Any, cpre: Callable, typed: Any, count: list) -> Any:
+    """``nu X. unless \\/ (hold /\\ CPre(X))`` (``unless`` itself when ``hold`` is FALSE)."""
+    if hold == hold.bdd.false:
+        return unless
+    x = typed
+    while True:
+        count[0] += 1
+        nxt = unless | (hold & cpre(x))
+        if nxt == x:
+            return x
+        x = nxt
+
+
+def _attractor(start: Any, holds: list, cpre: Callable, typed: Any, count: list) -> tuple[tuple, tuple]:
+    """``mu Y. \\/_i nu X. start \\/ CPre(Y) \\/ (hold_i /\\ CPre(X))``: its iterates and their X's."""
+    bdd = typed.bdd
+    y = bdd.false
+    ys: list = []
+    xs: list = []
+    while True:
+        count[0] += 1
+        unless = start | cpre(y)
+        xk = [_trap(unless, h, cpre, typed, count) for h in holds]
+        nxt = y
+        for x in xk:
+            nxt |= x
+        if nxt == y:
+            return tuple(ys), tuple(xs)
+        ys.append(nxt)
+        xs.append(tuple(xk))
+        y = nxt
+
+
+def fixpoint(spec: GR1Spec, cpre: Callable[[Any], Any] | None = None, progress: Progress | None = None) -> Iterates:
+    """The nested fixpoints of the module docstring, with the iterates of the last pass."""
+    cpre = cpre_of(spec) if cpre is None else cpre
+    bdd = spec.encoding.bdd
+    typed = spec.typed
+    goals = spec.sys_goals
+    holds = [typed & ~g for g in spec.env_goals] or [bdd.false]
+    z = typed
+    count = [0]
+    t0 = time.perf_counter()
+    with gc_paused(bdd):
+        while True:
+            starts, ys, xs = [], [], []
+            changed = False
+            for goal in goals:
+                start = typed & goal & cpre(z)
+                yj, xj = _attractor(start, holds, cpre, typed, count)
+                new = z & (yj[-1] if yj else bdd.false)
+                changed = changed or new != z
+                z = new
+                starts.append(start)
+                ys.append(yj)
+                xs.append(xj)
+                if progress:
+                    progress("gr1", count[0], len(z), time.perf_counter() - t0)
+            if not changed:
+                return Iterates(z, tuple(starts), tuple(ys), tuple(xs), count[0])
+
+
+def _cols(spec: GR1Spec, a, d, k, primed: bool = False) -> dict:
+    from reachavoid.synthesis import _state_columns
+
+    return _state_columns(spec, a, d, k, primed)
+
+
+def _first(spec: GR1Spec, sets, a, d, k) -> np.ndarray:
+    """Index of the first set holding each state (len(sets) if none); linear, for short lists."""
+    out = np.full(len(a), len(sets), dtype=np.int64)
+    for i, u in enumerate(sets):
+        todo = out == len(sets)
+        if not todo.any():
+            break
+        hit = evaluate(spec.encoding.bdd, u, _cols(spec, a[todo], d[todo], k[todo]))
+        out[np.nonzero(todo)[0][hit]] = i
+    return out
+
+
+def _pick(spec: GR1Spec, sys_eff: Any, q: tuple, sets: list, which: np.ndarray) -> np.ndarray:
+    """Per query ``q = (a, d, k, a_new)``, the first preferred legal reply landing in ``sets[which]``.
+
+    -1 where ``which < 0`` or no reply lands there. Candidates in the order of
+    :func:`reachavoid.preference.preferred`, as the built-in strategies try them.
+    """
+    from reachavoid.preference import preferred
+    from reachavoid.synthesis import _candidates, _distinct
+
+    a, d, k, a_new = q
+    ab = spec.abstraction
+    enc = spec.encoding
+    cand = preferred(_candidates(ab)[d], ab.partition.centres, a_new, ab.target)
+    out = np.full(len(a), -1, dtype=np.int64)
+    flags = (False, True) if enc.with_flag else (None,)
+    for c in range(cand.shape[1]):
+        dn = cand[:, c].astype(np.int64)
+        todo = np.nonzero((out < 0) & (dn >= 0) & (which >= 0))[0]
+        if todo.size == 0:
+            continue
+        ok = np.zeros(len(a), dtype=bool)
+        for kp in flags:
+            cols = _cols(spec, a[todo], d[todo], k[todo])
+            cols.update(enc.columns("a", a_new[todo], primed=True))
+            cols.update(enc.columns("d", dn[todo], primed=True))
+            if kp is not None:
+                cols["k'"] = np.full(len(todo), kp)
+            legal = todo[evaluate(enc.bdd, sys_eff, cols)]
+            for m in _distinct(which[legal]):
+                sel = legal[which[legal] == m]
+                ksel = None if kp is None else np.full(len(sel), kp)
+                ok[sel] |= evaluate(enc.bdd, sets[m], _cols(spec, a_new[sel], dn[sel], ksel))
+        out[ok] = dn[ok]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class GR1Strategy:
+    """The defender's strategy of Bloem et al. (2012), sec. 5, with a goal counter ``j`` as memory.
+
+    From a state ``s`` with counter ``j`` (``s`` in ``Y^j``, initially ``s`` in ``Z``, ``j = 0``),
+    after the attacker's move ``a'``:
+
+    1. if ``s`` is in ``J^s_j /\\ CPre(Z)``: a reply into ``Z``, and the counter becomes ``j + 1 mod n``;
+    2. else, with ``r`` the least index with ``s`` in ``Y^j_r``: a reply into ``Y^j_{r-1}`` if one exists;
+    3. else a reply into ``X^j_{r,i}`` for the least ``i`` with ``s`` in it (then ``s`` is in ``~J^e_i``).
+
+    The rank ``(r, i)`` never grows while the counter stays, and it can stay
+    constant only in case 3, on ``~J^e_i``: so either every goal is visited
+    infinitely often or the attacker breaks its liveness assumption i.
+    """
+
+    spec: GR1Spec
+    sys_eff: Any
+    it: Iterates
+
+    @property
+    def goals(self) -> int:
+        return len(self.it.starts)
+
+    def step_many(self, a, d, a_new, goal, k=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(d', counter')`` per query; ``d' = -1`` where the state is outside ``Y^j`` or the move illegal."""
+        from reachavoid.synthesis import _rank
+
+        spec, it = self.spec, self.it
+        a, d, a_new, goal = (np.asarray(x, dtype=np.int64) for x in (a, d, a_new, goal))
+        k = (a == d) if k is None else np.asarray(k, dtype=bool)
+        out = np.full(len(a), -1, dtype=np.int64)
+        nxt = goal.copy()
+        for j in range(self.goals):
+            idx = np.nonzero(goal == j)[0]
+            if idx.size == 0:
+                continue
+            q = (a[idx], d[idx], k[idx], a_new[idx])
+            start = evaluate(spec.encoding.bdd, it.starts[j], _cols(spec, *q[:3]))
+            ys = it.ys[j]
+            r = _rank(spec, ys, *q[:3]) if ys else np.zeros(len(idx), dtype=np.int64)
+            sets = [it.z, *ys]  # case 1: Z; case 2: Y_{r-1} = sets[r] (r >= 1)
+            which = np.where(start, 0, np.where((r >= 1) & (r < len(ys)), r, -1))
+            got = _pick(spec, self.sys_eff, q, sets, which)
+            rest = np.nonzero((got < 0) & ~start & (r < len(ys)))[0]
+            if rest.size:
+                got[rest] = self._case3(j, tuple(x[rest] for x in q), r[rest])
+            out[idx] = got
+            nxt[idx] = np.where(start & (got >= 0), (j + 1) % self.goals, j)
+        return out, nxt
+
+    def _case3(self, j: int, q: tuple, r: np.ndarray) -> np.ndarray:
+        """Case 3: a reply into ``X^j_{r,i}``, ``i`` the least with the state in it."""
+        got = np.full(len(r), -1, dtype=np.int64)
+        for rv in sorted(set(r.tolist())):
+            sel = np.nonzero(r == rv)[0]
+            xs = self.it.xs[j][rv]
+            sub = tuple(x[sel] for x in q)
+            i = _first(self.spec, xs, *sub[:3])
+            which = np.where(i < len(xs), rv * 0 + i, -1)
+            got[sel] = _pick(self.spec, self.sys_eff, sub, list(xs), which)
+        return got
+
+    def step(self, a: int, d: int, a_new: int, goal: int, k: bool | None = None) -> tuple[int, int]:
+        """One move: ``(d', counter')`` (raises where the strategy has none)."""
+        dn, g = self.step_many([a], [d], [a_new], [goal], None if k is None else [k])
+        if dn[0] < 0:
+            names = self.spec.abstraction.partition.names
+            raise KeyError(f"the strategy has no move at attacker {names[a]} -> {names[a_new]}, "
+                           f"defender {names[d]}, goal {goal}")
+        return int(dn[0]), int(g[0])
+
+
+@dataclass(frozen=True, eq=False)
+class GR1Result:
+    """Outcome of the general engine (BDD or explicit), for a spec with several goals or assumptions.
+
+    ``witness`` maps every attacker start that satisfies the initial
+    assumptions (``starts``) to a defender start satisfying the initial
+    guarantees from which the defender wins, or -1; ``realizable`` is that every
+    such start has one (``\\A \\E``). ``counter`` is the attacker's strategy where
+    the defender loses (:mod:`reachavoid.gr1counter`), built on request.
+    """
+
+    spec: GR1Spec
+    engine: str
+    realizable: bool
+    winning: Any
+    strategy: Any
+    witness: dict[int, int]
+    starts: tuple[int, ...]
+    iterations: int
+    timings: dict[str, float] = field(default_factory=dict)
+    choice: Any = None
+
+    @property
+    def scenario(self):
+        return self.spec.scenario
+
+    def contains(self, a, d, k=None) -> np.ndarray:
+        a, d = np.asarray(a, dtype=np.int64), np.asarray(d, dtype=np.int64)
+        k = (a == d) if k is None else np.asarray(k, dtype=bool)
+        return evaluate(self.spec.encoding.bdd, self.winning, _cols(self.spec, a, d, k))
+
+    def winning_count(self) -> int:
+        n = self.spec.abstraction.partition.size
+        a, d = np.divmod(np.arange(n * n), n)
+        return int(self.contains(a, d).sum())
+
+
+def initial_verdict(spec: GR1Spec, win: Any) -> tuple[tuple[int, ...], dict[int, int]]:
+    """The attacker starts allowed by the initial assumptions, and a winning defender start for each."""
+    enc = spec.encoding
+    ab = spec.abstraction
+    starts_a = np.array(ab.initial("attacker"), dtype=np.int64)
+    starts_d = np.array(ab.initial("defender"), dtype=np.int64)
+    f = spec.formulas
+    if f is not None:
+        keep = evaluate(enc.bdd, f.env_init, enc.columns("a", starts_a))
+        starts_a = starts_a[keep]
+    a = np.repeat(starts_a, len(starts_d))
+    d = np.tile(starts_d, len(starts_a))
+    ok = evaluate(enc.bdd, win & spec.sys_init, _cols(spec, a, d, a == d)).reshape(len(starts_a), len(starts_d))
+    witness = {int(x): (int(starts_d[np.argmax(ok[i])]) if ok[i].any() else -1) for i, x in enumerate(starts_a)}
+    return tuple(int(x) for x in starts_a), witness
+
+
+def solve_gr1(spec: GR1Spec, engine: str = "fixpoint", progress: Progress | None = None,
+              memory_limit: int | None = None) -> GR1Result:
+    """Solve a spec with the general engine: ``fixpoint`` (BDDs), ``explicit``, ``omega`` or ``auto``."""
+    choice = None
+    if engine == "auto":
+        from reachavoid.explicit.gr1 import choose_gr1
+
+        choice = choose_gr1(spec, memory_limit)
+        engine = choice.engine
+    t0 = time.perf_counter()
+    if engine == "explicit":
+        from reachavoid.explicit.gr1 import solve_explicit_gr1
+
+        win, strategy, iters = solve_explicit_gr1(spec, progress, memory_limit)
+    elif engine == "omega":
+        from omega.games import gr1 as omega_gr1
+
+        z, yij, _ = omega_gr1.solve_streett_game(spec.aut)
+        win, strategy, iters = z & spec.typed, None, sum(len(y) for y in yij)
+    elif engine == "fixpoint":
+        it = fixpoint(spec, progress=progress)
+        win, iters = it.z, it.iterations
+        strategy = GR1Strategy(spec, spec.sys_trans & spec.prime(spec.safe), it)
+    else:
+        raise ValueError(f"unknown engine {engine!r}; valid: auto, fixpoint, explicit, omega")
+    t1 = time.perf_counter()
+    starts, witness = initial_verdict(spec, win)
+    return GR1Result(spec, engine, all(v >= 0 for v in witness.values()), win, strategy, witness, starts,
+                     iters, {"solve": t1 - t0, "initial": time.perf_counter() - t1}, choice)

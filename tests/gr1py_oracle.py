@@ -191,8 +191,16 @@ def emit_spec(
     capture: str = "same-cell",
     objective: str = "reach-avoid",
     defender_moves: str = "game",
+    extra: dict | None = None,
 ) -> str:
     """The game of SEMANTICS.md as a gr1c spec (see the module docstring).
+
+    ``extra`` (optional) adds user formulas, as gr1c strings over ``a, d[, k]``:
+    ``env_init``, ``env_safe``, ``sys_init``, ``sys_safe`` (one formula each),
+    ``env_goals``, ``sys_goals`` (lists), and ``blocked``: the states where every
+    move the round allows the attacker violates ``env_safe``. There the attacker
+    moves to the sink (it is stuck: the defender wins, as for a cell without
+    moves); the sink also satisfies every defender goal and safety formula.
 
     Parameters
     ----------
@@ -235,14 +243,19 @@ def emit_spec(
     live = _and([_not(cap), _not(at_sink)] + ([] if objective == "paper" else [_not(on_target)]))
 
     # Environment (attacker): steps 1-3.
+    ex = extra or {}
+    free_a = _not(ex["blocked"]) if "blocked" in ex else TRUE
     env_trans = [
-        _implies(_or([cap, at_sink, on_target]), a_stays),
+        _implies(_and([free_a, _or([cap, at_sink, on_target])]), a_stays),
         _implies(
-            _and([live, _not(on_target), can_move]),
+            _and([free_a, live, _not(on_target), can_move]),
             _relation("a", "a'", {c: move[c] for c in cells}),
         ),
-        _implies(_and([live, _not(on_target), _not(can_move)]), _is("a'", sink)),
+        _implies(_or([_and([live, _not(on_target), _not(can_move)]), _not(free_a)]), _is("a'", sink)),
     ]
+    off = _or([at_sink, _is("a'", sink)])
+    if "env_safe" in ex:
+        env_trans.append(_or([off, ex["env_safe"]]))
 
     # System (defender): step 4.
     if defender_moves == "free":
@@ -268,7 +281,7 @@ def emit_spec(
     if objective == "paper":
         # eq. (12): the attacker stays on the target, the defender moves freely.
         sys_trans.append(
-            _implies(_and([live, on_target]), _relation("d", "d'", {c: move[c] for c in cells}))
+            _implies(_and([live, on_target, _not(to_sink)]), _relation("d", "d'", {c: move[c] for c in cells}))
         )
     else:
         sys_trans.append(_implies(on_target, d_stays))  # step 2, absorbing
@@ -280,26 +293,30 @@ def emit_spec(
     # Safety.
     if objective in ("reach-avoid", "capture"):
         sys_trans.append(_not(on_target_next))
+    if "sys_safe" in ex:
+        sys_trans.append(_or([off, ex["sys_safe"]]))
     # Only edges with a legal a' matter to gr1py (speed, see the module docstring).
     sys_trans.extend(env_trans)
 
-    env_init = _member("a", attacker_init)
-    sys_init_parts = [_member("d", defender_init)]
+    env_init = _and([_member("a", attacker_init), ex.get("env_init", TRUE)])
+    sys_init_parts = [_member("d", defender_init), ex.get("sys_init", TRUE)]
     if swap:
         sys_init_parts.append(_iff("k", a_eq_d))
     if objective in ("reach-avoid", "capture"):
         sys_init_parts.append(_not(on_target))
-    sys_goal = None if objective == "reach-avoid" else _or([cap, at_sink])
+    sys_goals = [] if objective == "reach-avoid" else [_or([cap, at_sink])]
+    sys_goals += [_or([g, at_sink]) for g in ex.get("sys_goals", ())]
+    env_goals = list(ex.get("env_goals", ()))
 
     lines = [
         f"ENV: a [0,{sink}];",
         f"SYS: d [0,{n - 1}]" + (" k;" if swap else ";"),
         f"ENVINIT: {env_init};",
         "ENVTRANS: " + " & ".join(f"[]{f}" for f in env_trans) + ";",
-        "ENVGOAL: ;",
+        "ENVGOAL: " + " & ".join(f"[]<>{g}" for g in env_goals) + ";",
         f"SYSINIT: {_and(sys_init_parts)};",
         "SYSTRANS: " + " & ".join(f"[]{f}" for f in sys_trans) + ";",
-        "SYSGOAL: " + (f"[]<>{sys_goal}" if sys_goal else "") + ";",
+        "SYSGOAL: " + " & ".join(f"[]<>{g}" for g in sys_goals) + ";",
     ]
     return "\n".join(lines) + "\n"
 
@@ -347,6 +364,7 @@ def solve_gr1py(
     capture: str = "same-cell",
     objective: str = "reach-avoid",
     defender_moves: str = "game",
+    extra: dict | None = None,
 ) -> Gr1pyResult:
     """Emit the gr1c spec of the game and solve it with gr1py.
 
@@ -381,6 +399,7 @@ def solve_gr1py(
         capture=capture,
         objective=objective,
         defender_moves=defender_moves,
+        extra=extra,
     )
     ast = gr1c.parse(spec)
     if ast is None:

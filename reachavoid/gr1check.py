@@ -178,12 +178,14 @@ def _bad_cycle(loop: _Loop, nodes: np.ndarray) -> tuple[int, int] | None:
 
 
 def _states(res: Any) -> tuple:
-    """Every typed state ``(a, d, k)`` (k = a == d unless capture is swap)."""
+    """Every state ``(a, d, k)`` a play can visit: k = a == d, or with swap capture any k, and k when a == d."""
     n = res.spec.abstraction.partition.size
     a, d = np.divmod(np.arange(n * n), n)
     if res.scenario.capture != "swap":
         return a, d, a == d
-    return np.tile(a, 2), np.tile(d, 2), np.repeat([False, True], n * n)
+    a, d, k = np.tile(a, 2), np.tile(d, 2), np.repeat([False, True], n * n)
+    keep = k | (a != d)
+    return a[keep], d[keep], k[keep]
 
 
 def _check_initial(res: Any) -> None:

@@ -240,6 +240,10 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
     from reachavoid.synthesis import synthesize
     from reachavoid.verify import check
 
+    if sc.assumptions or sc.guarantees:  # the scenario's own GR(1) formulas: the general engine
+        from reachavoid.gr1cli import synth_gr1
+
+        return synth_gr1(args, sc, limit, st)
     clock = args.clock
     res = synthesize(sc, engine=args.engine, progress=_progress(args.quiet or args.json), memory_limit=limit)
     progress.clear()

@@ -33,7 +33,7 @@ import numpy as np
 from reachavoid.bddops import evaluate, gc_paused
 from reachavoid.spec import GR1Spec
 
-__all__ = ["Iterates", "GR1Strategy", "GR1Result", "fixpoint", "cpre_of", "solve_gr1", "initial_verdict"]
+__all__ = ["Iterates", "GR1Strategy", "GR1Result", "fixpoint", "nested", "cpre_of", "solve_gr1", "initial_verdict"]
 
 Progress = Callable[[str, int, int, float], None]
 
@@ -60,66 +60,89 @@ def cpre_of(spec: GR1Spec) -> Callable[[Any], Any]:
     return game.cpre_relational if own_safety else game.cpre
 
 
-def _trap(unless: Any, hold: Any, cpre: Callable, typed: Any, count: list) -> Any:
-    """``nu X. unless \\/ (hold /\\ CPre(X))`` (``unless`` itself when ``hold`` is FALSE)."""
-    if hold == hold.bdd.false:
+def _trap(unless: Any, hold: Any, alg: _Algebra, count: list) -> Any:
+    """``nu X. unless \\/ (hold /\\ CPre(X))`` (``unless`` itself when ``hold`` is empty)."""
+    if alg.same(hold, alg.false):
         return unless
-    x = typed
+    x = alg.typed
     while True:
         count[0] += 1
-        nxt = unless | (hold & cpre(x))
-        if nxt == x:
+        nxt = unless | (hold & alg.cpre(x))
+        if alg.same(nxt, x):
             return x
         x = nxt
 
 
-def _attractor(start: Any, holds: list, cpre: Callable, typed: Any, count: list) -> tuple[tuple, tuple]:
+def _attractor(start: Any, holds: list, alg: _Algebra, count: list) -> tuple[tuple, tuple]:
     """``mu Y. \\/_i nu X. start \\/ CPre(Y) \\/ (hold_i /\\ CPre(X))``: its iterates and their X's."""
-    bdd = typed.bdd
-    y = bdd.false
+    y = alg.false
     ys: list = []
     xs: list = []
     while True:
         count[0] += 1
-        unless = start | cpre(y)
-        xk = [_trap(unless, h, cpre, typed, count) for h in holds]
+        unless = start | alg.cpre(y)
+        xk = [_trap(unless, h, alg, count) for h in holds]
         nxt = y
         for x in xk:
-            nxt |= x
-        if nxt == y:
+            nxt = nxt | x
+        if alg.same(nxt, y):
             return tuple(ys), tuple(xs)
         ys.append(nxt)
         xs.append(tuple(xk))
         y = nxt
 
 
-def fixpoint(spec: GR1Spec, cpre: Callable[[Any], Any] | None = None, progress: Progress | None = None) -> Iterates:
-    """The nested fixpoints of the module docstring, with the iterates of the last pass."""
-    cpre = cpre_of(spec) if cpre is None else cpre
-    bdd = spec.encoding.bdd
-    typed = spec.typed
-    goals = spec.sys_goals
-    holds = [typed & ~g for g in spec.env_goals] or [bdd.false]
-    z = typed
+@dataclass(frozen=True, eq=False)
+class _Algebra:
+    """The sets the fixpoints run on: BDDs, or the explicit engine's packed arrays."""
+
+    typed: Any
+    false: Any
+    cpre: Callable[[Any], Any]
+    same: Callable[[Any, Any], bool]
+
+
+def nested(alg: _Algebra, goals: list, holds: list, progress: Progress | None = None,
+           size: Callable[[Any], int] = len) -> Iterates:
+    """The nested fixpoints over ``alg`` (goals ``J^s_j``, holds ``~J^e_i``), with the last pass's iterates.
+
+    A goal whose start set ``J^s_j /\\ CPre(Z)`` is the previous pass's has the
+    same attractor, which is then reused instead of recomputed.
+    """
+    z = alg.typed
     count = [0]
     t0 = time.perf_counter()
+    last: dict[int, tuple] = {}  # goal -> (start, ys, xs) of the previous pass
+    while True:
+        starts, ys, xs = [], [], []
+        changed = False
+        for j, goal in enumerate(goals):
+            start = alg.typed & goal & alg.cpre(z)
+            count[0] += 1
+            if j in last and alg.same(last[j][0], start):
+                yj, xj = last[j][1], last[j][2]
+            else:
+                yj, xj = _attractor(start, holds, alg, count)
+            last[j] = (start, yj, xj)
+            new = z & (yj[-1] if yj else alg.false)
+            changed = changed or not alg.same(new, z)
+            z = new
+            starts.append(start)
+            ys.append(yj)
+            xs.append(xj)
+            if progress:
+                progress("gr1", count[0], size(z), time.perf_counter() - t0)
+        if not changed:
+            return Iterates(z, tuple(starts), tuple(ys), tuple(xs), count[0])
+
+
+def fixpoint(spec: GR1Spec, cpre: Callable[[Any], Any] | None = None, progress: Progress | None = None) -> Iterates:
+    """The nested fixpoints of the module docstring over BDDs."""
+    bdd = spec.encoding.bdd
+    alg = _Algebra(spec.typed, bdd.false, cpre_of(spec) if cpre is None else cpre, lambda x, y: x == y)
+    holds = [spec.typed & ~g for g in spec.env_goals] or [bdd.false]
     with gc_paused(bdd):
-        while True:
-            starts, ys, xs = [], [], []
-            changed = False
-            for goal in goals:
-                start = typed & goal & cpre(z)
-                yj, xj = _attractor(start, holds, cpre, typed, count)
-                new = z & (yj[-1] if yj else bdd.false)
-                changed = changed or new != z
-                z = new
-                starts.append(start)
-                ys.append(yj)
-                xs.append(xj)
-                if progress:
-                    progress("gr1", count[0], len(z), time.perf_counter() - t0)
-            if not changed:
-                return Iterates(z, tuple(starts), tuple(ys), tuple(xs), count[0])
+        return nested(alg, list(spec.sys_goals), holds, progress)
 
 
 def _cols(spec: GR1Spec, a, d, k, primed: bool = False) -> dict:

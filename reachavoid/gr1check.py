@@ -237,14 +237,23 @@ def check_gr1_explicit(res: Any) -> GR1Report:
 
 
 def _omega_cpre(spec: Any):
-    """``typed /\\ \\A a'. Env => \\E d', k'. Sys /\\ Safe' /\\ X'`` by omega's quantifiers."""
+    """``typed /\\ \\A a'. Env => \\E d', k'. Sys /\\ Safe' /\\ X'`` from the automaton's own actions.
+
+    The relations are omega's ``aut.action`` (what omega's solver reads), the
+    quantifiers CUDD's fused ``and_exists`` over omega's bit names.
+    """
+    import dd.cudd as cudd
+
+    from reachavoid.bddops import bit_names
+
     aut = spec.aut
     env, sys_ = aut.action["env"], aut.action["sys"]
     names = aut.varlist["env"] + aut.varlist["sys"]
+    env_p, sys_p = bit_names(aut, aut.varlist["env'"]), bit_names(aut, aut.varlist["sys'"])
 
     def cpre(x: Any) -> Any:
-        inner = aut.exist(aut.varlist["sys'"], sys_ & aut.replace_with_primed(names, x))
-        return spec.typed & aut.forall(aut.varlist["env'"], ~env | inner)
+        inner = cudd.and_exists(sys_, aut.replace_with_primed(names, x), sys_p)
+        return spec.typed & ~cudd.and_exists(env, ~inner, env_p)
 
     return cpre
 

@@ -26,7 +26,7 @@ from scipy.sparse.csgraph import connected_components
 from reachavoid.errors import SizeLimitError, VerificationError
 from reachavoid.gr1check import EXPLICIT_LIMIT, GR1Report, _all, _forms, _states, _values, goal_masks
 
-__all__ = ["check_counter_explicit"]
+__all__ = ["check_counter_explicit", "check_counter_symbolic"]
 
 
 class _Loop:
@@ -155,3 +155,45 @@ def check_counter_explicit(res: Any, counter: Any) -> GR1Report:
             at = int(np.argmax(members))
             raise loop.fail("a cycle meets every defender goal", int(na[at]), int(nd[at]))
     return GR1Report("explicit", len(nodes), len(src), False, True)
+
+
+def check_counter_symbolic(res: Any, counter: Any) -> GR1Report:
+    """The counterstrategy's iterates certify that every state outside W loses (every size).
+
+    With ``APre`` from omega's quantifiers (:func:`reachavoid.gr1check._omega_cpre`):
+    ``typed \\ W <= Z_last``, ``Z_z <= Z_{z-1} \\/ \\/_j Y^{z,j}``, ``Y^{z,j} <= X^{z,j,i}_last`` for every i,
+    and every iterate ``X_m <= (~J^s_j \\/ APre(Z_{z-1})) /\\ APre(Y^{z,j}) /\\ (J^e_i \\/ APre(X_{m-1}))``
+    (``X_0 = FALSE``): the proof of :mod:`reachavoid.gr1counter` needs exactly these.
+    """
+    from reachavoid.gr1check import _omega_cpre
+
+    spec, it = res.spec, counter.it
+    bdd, typed = spec.encoding.bdd, spec.typed
+    cpre = _omega_cpre(spec)
+
+    def apre(x: Any) -> Any:
+        return typed & ~cpre(typed & ~x)
+
+    def need(ok: bool, what: str) -> None:
+        if not ok:
+            raise VerificationError(f"{spec.scenario.name}: general GR(1) counterstrategy certificate refuted: {what}")
+
+    env = [typed & g for g in spec.env_goals] or [typed]
+    need(typed & ~res.winning & ~it.zs[-1] == bdd.false, "a losing state outside the last level")
+    count = 0
+    for z in range(1, len(it.zs)):
+        union = it.zs[z - 1]
+        for j, goal in enumerate(spec.sys_goals):
+            y = it.ys[z][j]
+            union |= y
+            base = (~goal | apre(it.zs[z - 1])) & apre(y)
+            for i, e in enumerate(env):
+                xs = it.xs[z][j][i]
+                need(y & ~(xs[-1] if xs else bdd.false) == bdd.false, f"Y of level {z}, goal {j}, assumption {i}")
+                prev = bdd.false
+                for x in xs:
+                    count += 1
+                    need(x & ~(base & (e | apre(prev))) == bdd.false, f"an X of level {z}, goal {j}")
+                    prev = x
+        need(it.zs[z] & ~union == bdd.false, f"level {z} is not the union of its Y")
+    return GR1Report("symbolic", len(it.zs), count, False, True)

@@ -304,9 +304,10 @@ class GR1Result:
         return evaluate(self.spec.encoding.bdd, self.winning, _cols(self.spec, a, d, k))
 
     def winning_count(self) -> int:
-        n = self.spec.abstraction.partition.size
-        a, d = np.divmod(np.arange(n * n), n)
-        return int(self.contains(a, d).sum())
+        """Winning pairs (a, d) with k = (a == d), counted on the BDD (as the built-in results do)."""
+        from reachavoid.result import SynthesisResult
+
+        return SynthesisResult.winning_count(self)  # type: ignore[arg-type]
 
 
 def initial_verdict(spec: GR1Spec, win: Any) -> tuple[tuple[int, ...], dict[int, int]]:

@@ -20,6 +20,8 @@ __all__ = ["GR1Check", "check_gr1", "synth_gr1", "EXPLICIT_AUTO_PAIRS"]
 
 #: The explicit checks run by default up to this many cell pairs.
 EXPLICIT_AUTO_PAIRS = 2_500
+#: With ``--check auto`` the attacker's side of a realizable game is certified up to this many pairs.
+COUNTER_AUTO_PAIRS = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -35,9 +37,13 @@ class GR1Check:
 def check_gr1(res: Any, method: str = "auto") -> tuple[GR1Check, Any]:
     """Check a general GR(1) result; returns the report and the attacker's counterstrategy (or None).
 
-    The defender's certificate always; the attacker's counterstrategy is computed
-    and certified wherever the defender loses somewhere. The omega engine keeps no
-    iterates: its W must equal this engine's, whose iterates are then certified.
+    The defender's certificate always (it proves every claimed winning state
+    winning, hence a realizable verdict). The attacker's counterstrategy (which
+    proves the rest losing, hence an unrealizable verdict and the exact winning
+    set) is computed and certified when the game is unrealizable, or with
+    ``method`` ``"symbolic"``/``"explicit"``, or on arenas up to
+    ``COUNTER_AUTO_PAIRS`` pairs. The omega engine keeps no iterates: its W must
+    equal this engine's, whose iterates are then certified.
     """
     from reachavoid.gr1 import solve_gr1
     from reachavoid.gr1check import check_gr1_explicit, check_gr1_symbolic
@@ -53,10 +59,11 @@ def check_gr1(res: Any, method: str = "auto") -> tuple[GR1Check, Any]:
                                     "from the general engine's")
     details = {"strategy_inclusions": check_gr1_symbolic(own).edges}
     counter = None
-    if spec.typed & ~res.winning != spec.encoding.bdd.false:
+    n = spec.abstraction.partition.size
+    wanted = not res.realizable or method != "auto" or n * n <= COUNTER_AUTO_PAIRS
+    if wanted and spec.typed & ~res.winning != spec.encoding.bdd.false:
         counter = GR1Counter(spec, counter_fixpoint(spec))
         details["counter_inclusions"] = check_counter_symbolic(own, counter).edges
-    n = spec.abstraction.partition.size
     name = "symbolic"
     if method == "explicit" or (method == "auto" and n * n <= EXPLICIT_AUTO_PAIRS):
         try:
@@ -67,7 +74,7 @@ def check_gr1(res: Any, method: str = "auto") -> tuple[GR1Check, Any]:
         except SizeLimitError:
             if method == "explicit":
                 raise
-    return GR1Check(name, True, True, details), counter
+    return GR1Check(name, True, wanted, details), counter
 
 
 def _summary(res: Any, report: GR1Check, counter: Any) -> dict:
@@ -85,7 +92,8 @@ def _summary(res: Any, report: GR1Check, counter: Any) -> dict:
         "regions": {k: list(v) for k, v in sc.regions.items()},
         "defender_goals": len(res.spec.sys_goals),
         "attacker_assumptions": len(res.spec.env_goals),
-        "winning_count": res.winning_count() if part.size ** 2 <= 4_000_000 else None,
+        "winning_count": res.winning_count(),
+        "winning_count_exact": report.counter_checked,
         "pairs": part.size ** 2,
         "initial": {names[a]: (names[d] if d >= 0 else None) for a, d in res.witness.items()},
         "attacker_starts_excluded_by_assumptions": [names[a] for a in excluded],
@@ -103,14 +111,16 @@ def _lines(data: dict, out: Any, total: float) -> list[str]:
     lines = [f"{data['scenario']}: {verdict} (general GR(1): {data['defender_goals']} defender goal(s), "
              f"{data['attacker_assumptions']} attacker liveness assumption(s))"]
     if data["winning_count"] is not None:
-        lines.append(f"  winning set: {data['winning_count']} of {data['pairs']} pairs (attacker, defender)")
+        exact = "" if data["check"]["counter_checked"] else " at least (the attacker's side was not checked)"
+        lines.append(f"  winning set: {data['winning_count']} of {data['pairs']} pairs (attacker, defender){exact}")
     for a, d in list(data["initial"].items())[:6]:
         lines.append(f"  attacker from {a}: " + (f"defender starts in {d} and wins" if d else "no defender start wins"))
     if data["attacker_starts_excluded_by_assumptions"]:
         lines.append("  attacker starts the initial assumptions exclude: "
                      + ", ".join(data["attacker_starts_excluded_by_assumptions"]))
     lines.append(f"  engine: {data['engine']}, {data['iterations']} predecessor computations")
-    lines.append(f"  checked independently ({data['check']['method']}): strategy and counterstrategy")
+    what = "strategy and counterstrategy" if data["check"]["counter_checked"] else "strategy (--check symbolic: also the counterstrategy)"
+    lines.append(f"  checked independently ({data['check']['method']}): {what}")
     lines.append(f"  time: {total:.2f} s; files: {out}/ (" + ", ".join(data["files"]) + ")")
     return lines
 

@@ -106,7 +106,7 @@ def test_pulls_match_dense_gathers(seed: int) -> None:
 
 
 SHIPPED = sorted(p for p in Path("specs").glob("*.py")
-                 if not p.stem.startswith("continuous_") and p.stem not in ("pincer", "teams_2v2"))
+                 if not p.stem.startswith(("continuous_", "gr1_")) and p.stem not in ("pincer", "teams_2v2"))
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)

@@ -12,7 +12,7 @@ from reachavoid.scenario import load_module, load_spec
 from reachavoid.synthesis import synthesize
 from reachavoid.verify import check
 
-SPECS = sorted(p for p in Path("specs").glob("*.py") if not p.stem.startswith("continuous_"))  # continuous specs: tests/test_continuous_cli.py
+SPECS = sorted(p for p in Path("specs").glob("*.py") if not p.stem.startswith(("continuous_", "gr1_")))  # continuous specs: tests/test_continuous_cli.py; gr1_: tests/test_gr1_specs.py
 
 
 def _oracle_arena(part) -> OracleArena:

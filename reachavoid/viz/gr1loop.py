@@ -17,7 +17,7 @@ import numpy as np
 __all__ = ["write_loops", "loop_dot", "MAX_NODES"]
 
 #: Largest closed loop drawn.
-MAX_NODES = 300
+MAX_NODES = 100
 
 
 def _dot(title: str, names: tuple, nodes: np.ndarray, decode, src: np.ndarray, dst: np.ndarray, start) -> str:

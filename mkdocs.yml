@@ -26,6 +26,7 @@ nav:
   - Getting started: getting-started.md
   - Writing scenarios: scenarios.md
   - The grid game: grid-game.md
+  - Your own GR(1) formulas: gr1.md
   - The robots' game: robots.md
   - Teams: teams.md
   - Sweeps: sweeps.md

@@ -24,7 +24,15 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from reachavoid.errors import SizeLimitError, VerificationError
-from reachavoid.gr1check import EXPLICIT_LIMIT, GR1Report, _all, _forms, _states, _values, goal_masks
+from reachavoid.gr1check import (
+    EXPLICIT_LIMIT,
+    GR1Report,
+    _all,
+    _forms,
+    _states,
+    _values,
+    goal_masks,
+)
 
 __all__ = ["check_counter_explicit", "check_counter_symbolic"]
 
@@ -104,8 +112,8 @@ class _Loop:
         frontier = np.flatnonzero(np.bincount(start, minlength=self.size))
         while frontier.size:
             seen[frontier] = True
-            nxt = self.expand(*self.decode(frontier))
-            nxt = np.concatenate(nxt) if nxt else np.zeros(0, dtype=np.int64)
+            parts = self.expand(*self.decode(frontier))
+            nxt = np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
             nxt = np.flatnonzero(np.bincount(nxt, minlength=self.size)) if nxt.size else nxt
             frontier = nxt[~seen[nxt]]
         return np.flatnonzero(seen)

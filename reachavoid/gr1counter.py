@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
-import dd.cudd as cudd
 import numpy as np
 
 from reachavoid.bddops import evaluate, gc_paused
@@ -56,7 +55,8 @@ def _inner(start: Callable, y: Any, goal: Any, apre: Callable) -> tuple:
     """``mu X. start /\\ APre(Y) /\\ (goal \\/ APre(X))``: its iterates ``X_1, X_2, ...``."""
     bdd = y.bdd
     base = start & apre(y)
-    x, out = bdd.false, []
+    x = bdd.false
+    out: list = []
     while True:
         nxt = base & (goal | apre(x))
         if nxt == x:
@@ -87,7 +87,9 @@ def counter_fixpoint(spec: GR1Spec, cpre: Callable[[Any], Any] | None = None) ->
     apre = _apre(spec, cpre_of(spec) if cpre is None else cpre)
     bdd = spec.encoding.bdd
     env = tuple(spec.typed & g for g in spec.env_goals) or (spec.typed,)
-    zs, ys, xs = [bdd.false], [()], [()]
+    zs: list = [bdd.false]
+    ys: list = [()]
+    xs: list = [()]
     with gc_paused(bdd):
         while True:
             level = [_level(spec, zs[-1], g, env, apre) for g in spec.sys_goals]

@@ -168,16 +168,10 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
         sys_init &= bdd.apply("<=>", enc.flag(), same)
     if safety:
         sys_init &= safe
-    formulas = None
-    if sc.assumptions or sc.guarantees:  # the scenario's own GR(1) formulas join the objective
-        from reachavoid.formulas import compile_scenario
-
-        cap_next = enc.flag(True) if swap else enc.equal(True, True)
-        formulas = compile_scenario(sc, enc, part, (captured, cap_next))
-        env_init &= formulas.env_init
-        env_trans &= formulas.env_safe
-        sys_init &= formulas.sys_init
-        sys_trans &= formulas.sys_safe
+    formulas = _formulas(sc, enc, part, captured)  # the scenario's own GR(1) formulas join the objective
+    if formulas is not None:
+        env_init, env_trans = env_init & formulas.env_init, env_trans & formulas.env_safe
+        sys_init, sys_trans = sys_init & formulas.sys_init, sys_trans & formulas.sys_safe
     spec = GR1Spec(
         abstraction=ab,
         games=games,
@@ -196,6 +190,16 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
     )
     _configure(spec, swap)
     return spec
+
+
+def _formulas(sc: Any, enc: Encoding, part: Any, captured: Any) -> Any:
+    """The BDDs of the scenario's assumptions and guarantees (:mod:`reachavoid.formulas`), None without any."""
+    if not (sc.assumptions or sc.guarantees):
+        return None
+    from reachavoid.formulas import compile_scenario
+
+    cap_next = enc.flag(True) if enc.with_flag else enc.equal(True, True)
+    return compile_scenario(sc, enc, part, (captured, cap_next))
 
 
 def _configure(spec: GR1Spec, swap: bool) -> None:

@@ -54,7 +54,7 @@ def _gr1py(sc, arena, names, extra):
                        extra=ex, **kw)
 
 
-@pytest.mark.parametrize("seed", some_slow(range(N_RANDOM), 40))
+@pytest.mark.parametrize("seed", some_slow(range(N_RANDOM), 20))
 def test_random_formulas_match_omega_and_gr1py(seed: int) -> None:
     sc, arena, names, extra = random_case(seed)
     res = solve_gr1(_spec(sc), "fixpoint")

@@ -357,6 +357,9 @@ def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
         raise SpecError(f"--attacker-policy {args.attacker_policy} is for continuous specs; a grid spec takes "
                         f"one of {', '.join(ATTACKER_POLICIES)}", source="<command line>", field="--attacker-policy")
     base = _scenario(args, loaded)
+    if base.assumptions or base.guarantees:
+        raise SpecError("simulate plays the built-in objectives only; this scenario has its own assumptions or "
+                        "guarantees (solve it with reachavoid synth)", source=args.spec, field="guarantees")
     runs = _runs(args, base)
     with output_folder(_out_path(args, base.name)) as st:
         results = [_simulate_run(args, base, run, st.dir, gif=args.gif and k == 0) for k, run in enumerate(runs)]

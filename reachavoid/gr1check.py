@@ -31,7 +31,7 @@ from reachavoid.formulas import holds
 __all__ = ["GR1Report", "check_gr1_explicit", "check_gr1_symbolic", "goal_masks", "EXPLICIT_LIMIT"]
 
 #: Largest number of closed-loop nodes (states times goals) the explicit check builds.
-EXPLICIT_LIMIT = 200_000
+EXPLICIT_LIMIT = 4_000_000
 
 
 @dataclass(frozen=True)

@@ -54,6 +54,9 @@ def apply_case(base: Scenario, case: Mapping[str, Any]) -> Scenario:
         except TypeError as exc:
             raise SpecError(str(exc), field="arena") from None
     sc = base.with_options(**top)
+    if sc.assumptions or sc.guarantees:
+        raise SpecError("a sweep runs the built-in objectives only, not a scenario's own assumptions or guarantees",
+                        field="guarantees")
     build_partition(sc)
     return sc
 

@@ -68,3 +68,25 @@ def test_patrol_matches_omega(side: int) -> None:
     res = solve_gr1(_spec(sc))
     assert res.realizable
     assert np.array_equal(_mask_of(solve_gr1(_spec(sc), "omega")), _mask_of(res))
+
+
+@pytest.mark.slow
+def test_synth_writes_a_checked_summary(tmp_path: Path) -> None:
+    import json
+    import subprocess
+    import sys
+
+    from test_bad_input_cli import ROOT
+
+    out = tmp_path / "two"
+    run = subprocess.run([sys.executable, "-m", "reachavoid.cli", "synth", "specs/gr1_two_targets.py", "--out",
+                          str(out)], capture_output=True, text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT),
+                                                                                   "PATH": "/usr/bin:/bin"},
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    data = json.loads((out / "summary.json").read_text())
+    assert data["realizable"] and data["check"]["counter_checked"] and data["check"]["strategy_checked"]
+    assert data["check"]["method"] == "symbolic+explicit"
+    assert data["winning_count"] == solve_gr1(_spec(load_spec("specs/gr1_two_targets.py")), "omega").winning_count()
+    assert (out / "strategy_loop.dot").exists() == (out / "strategy_loop.png").exists()
+    assert "REALIZABLE" in run.stdout

@@ -17,7 +17,7 @@ from reachavoid.gr1check import check_gr1_explicit, check_gr1_symbolic
 from reachavoid.gr1check_counter import check_counter_explicit, check_counter_symbolic
 from reachavoid.gr1counter import GR1Counter, counter_fixpoint
 
-SEEDS = some_slow(range(120), 20)
+SEEDS = some_slow(range(120), 10)
 
 
 @pytest.mark.parametrize("seed", SEEDS)

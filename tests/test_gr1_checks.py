@@ -92,3 +92,17 @@ def test_a_counterstrategy_that_claims_too_much_is_refuted() -> None:
         check_counter_symbolic(smaller, counter)
     with pytest.raises(VerificationError):
         check_counter_explicit(smaller, counter)
+
+
+def test_polygon_arena_and_onehot_encoding() -> None:
+    """Formulas name polygon cells as well as grid cells; the one-hot encoding gives the same game."""
+    from reachavoid import Arena, Scenario
+
+    polys = {"A": [(0, 0), (1, 0), (1, 1), (0, 1)], "B": [(1, 0), (2, 0), (2, 1), (1, 1)],
+             "C": [(0, 1), (1, 1), (1, 2), (0, 2)], "D": [(1, 1), (2, 1), (2, 2), (1, 2)]}
+    sc = Scenario(arena=Arena.from_polygons(polys), target="D", attacker="A", defender="B", defender_moves="free",
+                  guarantees=("[]<> (captured | defender in {B, C})",), assumptions=("[]<> attacker != C",))
+    results = [solve_gr1(_spec(s), e) for s in (sc, sc.with_options(encoding="onehot"))
+               for e in ("fixpoint", "explicit", "omega")]
+    assert len({(r.realizable, r.winning_count()) for r in results}) == 1
+    check_gr1_explicit(results[0])

@@ -2,9 +2,10 @@
 
 The nodes are the states a play can reach from the initial states under the
 strategy (with its goal counter ``j``) or the counterstrategy (with its memory
-``z, j, i``), against every move of the other player; an edge is one round,
-labelled with the mover's choice. Built with the explicit checks' closed loops
-(:mod:`reachavoid.gr1check`, :mod:`reachavoid.gr1check_counter`), drawn by graphviz.
+``z, j, i``), against every move of the other player; an edge is one round, a
+node without edges a play's end (the player to move has no legal move, and
+loses). Built with the explicit checks' closed loops (:mod:`reachavoid.gr1check`,
+:mod:`reachavoid.gr1check_counter`), drawn by graphviz.
 """
 
 from __future__ import annotations
@@ -22,10 +23,14 @@ MAX_NODES = 100
 
 def _dot(title: str, names: tuple, nodes: np.ndarray, decode, src: np.ndarray, dst: np.ndarray, start) -> str:
     lines = [f'digraph "{title}" {{', '  rankdir=LR; node [shape=box, fontsize=10];']
+    moving = set(src.tolist())
+    end = "no legal answer: the defender loses" if title == "counterstrategy" else "no legal attacker move"
     for u in nodes.tolist():
         a, d, k, *mem = (int(x[0]) for x in decode(np.array([u])))
         label = f"a={names[a]} d={names[d]}" + (" captured" if k else "") + "\\n" + " ".join(
             f"{m}={v}" for m, v in zip(("j",) if len(mem) == 1 else ("z", "j", "i"), mem))
+        if u not in moving:
+            label += f"\\n({end})"
         style = ", penwidth=2" if u in start else ""
         lines.append(f'  n{u} [label="{label}"{style}];')
     for s, t in sorted(set(zip(src.tolist(), dst.tolist()))):

@@ -37,7 +37,7 @@ def test_explicit_engine_agrees(seed: int) -> None:
     sc, *_ = random_case(seed)
     spec = _spec(sc)
     if has_safety_formulas(spec):
-        with pytest.raises(SpecError, match="no safety formulas"):
+        with pytest.raises(SpecError, match="no safety formula relating two states"):
             solve_gr1(spec, "explicit")
         return
     ex, bdd = solve_gr1(spec, "explicit"), solve_gr1(_spec(sc))

@@ -1,11 +1,20 @@
-"""The general GR(1) engine over the explicit engine's bit-packed sets.
+r"""The general GR(1) engine over the explicit engine's bit-packed sets.
 
 The same nested fixpoints as :mod:`reachavoid.gr1` (:func:`reachavoid.gr1.nested`),
 with the explicit predecessor :class:`reachavoid.explicit.fixpoint.CPre` (the
 round of docs/SEMANTICS.md over packed sets) and the goals evaluated on arrays
-(:func:`reachavoid.formulas.holds`). The predecessor is the built-in round's,
-so this engine takes the scenario's initial and liveness formulas but no
-safety formula (``[] ...``); :func:`choose_gr1` then picks the BDD engine.
+(:func:`reachavoid.formulas.holds`). It takes every initial and liveness
+formula, and the safety formulas that read one state only: a guarantee over
+the current state ``phi`` or over the next one ``psi``, an assumption over the
+current state ``chi``; then (``Dead = CPre(FALSE)``: no legal attacker move)
+
+    CPre'(X) = (typed /\ ~chi) \/ (CPre(X /\ psi) /\ (phi \/ Dead))
+
+which is the predecessor of the round with those formulas: where ``chi``
+fails the attacker has broken an assumption, where ``phi`` fails the defender
+loses if the attacker can move, and ``psi`` must hold at the next state. Any
+other safety formula (``[] ...`` relating both states) goes to the BDD engine
+(:func:`choose_gr1`).
 The iterates are turned into BDDs at the end, so the strategy, the checks and
 the pictures are those of the BDD engine.
 """
@@ -23,23 +32,36 @@ from reachavoid.spec import GR1Spec
 __all__ = ["choose_gr1", "solve_explicit_gr1", "has_safety_formulas"]
 
 
+def _kind(f: Any) -> str:
+    """``now``, ``next`` or ``both``: the states a safety formula reads."""
+    primed = {pr for _, pr in f.names()}
+    return "both" if primed == {False, True} else "next" if primed == {True} else "now"
+
+
 def has_safety_formulas(spec: GR1Spec) -> bool:
+    """Does the spec have a safety formula the explicit engine does not take (see the module docstring)?"""
     f = spec.formulas
-    return f is not None and any(x.kind == "safety" for x in f.formulas)
+    if f is None:
+        return False
+    for x in f.formulas:
+        if x.kind == "safety":
+            side, kind = x.field.split("[")[0], _kind(x)
+            if kind == "both" or (side == "assumptions" and kind != "now"):
+                return True
+    return False
 
 
 def choose_gr1(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     """The faster engine (as :func:`reachavoid.engine_choice.choose`), BDDs when there are safety formulas."""
     if has_safety_formulas(spec):
-        return Choice("fixpoint", "the explicit engine takes no safety formulas ([] ...)", float("nan"),
+        return Choice("fixpoint", "the explicit engine takes no safety formula relating two states", float("nan"),
                       float("nan"))
     return choose(spec, memory_limit)
 
 
-def _state_masks(spec: GR1Spec, m: Any) -> tuple[list, list]:
-    """(goals, assumptions) as packed ``(planes, L, words)`` sets."""
+def _packer(spec: GR1Spec, m: Any):
+    """Every state ``(a, d, k)`` per plane, and a function packing per-plane boolean arrays."""
     from reachavoid.explicit.bits import pack
-    from reachavoid.gr1check import goal_masks
 
     n = spec.abstraction.partition.size
     a, d = np.divmod(np.arange(n * n), n)
@@ -53,10 +75,50 @@ def _state_masks(spec: GR1Spec, m: Any) -> tuple[list, list]:
             out[p] = pack(dense)
         return out & m.typed
 
+    return a, d, planes, packed
+
+
+def _state_masks(spec: GR1Spec, m: Any) -> tuple[list, list]:
+    """(goals, assumptions) as packed ``(planes, L, words)`` sets."""
+    from reachavoid.gr1check import goal_masks
+
+    a, d, planes, packed = _packer(spec, m)
     by_plane = [goal_masks(spec, a, d, k) for k in planes]
     goals = [packed([bp[0][g] for bp in by_plane]) for g in range(len(by_plane[0][0]))]
     env = [packed([bp[1][e] for bp in by_plane]) for e in range(len(by_plane[0][1]))]
     return goals, env
+
+
+def _safety_masks(spec: GR1Spec, m: Any) -> tuple:
+    """``(chi, phi, psi)`` of the module docstring as packed sets (all typed states when absent)."""
+    from reachavoid.formulas import holds
+
+    a, d, planes, packed = _packer(spec, m)
+    part = spec.abstraction.partition
+    forms = spec.formulas.formulas if spec.formulas is not None else ()
+    out = []
+    for side, kind in (("assumptions", "now"), ("guarantees", "now"), ("guarantees", "next")):
+        primed = kind == "next"
+        per_plane = []
+        for k in planes:
+            ok = np.ones(len(a), dtype=bool)
+            for f in forms:
+                if f.kind == "safety" and f.field.startswith(side) and _kind(f) == kind:
+                    ok &= holds(f, part, {("a", primed): a, ("d", primed): d}, {primed: k})
+            per_plane.append(ok)
+        out.append(packed(per_plane))
+    return tuple(out)
+
+
+def _cpre(m: Any, spec: GR1Spec):
+    """``CPre'`` of the module docstring over packed sets."""
+    from reachavoid.explicit.fixpoint import CPre
+
+    op = CPre(m)
+    chi, phi, psi = _safety_masks(spec, m)
+    dead = op(np.zeros_like(m.typed)).copy()
+    broken, keep = m.typed & ~chi, phi | dead
+    return lambda x: broken | (op(x & psi) & keep)
 
 
 def _to_bdds(spec: GR1Spec, m: Any, it: Any) -> Any:
@@ -76,17 +138,15 @@ def _to_bdds(spec: GR1Spec, m: Any, it: Any) -> Any:
 def solve_explicit_gr1(spec: GR1Spec, progress: Any = None, memory_limit: int | None = None) -> tuple:
     """``(W as a BDD, the strategy, predecessor computations)`` by the explicit engine."""
     from reachavoid.explicit.bits import count
-    from reachavoid.explicit.fixpoint import CPre
     from reachavoid.explicit.model import build_model
     from reachavoid.gr1 import GR1Strategy, _Algebra, nested
 
     if has_safety_formulas(spec):
-        raise SpecError("the explicit engine takes no safety formulas ([] ...); use --engine auto or fixpoint",
-                        source="<command line>", field="--engine")
+        raise SpecError("the explicit engine takes no safety formula relating two states (or an assumption over "
+                        "attacker'); use --engine auto or fixpoint", source="<command line>", field="--engine")
     require_explicit_memory(spec.abstraction, memory_limit)
     m = build_model(spec.abstraction, spec.games)
-    op = CPre(m)
-    alg = _Algebra(m.typed, np.zeros_like(m.typed), lambda x: op(x).copy(), np.array_equal)
+    alg = _Algebra(m.typed, np.zeros_like(m.typed), _cpre(m, spec), np.array_equal)
     goals, env = _state_masks(spec, m)
     holds = [m.typed & ~e for e in env] or [alg.false]
     it = _to_bdds(spec, m, nested(alg, goals, holds, progress, size=count))

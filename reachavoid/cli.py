@@ -301,6 +301,9 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
     from reachavoid.semantics_table import semantics_table
 
     sc = _scenario(args)
+    if sc.assumptions or sc.guarantees:
+        raise SpecError("matrix compares the built-in objectives only; this scenario has its own assumptions or "
+                        "guarantees (solve it with reachavoid synth)", source=args.spec, field="guarantees")
     limit = parse_size(args.max_memory) if args.max_memory else None
     require_memory(sc.with_options(defender_moves="game"), limit,
                    source=f"{args.spec} (matrix solves the game-guided defender too)")

@@ -273,6 +273,9 @@ def check(res: SynthesisResult, method: str = "auto") -> CheckReport:
     """
     if method not in CHECKS:
         raise ValueError(f"unknown check {method!r}; valid: {', '.join(CHECKS)}")
+    if res.spec.formulas is not None:
+        raise ValueError("a result of the general GR(1) engine (the scenario has its own formulas): "
+                         "check it with reachavoid.gr1cli.check_gr1")
     n = res.spec.abstraction.partition.size
     ranked = res.engine == "explicit" and method != "symbolic"
     sym = check_ranked(res) if ranked else check_symbolic(res)

@@ -74,3 +74,12 @@ def test_unknown_cell_in_a_formula_is_one_line_on_the_cli(tmp_path) -> None:
                          timeout=120)
     _one_line_error(run, "field 'guarantees[0]': unknown cell 'P99'")
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("command", ["simulate", "matrix"])
+def test_commands_for_built_in_objectives_refuse_formulas(command: str, tmp_path) -> None:
+    args = [command, "specs/gr1_forbidden.py"] + (["--out", str(tmp_path / "o")] if command == "simulate" else [])
+    run = subprocess.run([sys.executable, "-m", "reachavoid.cli", *args], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT), "PATH": ""}, timeout=120)
+    _one_line_error(run, "field 'guarantees': ")
+    assert not (tmp_path / "o").exists()

@@ -37,4 +37,4 @@ def patrol(side: int = 64, plain: bool = False) -> Scenario:
 
 scenario = patrol(64)
 
-expected_realizable = True  # confirmed by omega's generic solver (tests/test_gr1_specs.py, at 8x8 and 64x64)
+expected_realizable = True  # omega's solver agrees at 8x8 and 16x16 (tests/test_gr1_specs.py); at 64x64 `synth` certifies it

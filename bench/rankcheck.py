@@ -89,7 +89,8 @@ def _ranks(n_states: int, rank_of) -> np.ndarray:
 
 
 def _bdd_certificate(sc):
-    from reachavoid.grid.solve.synthesis import _rank, synthesize
+    from reachavoid.grid.solve.game import rank_of
+    from reachavoid.grid.solve.synthesis import synthesize
 
     res = synthesize(sc)
     spec, n = res.spec, res.spec.abstraction.partition.size
@@ -112,7 +113,7 @@ def _bdd_certificate(sc):
     else:
         assert res.strategy is not None
         layers = res.strategy.layers
-        srank = _ranks(win.size, lambda i: _rank(spec, layers, *split(i))).reshape(shape)
+        srank = _ranks(win.size, lambda i: rank_of(spec, layers, *split(i))).reshape(shape)
     return spec.abstraction, spec.games, win.reshape(shape), srank, arank, dict(res.witness), res.timings["solve"]
 
 

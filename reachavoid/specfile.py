@@ -80,7 +80,11 @@ def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
     require_memory(sc, max_memory, source=src)
 
     try:
-        build_partition(sc)
+        part = build_partition(sc)
+        if sc.assumptions or sc.guarantees:
+            from reachavoid.grid.model.formulas import check_cells, scenario_formulas
+
+            check_cells(scenario_formulas(sc), part)
     except SpecError as exc:
         raise exc.located(src) from None
     return sc

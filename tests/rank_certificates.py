@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from reachavoid.common.bddops import evaluate
-from reachavoid.grid.solve.synthesis import SynthesisResult, _state_columns
+from reachavoid.grid.solve.game import state_columns
+from reachavoid.grid.solve.synthesis import SynthesisResult
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,7 @@ def _states(res: SynthesisResult):
     planes = 2 if res.spec.encoding.with_flag else 1
     k, a, d = (x.ravel() for x in np.meshgrid(np.arange(planes), np.arange(n), np.arange(n), indexing="ij"))
     shape = (planes, n, n)
-    cols = _state_columns(res.spec, a, d, k.astype(bool) if planes == 2 else None)
+    cols = state_columns(res.spec, a, d, k.astype(bool) if planes == 2 else None)
     return shape, cols
 
 

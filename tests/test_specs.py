@@ -12,7 +12,7 @@ from reachavoid.grid.check.verify import check
 from reachavoid.grid.solve.synthesis import synthesize
 from reachavoid.specfile import load_module, load_spec
 
-SPECS = sorted(p for p in Path("specs").glob("*.py") if not p.stem.startswith("continuous_"))  # continuous specs: tests/test_continuous_cli.py
+SPECS = sorted(p for p in Path("specs").glob("*.py") if not p.stem.startswith(("continuous_", "gr1_")))  # continuous specs: tests/test_continuous_cli.py; gr1_: tests/test_gr1_specs.py
 
 
 def _oracle_arena(part) -> OracleArena:

@@ -132,12 +132,12 @@ def test_example1_semantics_known_cases() -> None:
 @pytest.mark.parametrize("seed", range(0, 120, 3))
 def test_cpre_forms_agree(seed: int) -> None:
     """The slot-by-slot CPre equals the relational one on every layer of random games."""
-    from reachavoid.grid.solve.synthesis import _Game
+    from reachavoid.grid.solve.game import BddGame
 
     rng = random.Random(seed)
     sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
     res = synthesize(sc)
-    game = _Game.of(res.spec)
+    game = BddGame.of(res.spec)
     care = res.spec.typed & ~res.winning if res.winning != res.spec.typed else res.spec.typed
     for z in (*res.strategy.layers, res.spec.typed & res.spec.safe, res.spec.typed):
         want = game.cpre_relational(z)
@@ -153,12 +153,12 @@ def test_cpre_forms_agree(seed: int) -> None:
 @pytest.mark.parametrize("seed", range(1, 120, 4))
 def test_frontier_steps_give_the_plain_iterates(seed: int) -> None:
     """The frontier-restricted fixpoint steps return exactly Z and CPre(Z), and Y or (Base and CPre(Y))."""
-    from reachavoid.grid.solve.synthesis import _Game
+    from reachavoid.grid.solve.game import BddGame
 
     rng = random.Random(seed)
     sc, _, _ = random_bricks(rng) if seed % 4 == 3 else random_grid(rng)
     spec = synthesize(sc).spec
-    game = _Game.of(spec)
+    game = BddGame.of(spec)
     base = spec.typed & spec.safe
     for safety in (True, False):
         step = game.stepper(safety)
@@ -175,7 +175,7 @@ def test_frontier_steps_give_the_plain_iterates(seed: int) -> None:
 def test_counter_rank_bisection_matches_first_ring() -> None:
     """CounterStrategy._rank (bisection over ring unions) equals the first ring holding each state."""
     from reachavoid.common.bddops import evaluate
-    from reachavoid.grid.solve.synthesis import _state_columns
+    from reachavoid.grid.solve.game import state_columns
 
     sc = Scenario(arena=GridArena(5, 5), target="P25", attacker="P11", defender="P51",
                   objective="reach-avoid", stay=True)
@@ -187,7 +187,7 @@ def test_counter_rank_bisection_matches_first_ring() -> None:
     k = a == d
     want = np.full(len(a), -1)
     for i, r in enumerate(res.counter.rings):
-        hit = evaluate(spec.encoding.bdd, r, _state_columns(spec, a, d, k)) & (want < 0)
+        hit = evaluate(spec.encoding.bdd, r, state_columns(spec, a, d, k)) & (want < 0)
         want[hit] = i
     assert (want >= 0).any() and (want < 0).any()
     assert (res.counter._rank(a, d, k) == want).all()

@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from reachavoid.teams.solve.defenders.engine import team_engine
 from teams_cases import random_team
 from teams_oracle import TeamRules, solve_defenders
 
@@ -21,7 +22,6 @@ from reachavoid.common.errors import VerificationError
 from reachavoid.teams import synthesize_team
 from reachavoid.teams.check.rankcheck import check_team_ranks
 from reachavoid.teams.check.verify import check_team
-from reachavoid.teams.solve.engine import team_engine
 
 
 def _mask(res, n: int, k: int) -> np.ndarray:

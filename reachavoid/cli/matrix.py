@@ -10,6 +10,7 @@ from reachavoid.cli.shared import (
     print_json,
     semantic_options,
 )
+from reachavoid.common.errors import SpecError
 
 
 def run(args: argparse.Namespace) -> int:
@@ -18,6 +19,9 @@ def run(args: argparse.Namespace) -> int:
     from reachavoid.grid.report.screen import format_play
 
     sc = grid_scenario(args)
+    if sc.assumptions or sc.guarantees:
+        raise SpecError("matrix compares the built-in objectives only; this scenario has its own assumptions or "
+                        "guarantees (solve it with reachavoid synth)", source=args.spec, field="guarantees")
     limit = parse_size(args.max_memory) if args.max_memory else None
     require_memory(sc.with_options(defender_moves="game"), limit,
                    source=f"{args.spec} (matrix solves the game-guided defender too)")

@@ -39,6 +39,9 @@ def _simulate_grid(args: argparse.Namespace, loaded: Scenario) -> int:
         raise SpecError(f"--attacker-policy {args.attacker_policy} is for continuous specs; a grid spec takes "
                         f"one of {', '.join(ATTACKER_POLICIES)}", source="<command line>", field="--attacker-policy")
     base = grid_scenario(args, loaded)
+    if base.assumptions or base.guarantees:
+        raise SpecError("simulate plays the built-in objectives only; this scenario has its own assumptions or "
+                        "guarantees (solve it with reachavoid synth)", source=args.spec, field="guarantees")
     if base.defenders is not None or base.attackers is not None:  # several robots: reachavoid.teams
         from reachavoid.cli.teams_simulate import simulate_grid_team
 

@@ -69,6 +69,10 @@ def _synth_grid(args: argparse.Namespace, sc: Scenario, limit: int | None, st: A
     from reachavoid.grid.report.screen import synth_lines
     from reachavoid.grid.solve.synthesis import synthesize
 
+    if sc.assumptions or sc.guarantees:  # the scenario's own GR(1) formulas: the general engine
+        from reachavoid.cli.gr1 import synth_gr1
+
+        return synth_gr1(args, sc, limit, st)
     clock = args.clock
     res = synthesize(sc, engine=args.engine, progress=progress_printer(args.quiet or args.json), memory_limit=limit)
     progress.clear()

@@ -71,9 +71,9 @@ def _defender_ranks(res: Any, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> np
     if ranks is not None:  # the explicit engine: arrays [plane, a, d]
         plane = k.astype(np.int64) if res.scenario.capture == "swap" else np.zeros_like(a)
         return ranks.at(plane, a, d)
-    from reachavoid.grid.solve.synthesis import _rank
+    from reachavoid.grid.solve.game import rank_of
 
-    r = _rank(res.spec, strat.layers, a, d, k)
+    r = rank_of(res.spec, strat.layers, a, d, k)
     return np.where(r < len(strat.layers), r, -1)
 
 

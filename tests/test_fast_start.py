@@ -26,9 +26,9 @@ def _loaded(code: str) -> set[str]:
     "code",
     [
         "import reachavoid.cli",
-        "import reachavoid.cli as c; c._parser()",
+        "import reachavoid.cli.parser as c; c._parser()",
         # parsing a command other than simulate does not load the solver's chain
-        "import reachavoid.cli as c; c._parser().parse_args(['games', 'specs/example1.py'])",
+        "import reachavoid.cli.parser as c; c._parser().parse_args(['games', 'specs/example1.py'])",
         "import reachavoid.grid.solve.synthesis, reachavoid.grid.check.verify, reachavoid.grid.report.files",
         # the games command on a grid: partition, abstraction and the table
         "from reachavoid import load_spec\n"

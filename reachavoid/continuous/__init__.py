@@ -1,16 +1,15 @@
 """The robots' game: a continuous reach-avoid game and its sound finite abstraction.
 
-Data flow, one module per stage::
+One package per stage::
 
-    scenario (ContinuousScenario)
-      -> geometry (exact box distances, free space, the defender-move predicate)
-      -> certificates (the guard lemma) -> abstraction (cells, moves, terminal sets)
-      -> solve (bit-packed greatest fixpoint, Moore round)
-      -> result (ContinuousResult: defender_wins, defender_move) -> cli / viz
+    model    the scenario (ContinuousScenario), the arena, exact geometry
+    solve    the sound abstraction and its bit-packed Moore fixpoint (game), the
+             certificates (guard, interception, escape), the three-valued verdict,
+             ContinuousResult; several defenders: team, team_result
+    control  the certified controllers, attacker policies, closed loops, saved strategies
+    report   summary.json and the query's answer file
 
 The theorem and its proof are in docs/SEMANTICS.md, "The continuous game".
-Several defenders (``defenders=(...)``): team (k abstractions, joint solver) ->
-team_result (TeamResult) -> team_cli.
 """
 
 from typing import TYPE_CHECKING, Any
@@ -27,9 +26,9 @@ if TYPE_CHECKING:
     )
 
 #: Names imported on first use: ``reachavoid synth`` on a grid loads the spec
-#: module, which imports the light ``continuous.scenario``, not the solver.
-_LAZY = {"Action": "result", "ContinuousResult": "result", "solve_continuous": "result",
-         "TeamResult": "team_result", "solve_team_continuous": "team_result"}
+#: module, which imports the light ``continuous.model.scenario``, not the solver.
+_LAZY = {"Action": "solve.result", "ContinuousResult": "solve.result", "solve_continuous": "solve.result",
+         "TeamResult": "solve.team_result", "solve_team_continuous": "solve.team_result"}
 
 
 def __getattr__(name: str) -> Any:
@@ -41,5 +40,5 @@ def __getattr__(name: str) -> Any:
 
 
 #: ``__all__`` holds the names defined here; the solver's names (``_LAZY``) are
-#: documented in their modules, ``continuous.result`` and ``continuous.team_result``.
+#: documented in their modules, ``continuous.solve.result`` and ``continuous.solve.team_result``.
 __all__ = ["ContinuousScenario"]

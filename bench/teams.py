@@ -40,7 +40,7 @@ def _name(i: int, j: int, n: int) -> str:
 
 
 def row_joint(k: int, n: int, objective: str = "reach-avoid", moves: str = "free") -> dict:
-    from reachavoid.teams.solve.defenders.engine import synthesize_team
+    from reachavoid.teams.solve.engine import synthesize_team
 
     from reachavoid import GridArena, Scenario
     from reachavoid.teams.check.verify import check_team
@@ -92,7 +92,7 @@ def row_pincers() -> dict:
     import itertools
 
     import numpy as np
-    from reachavoid.teams.solve.defenders.engine import synthesize_team
+    from reachavoid.teams.solve.engine import synthesize_team
 
     from reachavoid import GridArena, Scenario
 

@@ -55,7 +55,7 @@ _LAZY = {
     "load_strategy": "reachavoid.grid.control.export",
     "solve_continuous": "reachavoid.continuous.solve.result",
     "synthesize": "reachavoid.grid.solve.synthesis",
-    "synthesize_team": "reachavoid.teams.solve.defenders.engine",
+    "synthesize_team": "reachavoid.teams.solve.engine",
 }
 
 

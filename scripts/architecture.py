@@ -41,7 +41,10 @@ def modules() -> dict[str, Path]:
 
 
 def imports(mods: dict[str, Path]) -> dict[str, set[str]]:
-    """Module -> the package's modules it imports (``from pkg import mod`` counts as mod)."""
+    """Module -> the package's modules it imports (``from pkg import mod`` counts as mod).
+
+    An import of a ``reachavoid`` module that does not exist is kept under its own name,
+    so that :func:`breaches` reports it."""
     graph: dict[str, set[str]] = {}
     for name, path in mods.items():
         deps = set()
@@ -52,7 +55,7 @@ def imports(mods: dict[str, Path]) -> dict[str, set[str]]:
                     deps.add(sub if sub in mods else node.module)
             elif isinstance(node, ast.Import):
                 deps.update(a.name for a in node.names if a.name.startswith("reachavoid"))
-        graph[name] = {d for d in deps if d in mods and d != name}
+        graph[name] = deps - {name}
     return graph
 
 
@@ -105,8 +108,11 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def breaches(graph: dict[str, set[str]]) -> list[str]:
-    """One line per import circle and per import from a higher layer."""
-    out = [f"import circle: {' <-> '.join(c)}" for c in circles(graph)]
+    """One line per import of a missing module, per import circle and per import from a higher layer."""
+    known = set(graph)
+    out = [f"missing module: {a} imports {b}" for a in sorted(graph) for b in sorted(graph[a] - known)]
+    graph = {a: deps & known for a, deps in graph.items()}
+    out += [f"import circle: {' <-> '.join(c)}" for c in circles(graph)]
     out += [f"upward import: {a} (layer {layer(a)}) imports {b} (layer {layer(b)})"
             for a in sorted(graph) for b in sorted(graph[a]) if layer(b) > layer(a)]
     return out
@@ -124,7 +130,7 @@ def dot_source(graph: dict[str, set[str]]) -> str:
     """The package graph in DOT: one box per stage package, an arrow where any module imports.
 
     Every package imports ``common``; those arrows are left out of the drawing."""
-    edges = sorted({(group(a), group(b)) for a in graph for b in graph[a]
+    edges = sorted({(group(a), group(b)) for a in graph for b in graph[a] if b in graph
                     if group(a) != group(b) and group(b) != "common"})
     nodes = sorted({group(n) for n in graph} - {"reachavoid", *GAMES})
     lines = ["digraph layout {", "  rankdir=TB; node [shape=box, fontname=Helvetica, fontsize=11];"]

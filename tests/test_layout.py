@@ -23,10 +23,11 @@ def test_no_import_circle_and_no_upward_import():
 
 
 def test_the_check_finds_a_circle_and_an_upward_import():
-    """The check can fail: a made-up graph with both faults is reported twice."""
-    graph = {"reachavoid.common.errors": {"reachavoid.grid.model.scenario"},
+    """The check can fail: a made-up graph with the three faults reports each."""
+    graph = {"reachavoid.common.errors": {"reachavoid.grid.model.scenario", "reachavoid.common.nosuch"},
              "reachavoid.grid.model.scenario": {"reachavoid.common.errors"}}
     found = arch.breaches(graph)
+    assert "missing module: reachavoid.common.errors imports reachavoid.common.nosuch" in found
     assert any(f.startswith("import circle") for f in found)
     assert any(f.startswith("upward import: reachavoid.common.errors") for f in found)
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from reachavoid.teams.solve.defenders.engine import solve_team
+from reachavoid.teams.solve.engine import solve_team
 
 import reachavoid
 from reachavoid import GridArena, Scenario

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import grid_arena
-from reachavoid.teams.check.verify.attackers import check_attackers
+from reachavoid.teams.check.attackers import check_attackers
 from teams_oracle import TeamRules, attackers_value
 
 from reachavoid import GridArena, Scenario, load_spec

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from reachavoid.teams.solve.defenders.engine import team_engine
+from reachavoid.teams.solve.engine import team_engine
 from teams_cases import random_team
 from teams_oracle import TeamRules, solve_defenders
 

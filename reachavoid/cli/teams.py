@@ -45,7 +45,7 @@ def synth_team(sc: Scenario, args: argparse.Namespace) -> int:
 def _defenders(team, st, pictures: bool = True) -> tuple[dict, list[str]]:
     from reachavoid.teams.check.verify import check_team
     from reachavoid.teams.report.files import write_team_outputs
-    from reachavoid.teams.solve.defenders.engine import solve_team, team_engine
+    from reachavoid.teams.solve.engine import solve_team, team_engine
 
     sc = team.scenario
     t = time.perf_counter()

@@ -41,7 +41,7 @@ def _play(args: argparse.Namespace, team: Any) -> tuple[Any, str, dict[str, Any]
         att, dfd, outcome, label, info = play_many(team, args.allow_fallback)
     else:
         from reachavoid.teams.check.verify import check_team
-        from reachavoid.teams.solve.defenders.engine import solve_team
+        from reachavoid.teams.solve.engine import solve_team
 
         res = solve_team(team)
         check = check_team(res)

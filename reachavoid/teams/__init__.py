@@ -6,6 +6,6 @@ Semantics: docs/SEMANTICS.md, section "Teams".
 
 from reachavoid.teams.model.team import Team, is_team, team_of
 from reachavoid.teams.solve.defenders import TeamResult
-from reachavoid.teams.solve.defenders.engine import solve_team, synthesize_team
+from reachavoid.teams.solve.engine import solve_team, synthesize_team
 
 __all__ = ["Team", "TeamResult", "is_team", "solve_team", "synthesize_team", "team_of"]

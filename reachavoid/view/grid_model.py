@@ -164,7 +164,7 @@ class GridTeamModel(_Cells):
     kind = "grid-team"
 
     def __init__(self, sc: Any) -> None:
-        from reachavoid.teams.solve.defenders.engine import synthesize_team
+        from reachavoid.teams.solve.engine import synthesize_team
 
         res = synthesize_team(sc)
         super().__init__(sc, res.team.abstraction.partition)

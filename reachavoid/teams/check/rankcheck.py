@@ -139,7 +139,7 @@ def _witness(rd: _Round, res: Any, win: np.ndarray) -> None:
 
 def check_team_ranks(res: Any) -> Any:
     """Check a :class:`~reachavoid.teams.solve.packed_result.PackedTeamResult`; raises VerificationError."""
-    from reachavoid.teams.check.verify.result import TeamCheck
+    from reachavoid.teams.check.result import TeamCheck
 
     rd = _Round(res.team)
     pos = res.game.pos

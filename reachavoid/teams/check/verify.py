@@ -27,7 +27,7 @@ import itertools
 import numpy as np
 
 from reachavoid.common.errors import VerificationError
-from reachavoid.teams.check.verify.result import TeamCheck
+from reachavoid.teams.check.result import TeamCheck
 from reachavoid.teams.solve.defenders import TeamResult
 
 __all__ = ["CHECK_LIMIT", "TeamCheck", "check_team", "check_symbolic"]

@@ -104,7 +104,7 @@ def _many_strategy(team: Any) -> tuple[Any, Any, int, str, dict[str, Any]]:
     """(starts, reply, guaranteed score, label, info): the exact value, or where it is too large the
     assignment bound (its units play their 1v1 and 2v1 strategies; at most ``bound`` score)."""
     from reachavoid.common.errors import SizeLimitError
-    from reachavoid.teams.check.verify.attackers import check_attackers
+    from reachavoid.teams.check.attackers import check_attackers
     from reachavoid.teams.solve.attackers import solve_attackers
 
     try:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.common.errors import SizeLimitError, SpecError
-from reachavoid.teams.check.verify.attackers import check_attackers
+from reachavoid.teams.check.attackers import check_attackers
 from reachavoid.teams.control.attackers_play import MultiPlay, multi_play
 from reachavoid.teams.model.team import Team
 from reachavoid.teams.solve.attackers import (

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from reachavoid.teams.check.verify.result import TeamCheck
+from reachavoid.teams.check.result import TeamCheck
 from reachavoid.teams.control.play import JointPlay, joint_play
 from reachavoid.teams.solve.defenders import TeamResult
 

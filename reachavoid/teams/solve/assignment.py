@@ -1,6 +1,6 @@
 """The assignment bound for many attackers: 1v1 and 2v1 outcome tables, combined by a matching.
 
-Every table comes from the joint symbolic engine (:func:`reachavoid.teams.solve.defenders.engine.solve_team`)
+Every table comes from the joint symbolic engine (:func:`reachavoid.teams.solve.engine.solve_team`)
 under ``reach-avoid``: one 1v1 solve gives the outcome of every (attacker, defender)
 pair of starts, one 2v1 solve every (attacker, pair of defenders). Units are single
 defenders that beat an attacker 1v1 and pairs that beat it together (pincers).
@@ -26,7 +26,7 @@ from reachavoid.common.errors import SpecError
 from reachavoid.teams.model.team import Team
 from reachavoid.teams.solve.attackers import validate_attackers
 from reachavoid.teams.solve.defenders import TeamResult
-from reachavoid.teams.solve.defenders.engine import solve_team
+from reachavoid.teams.solve.engine import solve_team
 
 __all__ = ["Assignment", "assign", "unit_team"]
 

@@ -59,11 +59,13 @@ def _random_states(res, rng, count: int) -> tuple[np.ndarray, np.ndarray, np.nda
     return a, D, np.array(pick, dtype=np.int64)
 
 
-@pytest.mark.parametrize("spec", ["pincer", "room", "room-game"])
-def test_saved_defenders_answer_as_the_in_memory_strategy(spec, tmp_path):
+@pytest.mark.parametrize("spec,engine", [("pincer", None), ("pincer", "bdd"), ("room", None), ("room", "bdd"),
+                                         ("room-game", None)])
+def test_saved_defenders_answer_as_the_in_memory_strategy(spec, engine, tmp_path):
+    """Both engines' saved forms (BDD layers; the explicit engine's level array) answer as in memory."""
     sc = {"pincer": lambda: load_spec(str(ROOT / "specs/pincer.py")), "room": lambda: ROOM,
           "room-game": lambda: ROOM.with_options(defender_moves="game", encoding="integer")}[spec]()
-    res = solve_team(team_of(sc))
+    res = solve_team(team_of(sc), engine=engine)
     saved = _saved(res, tmp_path)
     a, D, an = _random_states(res, np.random.default_rng(7), 300)
     assert len(a) >= 100
@@ -114,7 +116,7 @@ def test_saved_attackers_answer_as_the_exact_value(tmp_path):
     _refused(saved.query, ["P46", "P66"], ["P45", "P11"], ["P46", "P56"], match="already captured")
 
 
-@pytest.mark.parametrize("spec,data", [("pincer", "strategy.bdd.json"),
+@pytest.mark.parametrize("spec,data", [("pincer", "strategy.npz"),
                                        pytest.param("teams_2v2", "strategy.npz", marks=pytest.mark.slow)])
 def test_synth_writes_the_team_strategies(spec, data, tmp_path):
     from reachavoid.cli import main
@@ -154,13 +156,16 @@ def test_damaged_team_folders_are_one_line_errors(tmp_path):
     from reachavoid.continuous.control.team_saved import save_continuous_team
     from reachavoid.continuous.solve.team_result import solve_team_continuous
 
-    grid, cont = tmp_path / "grid", tmp_path / "cont"
-    save_defenders(solve_team(team_of(ROOM)), grid.mkdir() or grid)
+    grid, cont, packed = tmp_path / "grid", tmp_path / "cont", tmp_path / "packed"
+    save_defenders(solve_team(team_of(ROOM), engine="bdd"), grid.mkdir() or grid)
+    save_defenders(solve_team(team_of(ROOM), engine="explicit"), packed.mkdir() or packed)
+    (packed / "strategy.npz").write_bytes(b"not a zip")
     save_continuous_team(solve_team_continuous(load_spec(str(ROOT / "specs/continuous_two_defenders.py"))
                                                .with_options(resolution=8)), cont.mkdir() or cont)
     (grid / "strategy.bdd.json").write_text("{not json")
     (cont / "strategy.npz").unlink()
-    for folder, words in ((grid, "cannot load the BDDs"), (cont, "the data file is missing")):
+    for folder, words in ((grid, "cannot load the BDDs"), (cont, "the data file is missing"),
+                          (packed, "cannot read the data file")):
         with pytest.raises(SpecError, match=words) as info:
             reachavoid.load_strategy(folder)
         del info

@@ -71,22 +71,49 @@ def _dump_joint(res: Any, bdd_path: Path) -> dict[str, Any]:
 
 
 def save_defenders(res: Any, out: Path) -> list[Path]:
-    """Write ``strategy.json`` and ``strategy.bdd.json`` of a :class:`~reachavoid.teams.solve.defenders.TeamResult`."""
+    """Write ``strategy.json`` and ``strategy.bdd.json`` of a :class:`~reachavoid.teams.solve.defenders.TeamResult`,
+    or ``strategy.json`` and ``strategy.npz`` (its level array) of a
+    :class:`~reachavoid.teams.solve.packed_result.PackedTeamResult` (the explicit joint engine)."""
+    if hasattr(res, "level"):
+        data = Path(out) / "strategy.npz"
+        meta = {**_common(res.team), "kind": "defenders", **_dump_levels(res, data)}
+        return [_write_json(Path(out), meta), data]
     bdd_path = Path(out) / "strategy.bdd.json"
     meta = {**_common(res.team), "kind": "defenders", **_dump_joint(res, bdd_path)}
     return [_write_json(Path(out), meta), bdd_path]
+
+
+def _dump_levels(res: Any, data: Path) -> dict[str, Any]:
+    """Write a packed result's level array to ``data``; the meta that reads its sets back as level ranges."""
+    from reachavoid.common.staging import atomic_file
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fd:  # a file object: numpy would append ".npz" to a name
+            np.savez_compressed(fd, level=res.level, pos=res.game.pos)
+
+    atomic_file(data, write)
+    ranges = [[int(x.lo), int(x.hi)] for x in (res.winning, *res.strategy.layers)]
+    return {"realizable": bool(res.realizable), "winning_count": res.winning_count(), "engine": "explicit",
+            "layers": len(res.strategy.layers), "data_file": data.name, "ranges": ranges}
 
 
 def save_assignment(asg: Any, out: Path) -> list[Path]:
     """Write ``strategy.json`` and the units' BDDs (``strategy_1v1.bdd.json``, ``strategy_2v1.bdd.json``)
     of an :class:`~reachavoid.teams.solve.assignment.Assignment` (several attackers beyond the exact value)."""
     out = Path(out)
-    units = {"solo": _dump_joint(asg.solo, out / "strategy_1v1.bdd.json"),
-             "pair": None if asg.pair is None else _dump_joint(asg.pair, out / "strategy_2v1.bdd.json")}
+    units = {"solo": _dump_unit(asg.solo, out / "strategy_1v1"),
+             "pair": None if asg.pair is None else _dump_unit(asg.pair, out / "strategy_2v1")}
     meta = {**_common(asg.team), "kind": "assignment", "bound": int(asg.bound),
             "units": [[list(map(int, dfd)), int(i)] for dfd, i in asg.units], "unit_teams": units,
             "unit_semantics": asg.solo.team.scenario.semantics()}
-    return [_write_json(out, meta), *(out / u["bdd_file"] for u in units.values() if u is not None)]
+    return [_write_json(out, meta), *(out / (u.get("bdd_file") or u["data_file"]) for u in units.values() if u is not None)]
+
+
+def _dump_unit(res: Any, stem: Path) -> dict[str, Any]:
+    """A unit's strategy beside ``stem``: its level array (explicit joint engine) or its BDDs."""
+    if hasattr(res, "level"):
+        return _dump_levels(res, stem.with_name(stem.name + ".npz"))
+    return _dump_joint(res, stem.with_name(stem.name + ".bdd.json"))
 
 
 def save_attackers(sol: Any, out: Path) -> list[Path]:
@@ -145,6 +172,10 @@ def load_team(meta: dict[str, Any], path: Path) -> Any:
 
     src = str(path)
     _need(meta, ("kind", "cells", "target", "moves", "semantics", "k", "m", "scenario"), src)
+    if meta["kind"] == "defenders" and meta.get("engine") == "explicit":
+        _need(meta, ("layers", "data_file", "ranges", "winning_count"), src)
+        game, roots = _levels(meta, path)
+        return SavedDefendersStrategy(meta, game, roots)
     if meta["kind"] == "defenders":
         _need(meta, ("players", "bits", "slot", "order", "layers", "bdd_file", "winning_count"), src)
         game, roots = _joint(meta, path)
@@ -181,6 +212,27 @@ def _joint(meta: dict[str, Any], path: Path) -> tuple[Any, dict[str, Any]]:
     game = SimpleNamespace(team=_team_view(meta), enc=_Columns(meta["bits"], meta["slot"]),
                            players=players, bdd=bdd, k=len(players) - 1)
     return game, roots
+
+
+def _levels(meta: dict[str, Any], path: Path) -> tuple[Any, dict[str, Any]]:
+    """The team view and the sets of a packed strategy (level ranges over the saved level array)."""
+    from reachavoid.teams.solve.rankset import RankSet
+
+    data = path.with_name(str(meta["data_file"]))
+    try:
+        with np.load(data, allow_pickle=False) as z:
+            level, pos = np.asarray(z["level"]), np.asarray(z["pos"])
+    except FileNotFoundError:
+        raise SpecError("the data file is missing (synth writes it beside strategy.json)", source=str(data)) from None
+    except Exception as exc:  # numpy's reader raises what it meets; all of it means a bad file
+        raise SpecError(f"cannot read the data file: {exc}", source=str(data)) from None
+    team = _team_view(meta)
+    ranges = meta["ranges"]
+    if level.ndim != team.k + 1 or len(pos) != team.abstraction.partition.size or len(ranges) != int(meta["layers"]) + 1:
+        raise SpecError(f"a damaged data file: level has shape {level.shape}", source=str(data))
+    sets = [RankSet(level, pos, int(lo), int(hi)) for lo, hi in ranges]
+    roots = {"winning": sets[0], **{f"layer_{i}": u for i, u in enumerate(sets[1:])}}
+    return SimpleNamespace(team=team, k=team.k), roots
 
 
 def _value(meta: dict[str, Any], path: Path) -> Any:
@@ -228,8 +280,12 @@ def _assignment(meta: dict[str, Any], path: Path) -> Any:
             units[key] = None
             continue
         one = {**meta, **sub, "semantics": meta["unit_semantics"], "k": k, "m": 1}
-        _need(one, ("players", "bits", "slot", "order", "layers", "bdd_file"), str(path))
-        game, roots = _joint(one, path)
+        if one.get("engine") == "explicit":
+            _need(one, ("layers", "data_file", "ranges"), str(path))
+            game, roots = _levels(one, path)
+        else:
+            _need(one, ("players", "bits", "slot", "order", "layers", "bdd_file"), str(path))
+            game, roots = _joint(one, path)
         layers = tuple(roots[f"layer_{i}"] for i in range(int(one["layers"])))
         units[key] = SimpleNamespace(strategy=TeamStrategy(game, layers))
     chosen = tuple((tuple(int(j) for j in dfd), int(i)) for dfd, i in meta["units"])

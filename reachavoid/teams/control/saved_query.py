@@ -77,10 +77,9 @@ class SavedDefendersStrategy:
 
     def contains(self, a: Any, D: Any) -> np.ndarray:
         """Is each joint state (cell indices) winning for the defenders?"""
-        from reachavoid.common.bddops import evaluate
-        from reachavoid.teams.solve.defenders import state_columns
+        from reachavoid.teams.solve.defenders import inside
 
-        return evaluate(self.game.bdd, self.roots["winning"], state_columns(self.game, a, D))
+        return inside(self.game, self.roots["winning"], np.asarray(a), np.asarray(D))
 
     def next_many(self, a: Any, D: Any, a_new: Any) -> np.ndarray:
         """Joint replies ``(M, k)`` by cell index (rows of -1 where none), as ``TeamStrategy.next_many``."""

@@ -6,7 +6,8 @@ defender win when both points lie in the free space and either
 
 * some attacker cell A with x_a in B_A and some defender cell D with x_d in B_D have
   (A, D) in W (the theorem of docs/SEMANTICS.md, "The continuous game"), or
-* the guard lemma holds at the exact points (:func:`certificates.point_guard`), or
+* the guard lemma holds at the exact points (:func:`certificates.point_guard`), or the
+  aimed guard does (:func:`aimguard.aimed_guard`, docs/SEMANTICS.md, "Lemma 3'"), or
 * the interception certificate holds at the exact points
   (:func:`dominance.point_intercept`, docs/SEMANTICS.md, "Interception (dominance
   regions)"); the defender then plays
@@ -37,6 +38,7 @@ import numpy as np
 
 from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.abstraction import Abstraction, build_abstraction
+from reachavoid.continuous.aimguard import aimed_guard, aimed_guard_aim
 from reachavoid.continuous.certificates import point_guard
 from reachavoid.continuous.dominance import point_intercept
 from reachavoid.continuous.scenario import ContinuousScenario
@@ -143,6 +145,11 @@ class ContinuousResult:
         xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
         now = np.hypot(xa - xd, ya - yd) <= self.scenario.capture_radius - geo.slack(self.scenario)
         ok = now | point_guard(self.scenario, xa, ya, xd, yd) | self.intercept_certificate(xa, ya, xd, yd)
+        rest = np.nonzero(~ok.ravel())[0]
+        if rest.size:  # the aimed guard (Lemma 3') where nothing cheaper holds
+            flat = ok.ravel().copy()
+            flat[rest] = aimed_guard(self.scenario, *(v.ravel()[rest] for v in (xa, ya, xd, yd)))[0]
+            ok = flat.reshape(ok.shape)
         return ok & self.in_free_space(xa, ya) & self.in_free_space(xd, yd)
 
     def intercept_certificate(self, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
@@ -219,7 +226,11 @@ class ContinuousResult:
             # the target's edge is a tie when rho = r)
             if bool(self.intercept_certificate(xa, ya, xd, yd)):
                 return Action("intercept", -1, None, None)
-            return Action("guard", -1, None, self.abstraction.guard.centre)
+            if bool(point_guard(self.scenario, xa, ya, xd, yd)):
+                return Action("guard", -1, None, self.abstraction.guard.centre)
+            aim = aimed_guard_aim(self.scenario, xa, ya, xd, yd)  # the aimed guard (Lemma 3')
+            assert aim is not None
+            return Action("guard", -1, None, (float(aim[0]), float(aim[1])))
         for a in self.cells_of(xa, ya, "attacker").ravel():
             for d in self.cells_of(xd, yd, "defender").ravel():
                 if a >= 0 and d >= 0 and bool(self.in_win(a, d)):

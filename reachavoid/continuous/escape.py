@@ -286,15 +286,18 @@ def _reach_speed(sc: Any, v: float) -> float:
     return v * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
 
 
-def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, float]]
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, float]],
+                     bend: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """The best run per start against several defenders (xd_i, yd_i, v_i): paths (n, K, 2), m (n,).
 
     All coordinates are arrays of the same size (flattened).
 
     One run for all defenders (the attacker's run is open-loop): m = min over i of the
     run's margin against defender i (docs/SEMANTICS.md, "Several defenders in the
-    continuous game"), maximised over the same candidate runs as :func:`best_escape`.
+    continuous game"), maximised over the same candidate runs as :func:`best_escape`;
+    where ``bend`` (a boolean mask, default none) holds, m < delta after them and some
+    defender is slower than the attacker, also over the bent runs of
+    :mod:`reachavoid.continuous.bent`.
     """
     xa, ya = np.asarray(xa, float).ravel(), np.asarray(ya, float).ravel()
     dps = [(np.stack([np.asarray(x, float).ravel(), np.asarray(y, float).ravel()], -1), _reach_speed(sc, v))
@@ -322,17 +325,49 @@ def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, 
     sel = np.nonzero(best >= 0)[0]
     paths[sel, 0] = start[sel]
     paths[sel, 1:] = aims[best[sel]][:, None]
+    if bend is not None and min(v for _, v in dps) < v_a:
+        paths, m = _bend(sc, start, dps, aims, np.asarray(bend, bool).ravel() & outside & (m < geo.slack(sc)),
+                         paths, m)
     return paths, m
 
 
-def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-    """The margin m of the best sure escape for start pairs (broadcast); -inf where no free path to T exists."""
-    shape = np.broadcast(*(np.asarray(v) for v in (xa, ya, xd, yd))).shape
-    return best_escape(sc, xa, ya, xd, yd)[1].reshape(shape)
+def _bend(sc: Any, start: np.ndarray, dps: list[tuple[np.ndarray, float]], aims: np.ndarray, todo: np.ndarray,
+          paths: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``todo``, replace the run by the best bent run if its margin is larger (paths padded to 3 points)."""
+    from reachavoid.continuous.bent import bent_escapes
+
+    idx = np.nonzero(todo)[0]
+    if idx.size == 0:
+        return paths, m
+    bp, bm = bent_escapes(sc, start[idx], [(xd[idx], v) for xd, v in dps], aims)
+    if paths.shape[1] < 3:
+        paths = np.concatenate([paths, np.repeat(paths[:, -1:], 3 - paths.shape[1], 1)], 1)
+    better = bm > m[idx]
+    k = idx[better]
+    paths[k, :3] = bp[better]
+    paths[k, 3:] = bp[better, 2:3]
+    m = m.copy()
+    m[k] = bm[better]
+    return paths, m
 
 
-def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(claimed, margin): the sure escape holds with margin >= delta, both points in the free space."""
-    m = escape_margin(sc, xa, ya, xd, yd)
+def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any, bend: Any = None) -> np.ndarray:
+    """The margin m of the best sure escape for start pairs (broadcast); -inf where no free path to T exists.
+
+    ``bend``: pairs (broadcast to the same shape) where bent runs are tried too.
+    """
+    arrs = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+    shape = arrs[0].shape
+    xa, ya, xd, yd = (a.ravel() for a in arrs)
+    mask = None if bend is None else np.broadcast_to(np.asarray(bend, bool), shape).ravel()
+    return best_team_escape(sc, xa, ya, [(xd, yd, sc.defender_speed)], mask)[1].reshape(shape)
+
+
+def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any, bend: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """(claimed, margin): the sure escape holds with margin >= delta, both points in the free space.
+
+    ``bend``: where bent runs are tried too (default nowhere; :func:`escape_margin`).
+    """
+    m = escape_margin(sc, xa, ya, xd, yd, bend)
     free = geo.in_free_space(sc, xa, ya) & geo.in_free_space(sc, xd, yd)
     return (m >= geo.slack(sc)) & free, m

@@ -82,7 +82,7 @@ def classify(res: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> Verdict:
     """The three-valued verdict for start pairs (vectorized; module docstring)."""
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
     dwin = np.asarray(res.defender_wins(xa, ya, xd, yd), bool)
-    awin, m = escape.attacker_wins(res.scenario, xa, ya, xd, yd)
+    awin, m = escape.attacker_wins(res.scenario, xa, ya, xd, yd, bend=~dwin)  # bent runs where unclaimed
     return _combine(dwin, awin, m, lambda: _defender_margin(res, xa, ya, xd, yd),
                     lambda k: f"({xa[k]:g}, {ya[k]:g}) / ({xd[k]:g}, {yd[k]:g})")
 

@@ -80,7 +80,7 @@ def test_no_pair_is_claimed_by_both_sides(case) -> None:
     P = _free_pairs(res.scenario, 6000, 13)
     v = res.winner(*P.T)  # raises VerificationError on a double claim
     dwin = res.defender_wins(*P.T)
-    claimed, m = escape.attacker_wins(res.scenario, *P.T)
+    claimed, m = escape.attacker_wins(res.scenario, *P.T, bend=np.ones(len(P), bool))  # bent runs everywhere
     assert not (dwin & claimed).any()
     assert np.array_equal(v.code == DEFENDER, dwin)
     assert np.array_equal(v.code == ATTACKER, claimed & ~dwin)
@@ -167,8 +167,8 @@ def test_obstruction_lines_name_the_parameter() -> None:
 def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
     """Open square: every sure straight escape of the oracle (golden-section search) is claimed.
 
-    The tool also claims runs to other rim points, which the oracle does not try;
-    those are checked by dense sampling of their own runs.
+    The tool also claims runs to other rim points and bent runs, which the oracle does
+    not try; those are checked by dense sampling of their own runs.
     """
     import sys
     from pathlib import Path
@@ -185,7 +185,8 @@ def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
     assert (clear <= (v.code == ATTACKER)).all()
     assert clear.sum() > 500
     extra = np.nonzero((v.code == ATTACKER) & ~clear)[0][:40]
-    paths, m = escape.best_escape(res.scenario, *P[extra].T)
+    xa, ya, xd, yd = P[extra].T
+    paths, m = escape.best_team_escape(res.scenario, xa, ya, [(xd, yd, vd)], np.ones(extra.size, bool))  # bent too
     for k, path, mk in zip(extra, paths, m):
         assert sampled_margin(path, P[k, 2:], vd, 0.6) >= mk - 1e-12 >= delta - 1e-12
 

@@ -226,7 +226,7 @@ class ContinuousResult:
             # the target's edge is a tie when rho = r)
             if bool(self.intercept_certificate(xa, ya, xd, yd)):
                 return Action("intercept", -1, None, None)
-            if bool(point_guard(self.scenario, xa, ya, xd, yd)):
+            if bool(point_guard(self.scenario, *(np.array([v], float) for v in (xa, ya, xd, yd)))[0]):
                 return Action("guard", -1, None, self.abstraction.guard.centre)
             aim = aimed_guard_aim(self.scenario, xa, ya, xd, yd)  # the aimed guard (Lemma 3')
             assert aim is not None

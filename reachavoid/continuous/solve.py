@@ -27,7 +27,7 @@ from reachavoid import progress
 from reachavoid.continuous import geometry as geo
 from reachavoid.continuous.abstraction import Abstraction
 
-__all__ = ["pack", "unpack", "shift_bits", "erode", "dilate", "Solution", "solve"]
+__all__ = ["pack", "unpack", "shift_bits", "shift_into", "erode", "dilate", "Solution", "solve"]
 
 ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
@@ -52,43 +52,43 @@ def unpack(words: np.ndarray, nbits: int) -> np.ndarray:
 
 def shift_bits(z: np.ndarray, s: int) -> np.ndarray:
     """out bit k = z bit (k + s) along the last axis (zeros shifted in)."""
+    return shift_into(np.empty_like(z), z, s)
+
+
+def shift_into(out: np.ndarray, z: np.ndarray, s: int, tmp: np.ndarray | None = None) -> np.ndarray:
+    """:func:`shift_bits` written into ``out`` (not ``z``), with ``tmp`` (z's shape) as scratch; returns ``out``."""
     nw = z.shape[-1]
     q, r = divmod(abs(s), 64)
-    out = np.zeros_like(z)
     if q >= nw:
+        out.fill(0)
         return out
     r64, l64 = np.uint64(r), np.uint64(64 - r)
     if s >= 0:
-        out[..., : nw - q] = z[..., q:] >> r64 if r else z[..., q:]
-        if r and q + 1 < nw:
-            out[..., : nw - q - 1] |= z[..., q + 1:] << l64
+        dst, src = out[..., : nw - q], z[..., q:]
+        out[..., nw - q:] = 0
     else:
-        out[..., q:] = z[..., : nw - q] << r64 if r else z[..., : nw - q]
-        if r and q + 1 < nw:
-            out[..., q + 1:] |= z[..., : nw - q - 1] >> l64
-    return out
-
-
-def _shift_axis(x: np.ndarray, d: int, axis: int) -> np.ndarray:
-    """out[k] = x[k + d] along ``axis``, all-ones where k + d is off the grid."""
-    out = np.full_like(x, ALL)
-    n = x.shape[axis]
-    if abs(d) >= n:
+        dst, src = out[..., q:], z[..., : nw - q]
+        out[..., :q] = 0
+    if not r:
+        dst[...] = src
         return out
-    src = [slice(None)] * x.ndim
-    dst = [slice(None)] * x.ndim
-    src[axis] = slice(max(0, d), min(n, n + d))
-    dst[axis] = slice(max(0, -d), min(n, n - d))
-    out[tuple(dst)] = x[tuple(src)]
+    if s >= 0:
+        np.right_shift(src, r64, out=dst)
+    else:
+        np.left_shift(src, r64, out=dst)
+    if q + 1 < nw:
+        t = (np.empty_like(z) if tmp is None else tmp)[..., : nw - q - 1]
+        if s >= 0:
+            np.left_shift(z[..., q + 1:], l64, out=t)
+            out[..., : nw - q - 1] |= t
+        else:
+            np.right_shift(z[..., : nw - q - 1], l64, out=t)
+            out[..., q + 1:] |= t
     return out
 
 
-def erode(x: np.ndarray, stencil: np.ndarray) -> np.ndarray:
-    """out[i, j] = AND over (di, dj) in stencil of x[i + di, j + dj] (cells off the grid: no constraint).
-
-    ``x`` has shape (ny, nx, words). Every row of the stencil must be an interval
-    symmetric in dj (true of the attacker's disk-like stencil).
-    """
+def _row_widths(stencil: np.ndarray) -> dict[int, int]:
+    """di -> w for a stencil whose every row di is the interval [-w, w] of dj."""
     widths: dict[int, int] = {}
     for di in np.unique(stencil[:, 0]):
         dj = np.sort(stencil[stencil[:, 0] == di, 1])
@@ -96,14 +96,32 @@ def erode(x: np.ndarray, stencil: np.ndarray) -> np.ndarray:
         if not (dj[0] == -w and dj.size == 2 * w + 1):
             raise ValueError("stencil rows must be symmetric intervals")
         widths[int(di)] = w
+    return widths
+
+
+def erode(x: np.ndarray, stencil: np.ndarray) -> np.ndarray:
+    """out[i, j] = AND over (di, dj) in stencil of x[i + di, j + dj] (cells off the grid: no constraint).
+
+    ``x`` has shape (ny, nx, ...). Every row of the stencil must be an interval
+    symmetric in dj (true of the attacker's disk-like stencil). The horizontal
+    erosions of growing width and the vertical shifts are and'ed in place on slices.
+    """
+    widths = _row_widths(stencil)
+    ny, nx = x.shape[0], x.shape[1]
+    need = set(widths.values())
+    top = max(need)
     by_width = {0: x}
-    acc = x
-    for w in range(1, max(widths.values()) + 1):
-        acc = acc & _shift_axis(x, w, 1) & _shift_axis(x, -w, 1)
-        by_width[w] = acc
+    acc = x.copy()
+    for w in range(1, top + 1):
+        if w < nx:
+            acc[:, : nx - w] &= x[:, w:]
+            acc[:, w:] &= x[:, : nx - w]
+        if w in need:
+            by_width[w] = acc if w == top else acc.copy()
     out = np.full_like(x, ALL)
     for di, w in widths.items():
-        out &= _shift_axis(by_width[w], di, 0)
+        if abs(di) < ny:
+            out[max(0, -di): ny - max(0, di)] &= by_width[w][max(0, di): ny - max(0, -di)]
     return out
 
 
@@ -209,17 +227,24 @@ def dilation_plan(ab: Abstraction) -> DilationPlan:
 
 
 def dilate_planned(z: np.ndarray, plan: DilationPlan) -> np.ndarray:
-    """:func:`dilate` with the plan's separable part for regular cells."""
+    """:func:`dilate` with the plan's separable part for regular cells (shifts into two scratch planes)."""
     zd = z & plan.dbits
     out = np.zeros_like(z)
     if plan.rows:
+        buf, tmp = np.empty_like(z), np.empty_like(z)
+        top = max(plan.rows.values())
+        need = set(plan.rows.values())
         horiz = {0: zd}
-        acc = zd
-        for w in range(1, max(plan.rows.values()) + 1):
-            acc = acc | (shift_bits(zd, w) & plan.colmask[w]) | (shift_bits(zd, -w) & plan.colmask[-w])
-            horiz[w] = acc
+        acc = zd.copy()
+        for w in range(1, top + 1):
+            for sw in (w, -w):
+                shift_into(buf, zd, sw, tmp)
+                buf &= plan.colmask[sw]
+                acc |= buf
+            if w in need:
+                horiz[w] = acc if w == top else acc.copy()
         for di, w in plan.rows.items():
-            out |= shift_bits(horiz[w], di * plan.nx)
+            out |= shift_into(buf, horiz[w], di * plan.nx, tmp)
         out &= plan.regular
     if plan.words.size:
         out[..., plan.words] |= dilate_words(z, plan.flat, plan.masks, plan.words)
@@ -250,8 +275,20 @@ def terminal_set(ab: Abstraction) -> np.ndarray:
     return out
 
 
+def _slab(changed: np.ndarray, ny: int, reach: int) -> tuple[int, int, int, int]:
+    """Grid rows [i0, i1) that may change next (changed rows grown by the stencil's reach) and the rows [r0, r1) read."""
+    rows = np.nonzero(changed.any(axis=1))[0]
+    i0, i1 = max(0, int(rows[0]) - reach), min(ny, int(rows[-1]) + reach + 1)
+    return i0, i1, max(0, i0 - reach), min(ny, i1 + reach)
+
+
 def solve(ab: Abstraction) -> Solution:
-    """The greatest fixpoint W = nu X. G | (S & CPre(X)) of the abstraction's game."""
+    """The greatest fixpoint W = nu X. G | (S & CPre(X)) of the abstraction's game.
+
+    Each round recomputes only the grid rows of attacker cells within the stencil's
+    reach of a row that changed in the round before (a row's next value depends only
+    on the rows its stencil reads); the others keep their value.
+    """
     t0 = time.perf_counter()
     g = ab.grid
     n = g.size
@@ -262,16 +299,20 @@ def solve(ab: Abstraction) -> Solution:
     base = np.where(safe[:, None], dbits[None, :], np.uint64(0))
     x = term | base
     amask = ~g.attacker
+    reach = int(np.max(np.abs(ab.stencil[:, 0]))) if len(ab.stencil) else 0
+    changed = np.ones((g.ny, g.nx), bool)
     it = 0
-    while True:
+    while changed.any():
         it += 1
         progress.tick(f"continuous fixpoint over {n} x {n} cell pairs: iteration {it}")
-        xa = x.copy()
-        xa[amask] = ALL
-        z = erode(xa.reshape(g.ny, g.nx, -1), ab.stencil).reshape(n, -1)
-        nxt = (term | (dilate_planned(z, plan) & base)) & x
-        if np.array_equal(nxt, x):
-            break
-        x = nxt
+        i0, i1, r0, r1 = _slab(changed, g.ny, reach)
+        xa = x[r0 * g.nx: r1 * g.nx].copy()
+        xa[amask[r0 * g.nx: r1 * g.nx]] = ALL
+        z = erode(xa.reshape(r1 - r0, g.nx, -1), ab.stencil)[i0 - r0: i1 - r0].reshape((i1 - i0) * g.nx, -1)
+        rows = slice(i0 * g.nx, i1 * g.nx)
+        nxt = (term[rows] | (dilate_planned(z, plan) & base[rows])) & x[rows]
+        changed = np.zeros((g.ny, g.nx), bool)
+        changed[i0:i1] = np.any(nxt != x[rows], axis=1).reshape(i1 - i0, g.nx)
+        x[rows] = nxt
     progress.clear()
     return Solution(x, term, it, time.perf_counter() - t0)

@@ -6,7 +6,8 @@ A start pair (x_a, x_d) is
   theorem or a start certificate, docs/SEMANTICS.md, "Theorem"); its margin is the
   capture slack the certificate promises: ``r - |x_a - x_d|`` for a capture now,
   ``r - rho - (|c - x_d| - v_d t_a)^+`` for the guard lemma at the points (disk speed
-  bound; t_a = dist(x_a, T) / v_a), else the scenario's slack delta;
+  bound; t_a = dist(x_a, T) / v_a), delta plus the aimed slack for the aimed guard
+  (:mod:`reachavoid.continuous.aimguard`), else the scenario's slack delta;
 * ``attacker`` when the sure escape E holds with margin >= delta
   (:mod:`reachavoid.continuous.escape`); its margin is the escape margin m;
 * ``unknown`` otherwise; its margin is the escape margin m (< delta): how far the
@@ -50,7 +51,9 @@ class Verdict:
         return {n: int(np.sum(self.code == k)) for k, n in enumerate(NAMES)}
 
 
-def _defender_margin(res: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray) -> np.ndarray:
+def _defender_margin(res: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, yd: np.ndarray,
+                     where: np.ndarray) -> np.ndarray:
+    """The margin of the module docstring for defender claims (computed fully only ``where``)."""
     from reachavoid.continuous.certificates import point_guard, point_target_distance
 
     sc = res.scenario
@@ -63,6 +66,14 @@ def _defender_margin(res: Any, xa: np.ndarray, ya: np.ndarray, xd: np.ndarray, y
         t_a = point_target_distance(xa, ya, tgt) / sc.attacker_speed
         lag = np.maximum(np.hypot(xd - tgt.centre[0], yd - tgt.centre[1]) - sc.defender_speed * t_a, 0.0)
         out = np.where(guard, np.maximum(out, r - tgt.rho - lag), out)
+        rest = np.nonzero((~guard & where).ravel())[0]
+        if rest.size:  # the aimed guard: a capture at <= r - delta - its slack
+            from reachavoid.continuous.aimguard import aimed_guard
+
+            ok, slack, _ = aimed_guard(sc, *(v.ravel()[rest] for v in (xa, ya, xd, yd)))
+            flat = out.ravel().copy()
+            flat[rest[ok]] = np.maximum(flat[rest[ok]], slack[ok] + delta)
+            out = flat.reshape(out.shape)
     return np.where(dist <= r - delta, r - dist, out)
 
 
@@ -83,7 +94,7 @@ def classify(res: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> Verdict:
     xa, ya, xd, yd = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
     dwin = np.asarray(res.defender_wins(xa, ya, xd, yd), bool)
     awin, m = escape.attacker_wins(res.scenario, xa, ya, xd, yd, bend=~dwin)  # bent runs where unclaimed
-    return _combine(dwin, awin, m, lambda: _defender_margin(res, xa, ya, xd, yd),
+    return _combine(dwin, awin, m, lambda: _defender_margin(res, xa, ya, xd, yd, dwin),
                     lambda k: f"({xa[k]:g}, {ya[k]:g}) / ({xd[k]:g}, {yd[k]:g})")
 
 
@@ -110,7 +121,7 @@ def classify_team(res: Any, xa: Any, ya: Any, *xy: Any) -> Verdict:
 
     def dmargin() -> np.ndarray:
         one = [SimpleNamespace(scenario=proxy(sc, i, res.team.tau)) for i in range(k)]
-        return np.max([_defender_margin(one[i], pts[0], pts[1], *defs[i][:2]) for i in range(k)], axis=0)
+        return np.max([_defender_margin(one[i], pts[0], pts[1], *defs[i][:2], dwin) for i in range(k)], axis=0)
 
     return _combine(dwin, awin, m, dmargin,
                     lambda j: "(" + ", ".join(f"{p[j]:g}" for p in pts) + ")")

@@ -21,9 +21,9 @@ near each boundary point by the time the attacker can be there.
 The check is exact up to a bound: phi is (1 + v_d / v_a)-Lipschitz in x (t_x is
 1 / v_a-Lipschitz and x_d(.) moves at speed <= v_d), so the largest phi over N boundary
 samples plus (1 + v_d / v_a) times the largest distance from a boundary point to its
-nearest sample bounds phi everywhere. A coarse pass (COARSE samples, no bound: a sample
-that fails refutes the aim exactly) prunes the aims; the survivors get FINE samples and
-the bound.
+nearest sample bounds phi everywhere. Two coarse passes (COARSE / 4, then COARSE
+samples, no bound: a sample that fails refutes the aim exactly) prune the aims; the
+survivors get FINE samples and the bound.
 """
 
 from __future__ import annotations
@@ -107,27 +107,34 @@ def _phi_max(sc: Any, start: np.ndarray, xd: np.ndarray, aims: np.ndarray, X: np
 
 
 def _evaluate(sc: Any, start: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The best bounded slack r - delta - sup phi per pair (-inf where no aim works) and its aim index."""
+    """The bounded slack r - delta - sup phi of the aim chosen per pair (-inf where none works) and its index.
+
+    Aims are tried in the order of their coarse largest phi; the first whose bounded
+    slack is >= 0 is chosen (where none is, the best slack found is returned).
+    """
     tgt = geo.target_shape(sc)
     R = sc.capture_radius - geo.slack(sc)
     k = float(sc.defender_speed) / float(sc.attacker_speed)
     aims = aim_points(sc, start[:, 0], start[:, 1], xd[:, 0], xd[:, 1])
-    Xc, _ = boundary_samples(tgt, COARSE)
-    live = _cover_radius(tgt, aims) <= R
-    for lo in range(0, len(start), 2048):  # a coarse sample that fails refutes the aim
-        sl = slice(lo, lo + 2048)
-        live[sl] &= _phi_max(sc, start[sl], xd[sl], aims[sl], Xc) <= R
+    coarse = np.where(_cover_radius(tgt, aims) <= R, 0.0, np.inf)
+    for count in (COARSE // 4, COARSE):  # a sample that fails refutes the aim exactly
+        Xc, _ = boundary_samples(tgt, count)
+        rows = np.nonzero((coarse <= R).any(1))[0]
+        for lo in range(0, rows.size, 2048):
+            idx = rows[lo:lo + 2048]
+            coarse[idx] = np.maximum(coarse[idx], _phi_max(sc, start[idx], xd[idx], aims[idx], Xc))
     best, which = np.full(len(start), -np.inf), np.full(len(start), -1)
-    rows = np.nonzero(live.any(1))[0]
-    if rows.size == 0:
-        return best, which
+    order = np.argsort(coarse, axis=1)
     Xf, gap = boundary_samples(tgt, FINE)
-    for lo in range(0, rows.size, 256):
-        idx = rows[lo:lo + 256]
-        slack = R - (_phi_max(sc, start[idx], xd[idx], aims[idx], Xf) + (1 + k) * gap)
-        slack = np.where(live[idx], slack, -np.inf)
-        which[idx] = np.argmax(slack, 1)
-        best[idx] = slack[np.arange(idx.size), which[idx]]
+    for j in range(aims.shape[1]):
+        cand = order[:, j]
+        rows = np.nonzero((best < 0) & (coarse[np.arange(len(start)), cand] <= R))[0]
+        for lo in range(0, rows.size, 2048):
+            idx = rows[lo:lo + 2048]
+            pick = aims[idx, cand[idx]][:, None]
+            slack = R - (_phi_max(sc, start[idx], xd[idx], pick, Xf)[:, 0] + (1 + k) * gap)
+            better = slack > best[idx]
+            best[idx[better]], which[idx[better]] = slack[better], cand[idx[better]]
     return best, which
 
 
@@ -147,7 +154,7 @@ def aimed_guard(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray
         from reachavoid.continuous.certificates import point_target_distance
 
         out = point_target_distance(start[:, 0], start[:, 1], geo.target_shape(sc)) > 0
-        todo = np.nonzero(out & geo.in_free_space(sc, start[:, 0], start[:, 1])
+        todo = np.nonzero(out & _may_hold(sc, start, dpos) & geo.in_free_space(sc, start[:, 0], start[:, 1])
                           & geo.in_free_space(sc, dpos[:, 0], dpos[:, 1]))[0]
         if todo.size:
             best, which = _evaluate(sc, start[todo], dpos[todo])
@@ -157,6 +164,18 @@ def aimed_guard(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray
             slack[todo] = best
     ok = (slack >= 0) & _segments_clear(sc, dpos, aim, slack >= 0)
     return ok.reshape(shape), slack.reshape(shape), aim.reshape(shape + (2,))
+
+
+def _may_hold(sc: Any, start: np.ndarray, xd: np.ndarray) -> np.ndarray:
+    """A necessary condition, for every aim: phi <= R at the boundary point nearest the attacker.
+
+    |x - x_d(t_x)| >= |x - x_d| - v_d t_x for every motion from x_d at speed <= v_d.
+    """
+    from reachavoid.continuous.escape import _nearest_target_points
+
+    x = _nearest_target_points(start[:, 0], start[:, 1], geo.target_shape(sc))
+    tx = np.maximum(np.hypot(*(x - start).T) / float(sc.attacker_speed) - geo.time_slack(sc), 0.0)
+    return np.hypot(*(x - xd).T) - float(sc.defender_speed) * tx <= sc.capture_radius - geo.slack(sc)
 
 
 def _segments_clear(sc: Any, a: np.ndarray, b: np.ndarray, where: np.ndarray) -> np.ndarray:

@@ -229,7 +229,10 @@ class ContinuousResult:
             if bool(point_guard(self.scenario, *(np.array([v], float) for v in (xa, ya, xd, yd)))[0]):
                 return Action("guard", -1, None, self.abstraction.guard.centre)
             aim = aimed_guard_aim(self.scenario, xa, ya, xd, yd)  # the aimed guard (Lemma 3')
-            assert aim is not None
+            if aim is None:  # pragma: no cover - start_certificate is the union of the four
+                from reachavoid.errors import VerificationError
+
+                raise VerificationError("a start certificate holds but none of its parts does")
             return Action("guard", -1, None, (float(aim[0]), float(aim[1])))
         for a in self.cells_of(xa, ya, "attacker").ravel():
             for d in self.cells_of(xd, yd, "defender").ravel():

@@ -43,7 +43,7 @@ def verdict(res: TeamResult) -> dict[str, Any]:
     xy = [c for p in starts for c in p]
     game = bool(res.game_wins(*xy))
     start = bool(res.start_certificate(*xy))
-    how = "certificate at the start (capture or guard)" if start else ("finite game" if game else None)
+    how = "certificate at the start (capture, guard or aimed guard)" if start else ("finite game" if game else None)
     return {"defender_wins": game or start, "certified_by": how}
 
 

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.continuous import geometry as geo
+from reachavoid.continuous.aimguard import aimed_guard
 from reachavoid.continuous.certificates import point_guard
 from reachavoid.continuous.result import Action, ContinuousResult, _box
 from reachavoid.continuous.scenario import ContinuousScenario
@@ -91,7 +92,7 @@ class TeamResult:
         return out
 
     def start_certificate(self, xa: Any, ya: Any, *xy: Any) -> np.ndarray:
-        """Some defender alone has a certificate at the exact points: capture now, or its guard lemma."""
+        """Some defender alone has a certificate at the exact points: capture now, its guard lemma or its aimed guard."""
         pts = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, *xy)))
         sc = self.scenario
         eps = geo.slack(sc)  # docs/SEMANTICS.md, "Slack"
@@ -100,6 +101,13 @@ class TeamResult:
             xd, yd = pts[2 + 2 * i], pts[3 + 2 * i]
             now = np.hypot(pts[0] - xd, pts[1] - yd) <= sc.capture_radius - eps
             out |= now | point_guard(proxy(sc, i, self.team.tau), pts[0], pts[1], xd, yd)
+        for i in range(self.k):  # the aimed guard of one defender alone (Lemma 3'), where nothing else holds
+            rest = np.nonzero(~out.ravel())[0]
+            if rest.size:
+                flat = out.ravel().copy()
+                flat[rest] = aimed_guard(proxy(sc, i, self.team.tau), *(v.ravel()[rest] for v in
+                                                                        (pts[0], pts[1], pts[2 + 2 * i], pts[3 + 2 * i])))[0]
+                out = flat.reshape(out.shape)
         for j in range(self.k + 1):
             out &= geo.in_free_space(sc, pts[2 * j], pts[2 * j + 1])
         return out

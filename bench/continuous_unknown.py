@@ -19,7 +19,7 @@ or without obstacles). Coarse samples (48 a leg) rank the runs; the best 4 of ea
 are checked with 4,000 samples a leg. Also counted: tool defender claims (up to 300 a
 scenario) that the search shows to be attacker wins (a soundness failure; must be 0), and the share of the tool's
 attacker claims (up to 200 a scenario) that the search confirms, and how many of
-the others are not confirmed either when the tool's own run (``escape.best_escape``) is
+the others are not confirmed either when the tool's own run (``escape.best_team_escape``, bent runs included) is
 re-checked here (free legs by the clipping test against the obstacles shrunk by 1e-9,
 since visibility-graph runs touch obstacle vertices; margin by 20,000 samples a leg).
 
@@ -177,12 +177,13 @@ def independent_wins(sc: ContinuousScenario, P: np.ndarray, rng: np.random.Gener
 
 def rechecked(sc: ContinuousScenario, P: np.ndarray) -> np.ndarray:
     """The tool's own escape runs for pairs (n, 4), re-checked here: free legs and a sampled margin > 0."""
-    from reachavoid.continuous.escape import best_escape
+    from reachavoid.continuous.escape import best_team_escape
 
     if len(P) == 0:
         return np.zeros(0, bool)
     planes = [_halfplanes(np.asarray(o, float), -GROW) for o in sc.obstacles]  # runs touch vertices
-    paths, _ = best_escape(sc, *P.T)
+    xa, ya, xd, yd = P.T  # the claimed pairs are unclaimed by the defender: bent runs too, as in winner
+    paths, _ = best_team_escape(sc, xa, ya, [(xd, yd, sc.defender_speed)], np.ones(len(P), bool))
     free = np.all(legs_free(paths[:, :-1], paths[:, 1:], planes), axis=1)
     k = sc.defender_speed / sc.attacker_speed
     return free & (run_margin(paths, P[:, 2:], k, sc.capture_radius, 20000) > 0)

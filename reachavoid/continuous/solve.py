@@ -226,6 +226,19 @@ def dilation_plan(ab: Abstraction) -> DilationPlan:
                         words, ab.moves[:, 0] * g.nx + ab.moves[:, 1], masks)
 
 
+def _or_shifted(out: np.ndarray, z: np.ndarray, s: int, buf: np.ndarray, tmp: np.ndarray) -> None:
+    """out |= shift_bits(z, s): on word slices when s is a whole number of words, else through ``buf``."""
+    nw = z.shape[-1]
+    q, r = divmod(abs(s), 64)
+    if r:
+        out |= shift_into(buf, z, s, tmp)
+    elif q < nw:
+        if s >= 0:
+            out[..., : nw - q] |= z[..., q:]
+        else:
+            out[..., q:] |= z[..., : nw - q]
+
+
 def dilate_planned(z: np.ndarray, plan: DilationPlan) -> np.ndarray:
     """:func:`dilate` with the plan's separable part for regular cells (shifts into two scratch planes)."""
     zd = z & plan.dbits
@@ -244,7 +257,7 @@ def dilate_planned(z: np.ndarray, plan: DilationPlan) -> np.ndarray:
             if w in need:
                 horiz[w] = acc if w == top else acc.copy()
         for di, w in plan.rows.items():
-            out |= shift_into(buf, horiz[w], di * plan.nx, tmp)
+            _or_shifted(out, horiz[w], di * plan.nx, buf, tmp)
         out &= plan.regular
     if plan.words.size:
         out[..., plan.words] |= dilate_words(z, plan.flat, plan.masks, plan.words)

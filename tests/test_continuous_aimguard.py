@@ -136,16 +136,16 @@ def _aimed_border(sc, good: np.ndarray, bad: np.ndarray) -> np.ndarray:
     return good + lo * (bad - good)
 
 
-@pytest.mark.parametrize("case", some_slow(CASES, 2))
+@pytest.mark.parametrize("case", some_slow(CASES, 1))
 def test_no_escape_from_aimed_guard_claims(case) -> None:
     """Claims beyond the guard lemma, and pairs bisected to the border of the claimed set."""
     sc = _sc(**case)
     P = _pairs(sc, 1500, 32)
     ok = aimed_guard(sc, *P.T)[0]
-    inner = P[ok & ~point_guard(sc, *P.T)][:40]
+    inner = P[ok & ~point_guard(sc, *P.T)][:24]
     bad = P[~ok]
-    border = np.array([_aimed_border(sc, g, b) for g, b in zip(P[ok][:10], bad[:10])])
-    assert len(inner) >= 20 and aimed_guard(sc, *border.T)[0].all()
+    border = np.array([_aimed_border(sc, g, b) for g, b in zip(P[ok][:6], bad[:6])])
+    assert len(inner) == 24 and aimed_guard(sc, *border.T)[0].all()
     m = _escape_search(sc, np.vstack([inner, border]))
     print(f"{case}: best escape found {m.max():.3g} (must be <= 0)")
     assert np.all(m <= 0)

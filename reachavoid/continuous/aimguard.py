@@ -22,8 +22,8 @@ The check is exact up to a bound: phi is (1 + v_d / v_a)-Lipschitz in x (t_x is
 1 / v_a-Lipschitz and x_d(.) moves at speed <= v_d), so the largest phi over N boundary
 samples plus (1 + v_d / v_a) times the largest distance from a boundary point to its
 nearest sample bounds phi everywhere. Two coarse passes (COARSE / 4, then COARSE
-samples, no bound: a sample that fails refutes the aim exactly) prune the aims; the
-survivors get FINE samples and the bound.
+samples) prune the aims (a sample that fails refutes the aim exactly) and accept the
+pairs whose bounded slack is already >= 0; the others get FINE samples.
 """
 
 from __future__ import annotations
@@ -107,23 +107,28 @@ def _phi_max(sc: Any, start: np.ndarray, xd: np.ndarray, aims: np.ndarray, X: np
 
 
 def _evaluate(sc: Any, start: np.ndarray, xd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The bounded slack r - delta - sup phi of the aim chosen per pair (-inf where none works) and its index.
+    """A bounded slack r - delta - sup phi of the aim chosen per pair (-inf where none works) and its index.
 
-    Aims are tried in the order of their coarse largest phi; the first whose bounded
-    slack is >= 0 is chosen (where none is, the best slack found is returned).
+    Each sample count (COARSE / 4, COARSE, then FINE) refutes aims exactly (a sample
+    that fails) and accepts a pair as soon as its best aim's bounded slack is >= 0 at
+    that count; FINE samples are tried aim by aim, in the order of the coarse largest phi.
     """
     tgt = geo.target_shape(sc)
     R = sc.capture_radius - geo.slack(sc)
     k = float(sc.defender_speed) / float(sc.attacker_speed)
     aims = aim_points(sc, start[:, 0], start[:, 1], xd[:, 0], xd[:, 1])
     coarse = np.where(_cover_radius(tgt, aims) <= R, 0.0, np.inf)
-    for count in (COARSE // 4, COARSE):  # a sample that fails refutes the aim exactly
-        Xc, _ = boundary_samples(tgt, count)
-        rows = np.nonzero((coarse <= R).any(1))[0]
+    best, which = np.full(len(start), -np.inf), np.full(len(start), -1)
+    for count in (COARSE // 4, COARSE):
+        Xc, gap = boundary_samples(tgt, count)
+        rows = np.nonzero((best < 0) & (coarse <= R).any(1))[0]
         for lo in range(0, rows.size, 2048):
             idx = rows[lo:lo + 2048]
             coarse[idx] = np.maximum(coarse[idx], _phi_max(sc, start[idx], xd[idx], aims[idx], Xc))
-    best, which = np.full(len(start), -np.inf), np.full(len(start), -1)
+        j = np.argmin(coarse[rows], 1)
+        slack = R - (coarse[rows, j] + (1 + k) * gap)
+        ok = slack >= 0
+        best[rows[ok]], which[rows[ok]] = slack[ok], j[ok]
     order = np.argsort(coarse, axis=1)
     Xf, gap = boundary_samples(tgt, FINE)
     for j in range(aims.shape[1]):

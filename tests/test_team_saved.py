@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from reachavoid.teams.solve.engine import solve_team
 
 import reachavoid
 from reachavoid import GridArena, Scenario
@@ -21,6 +20,7 @@ from reachavoid.specfile import load_spec
 from reachavoid.teams.control.saved import save_attackers, save_defenders
 from reachavoid.teams.model.team import team_of
 from reachavoid.teams.solve.defenders import Moves
+from reachavoid.teams.solve.engine import solve_team
 
 ROOT = Path(__file__).resolve().parents[1]
 

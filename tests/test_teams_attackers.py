@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import grid_arena
-from reachavoid.teams.check.attackers import check_attackers
 from teams_oracle import TeamRules, attackers_value
 
 from reachavoid import GridArena, Scenario, load_spec
 from reachavoid.cli import main
 from reachavoid.common.errors import SpecError
 from reachavoid.grid.solve.synthesis import synthesize
+from reachavoid.teams.check.attackers import check_attackers
 from reachavoid.teams.control.attackers_play import multi_play
 from reachavoid.teams.model.team import team_of
 from reachavoid.teams.solve.assignment import assign

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.continuous.model import geometry as geo
+from reachavoid.continuous.solve.legs import bbox_clear, leg_margin
 
 __all__ = ["escape_paths", "best_escape", "best_team_escape", "polyline_margin", "escape_margin", "attacker_wins", "AIMS"]
 
@@ -243,32 +244,6 @@ def _aim_points(tgt: geo.TargetShape, depth: float, n: int = AIMS) -> np.ndarray
     return _inward(pts, c, depth)
 
 
-def _bbox_clear(a: np.ndarray, b: np.ndarray, obs: Any) -> np.ndarray:
-    """Segments whose bounding box misses every obstacle's (so they miss the obstacles)."""
-    import shapely
-
-    out = np.ones(len(a), bool)
-    if obs is None:
-        return out
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    for ox0, oy0, ox1, oy1 in shapely.bounds(shapely.get_parts(obs)):
-        out &= ~((lo[:, 0] <= ox1) & (hi[:, 0] >= ox0) & (lo[:, 1] <= oy1) & (hi[:, 1] >= oy0))
-    return out
-
-
-def _leg_margin(start: np.ndarray, end: np.ndarray, xd: np.ndarray, k: float, r: float) -> np.ndarray:
-    """:func:`polyline_margin` of single legs from ``start`` to ``end`` (n, 2), in flat arrays (fast)."""
-    ux, uy = end[:, 0] - start[:, 0], end[:, 1] - start[:, 1]
-    length = np.hypot(ux, uy)
-    inv = 1.0 / np.where(length > 0, length, 1.0)
-    ux, uy = ux * inv, uy * inv
-    ax, ay = start[:, 0] - xd[:, 0], start[:, 1] - xd[:, 1]
-    par = ax * ux + ay * uy
-    s_star = np.clip(k * np.abs(ax * uy - ay * ux) / np.sqrt(1 - k * k) - par, 0.0, length) if k < 1 else length
-    f = [np.hypot(ax + s * ux, ay + s * uy) - k * s - r for s in (0.0, s_star, length)]
-    return np.minimum(np.minimum(f[0], f[1]), f[2])
-
-
 def best_escape(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:
     """The best run per start pair and its margin m: paths (n, K, 2) and m (n,), flattened.
 
@@ -286,15 +261,18 @@ def _reach_speed(sc: Any, v: float) -> float:
     return v * (np.sqrt(2.0) if getattr(sc, "speed_bound", "disk") == "box" else 1.0)
 
 
-def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, float]]
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, float]],
+                     bend: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """The best run per start against several defenders (xd_i, yd_i, v_i): paths (n, K, 2), m (n,).
 
     All coordinates are arrays of the same size (flattened).
 
     One run for all defenders (the attacker's run is open-loop): m = min over i of the
     run's margin against defender i (docs/SEMANTICS.md, "Several defenders in the
-    continuous game"), maximised over the same candidate runs as :func:`best_escape`.
+    continuous game"), maximised over the same candidate runs as :func:`best_escape`;
+    where ``bend`` (a boolean mask, default none) holds, m < delta after them and some
+    defender is slower than the attacker, also over the bent runs of
+    :mod:`reachavoid.continuous.solve.bent`.
     """
     xa, ya = np.asarray(xa, float).ravel(), np.asarray(ya, float).ravel()
     dps = [(np.stack([np.asarray(x, float).ravel(), np.asarray(y, float).ravel()], -1), _reach_speed(sc, v))
@@ -314,25 +292,57 @@ def best_team_escape(sc: Any, xa: Any, ya: Any, defenders: list[tuple[Any, Any, 
     st, mt, bt = start[todo], m[todo], best[todo]
     for j, aim in enumerate(aims):
         end = np.broadcast_to(aim, st.shape)
-        mc = np.min([_leg_margin(st, end, dp[todo], v / v_a, r) for dp, v in dps], axis=0)
-        better = (mc > mt) & _bbox_clear(st, end, obs)
+        mc = np.min([leg_margin(st, end, dp[todo], v / v_a, r) for dp, v in dps], axis=0)
+        better = (mc > mt) & bbox_clear(st, end, obs)
         bt = np.where(better, j, bt)
         mt = np.where(better, mc, mt)
     m[todo], best[todo] = mt, bt
     sel = np.nonzero(best >= 0)[0]
     paths[sel, 0] = start[sel]
     paths[sel, 1:] = aims[best[sel]][:, None]
+    if bend is not None and min(v for _, v in dps) < v_a:
+        paths, m = _bend(sc, start, dps, aims, np.asarray(bend, bool).ravel() & outside & (m < geo.slack(sc)),
+                         paths, m)
     return paths, m
 
 
-def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> np.ndarray:
-    """The margin m of the best sure escape for start pairs (broadcast); -inf where no free path to T exists."""
-    shape = np.broadcast(*(np.asarray(v) for v in (xa, ya, xd, yd))).shape
-    return best_escape(sc, xa, ya, xd, yd)[1].reshape(shape)
+def _bend(sc: Any, start: np.ndarray, dps: list[tuple[np.ndarray, float]], aims: np.ndarray, todo: np.ndarray,
+          paths: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``todo``, replace the run by the best bent run if its margin is larger (paths padded to 3 points)."""
+    from reachavoid.continuous.solve.bent import bent_escapes
+
+    idx = np.nonzero(todo)[0]
+    if idx.size == 0:
+        return paths, m
+    bp, bm = bent_escapes(sc, start[idx], [(xd[idx], v) for xd, v in dps], aims)
+    if paths.shape[1] < 3:
+        paths = np.concatenate([paths, np.repeat(paths[:, -1:], 3 - paths.shape[1], 1)], 1)
+    better = bm > m[idx]
+    k = idx[better]
+    paths[k, :3] = bp[better]
+    paths[k, 3:] = bp[better, 2:3]
+    m = m.copy()
+    m[k] = bm[better]
+    return paths, m
 
 
-def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(claimed, margin): the sure escape holds with margin >= delta, both points in the free space."""
-    m = escape_margin(sc, xa, ya, xd, yd)
+def escape_margin(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any, bend: Any = None) -> np.ndarray:
+    """The margin m of the best sure escape for start pairs (broadcast); -inf where no free path to T exists.
+
+    ``bend``: pairs (broadcast to the same shape) where bent runs are tried too.
+    """
+    arrs = np.broadcast_arrays(*(np.asarray(v, float) for v in (xa, ya, xd, yd)))
+    shape = arrs[0].shape
+    xa, ya, xd, yd = (a.ravel() for a in arrs)
+    mask = None if bend is None else np.broadcast_to(np.asarray(bend, bool), shape).ravel()
+    return best_team_escape(sc, xa, ya, [(xd, yd, sc.defender_speed)], mask)[1].reshape(shape)
+
+
+def attacker_wins(sc: Any, xa: Any, ya: Any, xd: Any, yd: Any, bend: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """(claimed, margin): the sure escape holds with margin >= delta, both points in the free space.
+
+    ``bend``: where bent runs are tried too (default nowhere; :func:`escape_margin`).
+    """
+    m = escape_margin(sc, xa, ya, xd, yd, bend)
     free = geo.in_free_space(sc, xa, ya) & geo.in_free_space(sc, xd, yd)
     return (m >= geo.slack(sc)) & free, m

@@ -213,6 +213,7 @@ class _Fast:
     delta: float  # relative margin of the float32 pass (>= 1: float64 only)
     cache: threading.local = field(default_factory=threading.local, repr=False)  # per-thread rows
     grid: _GridKernel | None = None  # the gather-free pass on grids (set by _fast)
+    open: Any = None  # reachavoid.opengrid.OpenGrid: the rule and band of an open grid (set by _fast)
 
 
 _U32 = float(np.finfo(np.float32).eps) / 2  # unit roundoff of float32
@@ -253,6 +254,9 @@ def _fast(ab: Abstraction) -> _Fast:
     cx, cy = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
     fp = _Fast(centres, cx, cy, num, c32, num32, np.asarray(ab.game_moves), ab.target, _f32_margin(base, c32))
     object.__setattr__(fp, "grid", _grid_kernel(fp, ab))
+    from reachavoid.opengrid import open_grid
+
+    object.__setattr__(fp, "open", open_grid(ab, fp))
     return fp
 
 
@@ -494,8 +498,10 @@ def security_rows(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
         return np.zeros((0, n), dtype=np.uint16)
     out = np.empty((d_idx.size, n), dtype=np.uint16)
     step = max(1, _FAST_ENTRIES // max(1, n))
-    if fp.delta >= _MAX_DELTA:
-        kernel: Callable[[np.ndarray], np.ndarray] = partial(_exact_rows, fp)
+    if fp.open is not None:
+        kernel: Callable[[np.ndarray], np.ndarray] = fp.open.slot_rows
+    elif fp.delta >= _MAX_DELTA:
+        kernel = partial(_exact_rows, fp)
     elif fp.grid is not None:
         kernel = partial(_grid_bits, fp.grid)
     else:

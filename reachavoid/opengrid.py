@@ -1,0 +1,228 @@
+"""Security moves of eq. (7) on an open grid: a rule for most pairs, exact images for the rest.
+
+On an ``h x w`` grid without obstacles (4 neighbours, centres ``(column, -row)``,
+game moves the in-grid steps, plus the zero step with ``game_stay``) the
+security bits of :mod:`reachavoid.games` are computed without a pass over
+every pair. Write a pair as the displacement ``delta = d - a`` (rows, columns;
+rows grow downwards) and the attacker's cell ``a``; for a row (defender step)
+``f`` and a column (attacker step) ``e`` the squared payoff is
+``L^2 = w_e / q_f(e)`` with ``w_e = |a + e - t|^2`` and
+``q_f(e) = |delta + f - e|^2`` (``q = 0``: capture, ``L = inf``).
+
+**Lemma.** If ``a`` is not ``t`` nor next to it (so every ``w_e >= 1``) and rows
+``f, g`` satisfy ``q_f(e) >= q_g(e) + 1`` and ``q_g(e) >= 1`` for every column
+``e``, then ``f`` is not a security move. Proof: let ``e1`` be a column where
+row ``g`` attains its minimum (``E(a)`` is not empty; ``q_g > 0`` makes it
+finite). Then ``min_e L_f^2 <= w_e1 / q_f(e1) <= L_g^2 q / (q + 1)`` with
+``q = q_g(e1) < Q = h^2 + w^2`` (both ends are cells), so in ``L`` row ``f`` is
+below row ``g`` by a relative margin ``> 1 / (2Q)``. With ``Q <= 2^22`` that is
+``> 1.1e-7``, far above ``TIE_RTOL = 1e-9`` and the float64 rounding of the
+reference table (3 ulp per payoff): the reference marks ``f`` below its maximin.
+
+**Cone rule.** If ``delta_r >= |delta_c| + 2`` and ``delta != (2, 0)`` (and
+``a`` is not ``t`` nor next to it), the only security move is ``N = (-1, 0)``,
+towards the attacker; by the grid's symmetries the same holds for ``S``
+(``-delta_r >= |delta_c| + 2``, ``delta != (-2, 0)``), ``W`` and ``E``. Proof:
+``N`` is a move (it ends between d and a). ``q_f(e) - q_N(e) = 2 (f - N).(delta - e)
++ |f|^2 - 1``, and with ``|e_r| + |e_c| <= 1`` this is at least ``4 (delta_r - 1)``
+for ``S``, ``2 (delta_r + delta_c - 1) >= 2`` for ``E``, ``2 (delta_r - delta_c - 1)
+>= 2`` for ``W`` and ``2 (delta_r - 1) - 1 >= 1`` for the zero step. ``q_N(e) = 0``
+means ``delta = e + (1, 0)``, which with ``delta_r >= 2`` is only ``(2, 0)``. So
+the lemma applies to every other row, and the maximin row is ``N`` alone.
+Walls only remove rows and columns, which keeps every inequality.
+
+**Two rows in the band.** Elsewhere, when ``|delta_r| >= 2`` and ``|delta_c| >= 2``,
+the lemma removes the step away from ``a`` along each axis (difference ``>= 4``
+against the step towards it along that axis) and the zero step (``>= 1``), with
+``q_g >= 1`` since ``|delta_c| >= 2``: only the two steps towards ``a`` compete.
+
+**Exact classification.** The remaining pairs (the band ``||delta_r| - |delta_c|| <= 1``
+and short displacements) are computed by displacement: for a fixed ``delta``
+the row values over all attacker cells are images ``min_e W_e / q_f(e)``, with
+``W_e`` the image of ``w_e`` and ``q_f(e)`` one integer. These are quotients of
+integers at most ``Q``, each rounded once, so two of them are equal in float64
+iff they are equal exactly (distinct ones differ by a relative ``>= Q^-2 >= 2^-44``).
+A row equal to the best is a tie (the reference's values differ by a few ulp);
+one below ``best * (1 - 2.2e-9)`` is below the reference's tolerance even after
+its square root; the rare ones in between are recomputed by the reference's own
+float64 formulas (:func:`reachavoid.games._exact_bits`). Attackers next to the
+target (payoffs 0) are computed by those formulas too, for every defender cell.
+
+So :meth:`OpenGrid.slot_rows` equals the float64 table bit for bit;
+:func:`reachavoid.opengrid_bdd.security_bdds` builds the same relations as BDDs
+by blocks of the variable order, without visiting the pairs of the cones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from reachavoid.abstraction import Abstraction
+    from reachavoid.games import _Fast
+
+__all__ = ["OpenGrid", "open_grid", "STEPS", "cone"]
+
+#: The steps (row, column) of the direction bits: E, N, W, S, zero (``game_stay``).
+STEPS = ((0, 1), (-1, 0), (0, -1), (1, 0), (0, 0))
+#: Largest ``h^2 + w^2`` of the fast path (the margins of the module docstring).
+Q_LIMIT = 1 << 22
+#: A row below ``best * (1 - _BELOW)`` (squared payoffs) is not a security move.
+_BELOW = 2.2e-9
+
+
+def cone(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:
+    """Direction bits (uint8) of the cone rule at displacements ``d - a``; 0 where it does not apply."""
+    adr, adc = np.abs(dr), np.abs(dc)
+    out = np.zeros(np.shape(dr), dtype=np.uint8)
+    axis_r, axis_c = dc == 0, dr == 0
+    out[(dr >= adc + 2) & ~(axis_r & (dr == 2))] = 1 << 1  # N
+    out[(-dr >= adc + 2) & ~(axis_r & (dr == -2))] = 1 << 3  # S
+    out[(dc >= adr + 2) & ~(axis_c & (dc == 2))] = 1 << 2  # W
+    out[(-dc >= adr + 2) & ~(axis_c & (dc == -2))] = 1 << 0  # E
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class OpenGrid:
+    """An open grid's geometry, its special attacker cells and the band's exact images."""
+
+    fp: _Fast
+    h: int
+    w: int
+    t: tuple[int, int]
+    stay: bool
+    rc: np.ndarray  # (N, 2) 0-based row, column of each cell
+    cell_of: np.ndarray  # (h, w) cell index
+    dir_of_slot: np.ndarray  # (N, K) direction index of each game move slot, -1 none
+
+    @property
+    def steps(self) -> tuple[tuple[int, int], ...]:
+        return STEPS if self.stay else STEPS[:4]
+
+    @cached_property
+    def slot_bit(self) -> np.ndarray:
+        """``(N, 5)`` uint16: the slot bit ``1 << r`` of each direction of each cell (0: no move)."""
+        n, k = self.dir_of_slot.shape
+        out = np.zeros((n, 5), dtype=np.uint16)
+        for r in range(k):
+            has = self.dir_of_slot[:, r] >= 0
+            out[np.flatnonzero(has), self.dir_of_slot[has, r]] = np.uint16(1 << r)
+        return out
+
+    def exact_masks(self, d: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Direction bits of the pairs ``(d[i], a[i])`` by the reference's float64 formulas."""
+        from reachavoid.games import _exact_bits
+
+        d, a = np.asarray(d, dtype=np.int64), np.asarray(a, dtype=np.int64)
+        out = np.zeros(d.size, dtype=np.uint8)
+        keep = (d != a) & (a != self.fp.target)
+        if not keep.any():
+            return out
+        d, a = d[keep], a[keep]
+        bits = _exact_bits(self.fp, d, a, self.fp.moves[d] >= 0).astype(np.int64)
+        dirs = self.dir_of_slot[d]
+        got = np.zeros(d.size, dtype=np.uint8)
+        for r in range(dirs.shape[1]):
+            on = ((bits >> r) & 1).astype(bool) & (dirs[:, r] >= 0)
+            got[on] |= (np.uint8(1) << dirs[on, r].astype(np.uint8)).astype(np.uint8)
+        out[keep] = got
+        return out
+
+    @cached_property
+    def special(self) -> dict[int, np.ndarray]:
+        """For each attacker cell next to the target: the direction bits against every defender cell."""
+        n = self.rc.shape[0]
+        out = {}
+        for dr, dc in STEPS[:4]:
+            r, c = self.t[0] + dr, self.t[1] + dc
+            if 0 <= r < self.h and 0 <= c < self.w:
+                a = int(self.cell_of[r, c])
+                out[a] = self.exact_masks(np.arange(n), np.full(n, a))
+        return out
+
+    @cached_property
+    def band(self):  # -> reachavoid.opengrid_band.Band
+        from reachavoid.opengrid_band import build_band
+
+        return build_band(self)
+
+    def masks(self, ar, ac, dr, dc) -> np.ndarray:
+        """Direction bits (uint8) of the pairs at cells ``(dr, dc)`` (defender) and ``(ar, ac)``
+        (attacker), coordinates inside the grid; 0 at terminal pairs."""
+        ddr, ddc = dr - ar, dc - ac
+        m = cone(ddr, ddc)
+        rest = (m == 0) & ((ddr != 0) | (ddc != 0))
+        if rest.any():
+            m[rest] = self.band.lookup(ddr[rest], ddc[rest], ar[rest], ac[rest])
+        near = np.abs(ar - self.t[0]) + np.abs(ac - self.t[1]) <= 1
+        if near.any():
+            idx = np.flatnonzero(near.reshape(-1))
+            flat = m.reshape(-1)
+            cells = self.cell_of[np.broadcast_to(ar, m.shape).reshape(-1)[idx],
+                                 np.broadcast_to(ac, m.shape).reshape(-1)[idx]]
+            dcell = self.cell_of[np.broadcast_to(dr, m.shape).reshape(-1)[idx],
+                                 np.broadcast_to(dc, m.shape).reshape(-1)[idx]]
+            vals = np.zeros(idx.size, dtype=np.uint8)
+            for a, row in self.special.items():
+                sel = cells == a
+                vals[sel] = row[dcell[sel]]
+            flat[idx] = vals  # the target itself: 0 (terminal)
+        return m
+
+    def slot_rows(self, d_idx: np.ndarray) -> np.ndarray:
+        """Security bits ``[i, a]`` of the pairs ``(d_idx[i], a)`` as :func:`reachavoid.games.security_rows`."""
+        d_idx = np.asarray(d_idx, dtype=np.int64)
+        ar, ac = self.rc[:, 0][None, :], self.rc[:, 1][None, :]
+        dr, dc = self.rc[d_idx, 0][:, None], self.rc[d_idx, 1][:, None]
+        m = self.masks(*np.broadcast_arrays(ar, ac, dr, dc))
+        out = np.zeros(m.shape, dtype=np.uint16)
+        sb = self.slot_bit[d_idx]
+        for k in range(5 if self.stay else 4):
+            out |= ((m >> np.uint8(k)) & np.uint8(1)).astype(np.uint16) * sb[:, k][:, None]
+        return out
+
+
+def _dir_of_slot(ab: Abstraction, rc: np.ndarray, stay: bool) -> np.ndarray | None:
+    """Direction index of every game move slot, or None unless the moves are exactly the in-grid steps."""
+    gm = np.asarray(ab.game_moves)
+    valid = gm >= 0
+    off = rc[np.where(valid, gm, 0)] - rc[:, None, :]
+    code = np.full(gm.shape, -1, dtype=np.int64)
+    for k, (sr, sc) in enumerate(STEPS if stay else STEPS[:4]):
+        code[valid & (off[..., 0] == sr) & (off[..., 1] == sc)] = k
+    if (code[valid] < 0).any():
+        return None
+    h, w = ab.partition.grid
+    want = np.zeros(rc.shape[0], dtype=np.int64) + (1 if stay else 0)
+    for sr, sc in STEPS[:4]:
+        r, c = rc[:, 0] + sr, rc[:, 1] + sc
+        want += (r >= 0) & (r < h) & (c >= 0) & (c < w)
+    return code if np.array_equal(valid.sum(axis=1), want) else None
+
+
+def open_grid(ab: Abstraction, fp: _Fast) -> OpenGrid | None:
+    """The open-grid structure when it applies (module docstring), else None (the general path)."""
+    part = ab.partition
+    sc = ab.scenario
+    if part.grid is None or part.rowcol is None or part.obstacles or sc.neighbours != 4:
+        return None
+    h, w = part.grid
+    if h * w != part.size or h * h + w * w > Q_LIMIT or part.size < 2:
+        return None
+    rc = part.rowcol.astype(np.int64) - 1
+    want = np.stack([rc[:, 1] + 1, -(rc[:, 0] + 1)], axis=1).astype(float)
+    if not np.array_equal(np.asarray(part.centres, dtype=float), want):
+        return None
+    stay = bool(sc.game_stay)
+    dirs = _dir_of_slot(ab, rc, stay)
+    if dirs is None:
+        return None
+    cell_of = np.full((h, w), -1, dtype=np.int64)
+    cell_of[rc[:, 0], rc[:, 1]] = np.arange(part.size)
+    t = (int(rc[ab.target, 0]), int(rc[ab.target, 1]))
+    return OpenGrid(fp, h, w, t, stay, rc, cell_of, dirs.astype(np.int8))

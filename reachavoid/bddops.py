@@ -144,6 +144,35 @@ class TableBuilder:
             self._words[key] = hit
         return hit
 
+    def build_words(self, words: np.ndarray) -> tuple[list, np.ndarray]:
+        """Many tables at once, each given as its ``2**(len(names) - 6)`` packed 64-bit words
+        (``np.packbits(table, bitorder="little")``, in :meth:`level_order`), one table a row.
+
+        Returns ``(nodes, ids)``: row i's BDD is ``nodes[ids[i]]``; ``nodes[0]`` is FALSE and
+        ``nodes[1]`` TRUE, and the nodes are shared between the rows (as in :meth:`build`).
+        """
+        bdd = self.bdd
+        if len(self.names) < _WORD_VARS or words.shape[1] != 1 << (len(self.names) - _WORD_VARS):
+            raise ValueError(f"{words.shape[1]} words per table for {len(self.names)} variables")
+        found = _dedupe_words(words.reshape(-1), (1 << 64) - 1)
+        if found is None:
+            return [bdd.false, bdd.true], np.full(words.shape[0], 1 if words.size and words.flat[0] else 0)
+        uniq, ids = found
+        nodes = [self._word(int(w), _WORD_VARS) for w in uniq.tolist()]
+        ids = ids.reshape(words.shape)
+        for v in reversed(self.names[: len(self.names) - _WORD_VARS]):
+            lo, hi = ids[:, 0::2], ids[:, 1::2]
+            diff = lo != hi
+            if diff.any():
+                width = len(nodes)
+                uniq, inv = np.unique(lo[diff] * width + hi[diff], return_inverse=True)
+                var = bdd.var(v)
+                nodes.extend(bdd.ite(var, nodes[k % width], nodes[k // width]) for k in uniq.tolist())
+                lo = lo.copy()
+                lo[diff] = width + inv.reshape(-1)
+            ids = lo
+        return nodes, ids[:, 0]
+
     def build(self, flat: np.ndarray):
         """The BDD of a flat Boolean table in :meth:`level_order`."""
         bdd = self.bdd

@@ -627,6 +627,10 @@ class GameTable:
             return self.stored[np.asarray(d_idx, dtype=np.int64)]
         return security_rows(self._kernel, d_idx)
 
+    def open_grid(self) -> Any:
+        """The structure of an open grid (:class:`reachavoid.opengrid.OpenGrid`), or None: the general path."""
+        return self._kernel.open
+
     def is_terminal(self, d: int, a: int) -> bool:
         """Is (d, a) a pair without a game (captured, or the attacker on the target)?"""
         return a == d or a == self.abstraction.target

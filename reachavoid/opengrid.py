@@ -46,7 +46,7 @@ A row equal to the best is a tie (the reference's values differ by a few ulp);
 one below ``best * (1 - 2.2e-9)`` is below the reference's tolerance even after
 its square root; the rare ones in between are recomputed by the reference's own
 float64 formulas (:func:`reachavoid.games._exact_bits`). Attackers next to the
-target (payoffs 0) are computed by those formulas too, for every defender cell.
+target (payoffs 0) have their own exact rule (:attr:`OpenGrid.special`).
 
 So :meth:`OpenGrid.slot_rows` equals the float64 table bit for bit;
 :func:`reachavoid.opengrid_bdd.security_bdds` builds the same relations as BDDs
@@ -135,14 +135,28 @@ class OpenGrid:
 
     @cached_property
     def special(self) -> dict[int, np.ndarray]:
-        """For each attacker cell next to the target: the direction bits against every defender cell."""
-        n = self.rc.shape[0]
+        """For each attacker cell ``a`` next to the target: the direction bits against every defender cell.
+
+        The column of the target is 0 except in the row of the target itself (a capture there),
+        whose minimum is positive (every other column has ``w_e > 0`` and no capture). So the
+        step to the target is the only security move where it is a row, and elsewhere every
+        row ties at 0.
+        """
+        rows = np.zeros(self.rc.shape[0], dtype=np.uint8)
+        for k in range(5 if self.stay else 4):
+            rows |= (self.slot_bit[:, k] > 0).astype(np.uint8) << np.uint8(k)
         out = {}
         for dr, dc in STEPS[:4]:
             r, c = self.t[0] + dr, self.t[1] + dc
             if 0 <= r < self.h and 0 <= c < self.w:
                 a = int(self.cell_of[r, c])
-                out[a] = self.exact_masks(np.arange(n), np.full(n, a))
+                row = rows.copy()
+                for k, (sr, sc) in enumerate(self.steps):  # defender cells with the target as a row
+                    d = (self.t[0] - sr, self.t[1] - sc)
+                    if 0 <= d[0] < self.h and 0 <= d[1] < self.w:
+                        row[self.cell_of[d]] = np.uint8(1 << k)
+                row[a] = 0  # captured: terminal
+                out[a] = row
         return out
 
     @cached_property

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.abstraction import Abstraction
-from reachavoid.encoding import Encoding, make_encoding
+from reachavoid.encoding import Encoding, IntegerEncoding, make_encoding
 from reachavoid.games import GameTable
 
 __all__ = ["GR1Spec", "build_spec"]
@@ -86,10 +86,19 @@ class GR1Spec:
 
 
 def _security(enc: Encoding, ab: Abstraction, games: GameTable) -> tuple:
-    """Sec_r(d, a) for every row r of the games, from the decision table's bit masks,
+    """Sec_r(d, a) for every row r of the games: on an open grid by blocks of the variable
+    order (:mod:`reachavoid.opengrid_bdd`), else from the decision table's bit masks,
     a block of defender rows at a time (a table that is not stored computes each block
     in a worker thread while the previous one becomes BDDs)."""
-    return tuple(enc.pairs_blockwise(games.security_rows, bits=ab.game_moves.shape[1]))
+    slots = ab.game_moves.shape[1]
+    og = games.open_grid() if isinstance(enc, IntegerEncoding) else None
+    if og is not None:
+        from reachavoid.opengrid_bdd import security_bdds
+
+        built = security_bdds(og, enc, slots)
+        if built is not None:
+            return built
+    return tuple(enc.pairs_blockwise(games.security_rows, bits=slots))
 
 
 def _game_relation(enc: Encoding, ab: Abstraction, security: tuple) -> Any:

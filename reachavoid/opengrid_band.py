@@ -20,18 +20,17 @@ __all__ = ["Band", "build_band"]
 
 @dataclass(frozen=True, eq=False)
 class Band:
-    """Direction bits at every band pair: ``vals[off[delta] + local index of a]``."""
+    """Direction bits at every band pair: ``vals[base[delta] + a_r * w + a_c]`` (each displacement
+    a block of whole grid rows, so that the index is affine in the attacker's cell)."""
 
     h: int
     w: int
-    off: np.ndarray  # (2h - 1, 2w - 1) start of each displacement's rectangle, -1 outside the band
+    base: np.ndarray  # (2h - 1, 2w - 1) index offset of each displacement; 0 outside the band
     vals: np.ndarray  # uint8
 
     def lookup(self, dr, dc, ar, ac) -> np.ndarray:
         """Bits of the pairs with displacements ``(dr, dc)`` and attacker cells ``(ar, ac)`` (band only)."""
-        o = self.off[dr + (self.h - 1), dc + (self.w - 1)]
-        idx = o + (ar - np.maximum(0, -dr)) * (self.w - np.abs(dc)) + (ac - np.maximum(0, -dc))
-        return self.vals[idx]
+        return self.vals[self.base[dr + (self.h - 1), dc + (self.w - 1)] + ar * self.w + ac]
 
 
 def _rect(h: int, w: int, pr: int, pc: int) -> tuple[int, int, int, int]:
@@ -117,28 +116,30 @@ def build_band(og: OpenGrid) -> Band:
     grid_r, grid_c = np.meshgrid(np.arange(-(h - 1), h), np.arange(-(w - 1), w), indexing="ij")
     inband = (cone(grid_r, grid_c) == 0) & ((grid_r != 0) | (grid_c != 0))
     drs, dcs = grid_r[inband], grid_c[inband]  # row-major: by row displacement, then column
-    sizes = (h - np.abs(drs)) * (w - np.abs(dcs))
+    r0s, c0s = np.maximum(0, -drs), np.maximum(0, -dcs)
+    sizes = (h - np.abs(drs)) * w  # whole grid rows [r0, r1) of each displacement
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    off = np.full(grid_r.shape, -1, dtype=np.int64)
-    off[inband] = starts
-    vals = np.empty(int(sizes.sum()), dtype=np.uint8)
+    base = np.zeros(grid_r.shape, dtype=np.int64)
+    base[inband] = starts - r0s * w
+    vals = np.zeros(int(sizes.sum()), dtype=np.uint8)
     rows = _Rows(og)
     amb_a: list[np.ndarray] = []
     amb_d: list[np.ndarray] = []
     amb_at: list[np.ndarray] = []
     last = None
-    for dr, dc, s in zip(drs.tolist(), dcs.tolist(), starts.tolist()):
+    for dr, dc, s, c0 in zip(drs.tolist(), dcs.tolist(), starts.tolist(), c0s.tolist()):
         if dr != last:
             rows.evict_below(dr - 1)
             last = dr
         mask, amb = _one(og, rows, dr, dc)
-        vals[s : s + mask.size] = mask.reshape(-1)
+        block = vals[s : s + mask.shape[0] * w].reshape(mask.shape[0], w)
+        block[:, c0 : c0 + mask.shape[1]] = mask
         if amb.any():
-            r0, _, c0, _ = _rect(h, w, dr, dc)
+            r0 = max(0, -dr)
             i, j = np.nonzero(amb)
             amb_a.append(og.cell_of[r0 + i, c0 + j])
             amb_d.append(og.cell_of[r0 + i + dr, c0 + j + dc])
-            amb_at.append(s + i * mask.shape[1] + j)
+            amb_at.append(s + i * w + c0 + j)
     if amb_a:
         vals[np.concatenate(amb_at)] = og.exact_masks(np.concatenate(amb_d), np.concatenate(amb_a))
-    return Band(h, w, off, vals)
+    return Band(h, w, base, vals)

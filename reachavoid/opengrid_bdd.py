@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.bddops import TableBuilder
-from reachavoid.opengrid import OpenGrid
+from reachavoid.opengrid import OpenGrid, cone
 
 __all__ = ["security_bdds", "direction_bdds", "LEAF_VARS"]
 
@@ -96,21 +96,93 @@ def _descend(og: OpenGrid, levels: list, leaf: int) -> tuple[list[np.ndarray], n
     return codes, corners
 
 
+class _Leaves:
+    """Fills the truth tables of leaf boxes: the cone rule by one lookup per pair in a table of
+    displacements, the band by :class:`reachavoid.opengrid_band.Band`, the boxes near the
+    target by :attr:`reachavoid.opengrid.OpenGrid.special`, 0 off the grid."""
+
+    BAND = 255
+
+    def __init__(self, og: OpenGrid, levels: list, leaf: int) -> None:
+        self.og = og
+        m = self.m = len(levels) - leaf
+        x = np.arange(1 << m)
+        self.offs = np.zeros((4, 1 << m), dtype=np.int64)
+        for j, (col, k, _) in enumerate(levels[leaf:]):
+            self.offs[col] += ((x >> (m - 1 - j)) & 1) << k
+        self.size = _sizes(levels, leaf)
+        span_r = 1 << sum(1 for col, _, _ in levels if col == 0)  # |d_r - a_r| < 2**(row bits)
+        span_c = 1 << sum(1 for col, _, _ in levels if col == 1)
+        self.span = (span_r, span_c)
+        dr, dc = np.meshgrid(np.arange(-span_r, span_r + 1), np.arange(-span_c, span_c + 1), indexing="ij")
+        tab = cone(dr, dc)
+        inband = (tab == 0) & ((dr != 0) | (dc != 0)) & (np.abs(dr) < og.h) & (np.abs(dc) < og.w)
+        tab[inband] = self.BAND
+        self.table = tab.reshape(-1)
+        self.width = 2 * span_c + 1
+        self.local = (self.offs[2] - self.offs[0]) * self.width + (self.offs[3] - self.offs[1])
+        band = og.band
+        self.band_base = np.zeros(tab.shape, dtype=np.int64)  # the band's index offsets by this table's index
+        self.band_base[inband] = band.base[dr[inband] + og.h - 1, dc[inband] + og.w - 1]
+        self.band_base = self.band_base.reshape(-1)
+        self.a_local = self.offs[0] * og.w + self.offs[1]
+
+    def fill(self, b: np.ndarray) -> np.ndarray:
+        """Direction bits ``(len(b), 2**m)`` of the leaf boxes with corners ``b``."""
+        og = self.og
+        b = b.astype(np.int64)
+        base = (b[:, 2] - b[:, 0] + self.span[0]) * self.width + (b[:, 3] - b[:, 1] + self.span[1])
+        x = base[:, None] + self.local[None, :]
+        mask = self.table.take(x)
+        edge = (b[:, 0] + self.size[0] > og.h) | (b[:, 1] + self.size[1] > og.w) | \
+            (b[:, 2] + self.size[2] > og.h) | (b[:, 3] + self.size[3] > og.w)
+        if edge.any():  # boxes reaching off the grid: 0 there
+            e = np.flatnonzero(edge)
+            lim = (og.h, og.w, og.h, og.w)
+            off = np.zeros((e.size, self.local.size), dtype=bool)
+            for i in range(4):
+                off |= b[e, i : i + 1] + self.offs[i][None, :] >= lim[i]
+            sub = mask[e]
+            sub[off] = 0
+            mask[e] = sub
+        p = np.flatnonzero(mask == self.BAND)
+        if p.size:
+            i, j = p >> self.m, p & ((1 << self.m) - 1)
+            a_at = (b[:, 0] * og.w + b[:, 1])[i] + self.a_local[j]
+            mask.reshape(-1)[p] = og.band.vals[self.band_base.take(x.reshape(-1)[p]) + a_at]
+        self._near(b, mask)
+        return mask
+
+    def _near(self, b: np.ndarray, mask: np.ndarray) -> None:
+        """Pairs whose attacker is next to the target: the special rows (the target itself: 0)."""
+        og = self.og
+        tr, tc = og.t
+        gap = np.maximum(0, np.maximum(b[:, 0] - tr, tr - (b[:, 0] + self.size[0] - 1))) + \
+            np.maximum(0, np.maximum(b[:, 1] - tc, tc - (b[:, 1] + self.size[1] - 1)))
+        e = np.flatnonzero(gap <= 1)
+        if e.size == 0:
+            return
+        c = [b[e, k : k + 1] + self.offs[k][None, :] for k in range(4)]
+        near = (np.abs(c[0] - tr) + np.abs(c[1] - tc) <= 1) & (c[0] < og.h) & (c[1] < og.w) & \
+            (c[2] < og.h) & (c[3] < og.w)
+        i, j = np.nonzero(near)
+        a = og.cell_of[c[0][i, j], c[1][i, j]]
+        d = og.cell_of[c[2][i, j], c[3][i, j]]
+        vals = np.zeros(i.size, dtype=np.uint8)
+        for cell, row in og.special.items():
+            sel = a == cell
+            vals[sel] = row[d[sel]]
+        mask[e[i], j] = vals
+
+
 def _leaf_words(og: OpenGrid, levels: list, leaf: int, boxes: np.ndarray, count: int) -> list[np.ndarray]:
     """Packed truth tables (words per box) of the ``count`` direction relations on the leaf boxes."""
     m = len(levels) - leaf
-    x = np.arange(1 << m)
-    offs = np.zeros((4, 1 << m), dtype=np.int32)
-    for j, (col, k, _) in enumerate(levels[leaf:]):
-        offs[col] += ((x >> (m - 1 - j)) & 1) << k
+    fill = _Leaves(og, levels, leaf)
     words = [np.empty((boxes.shape[0], 1 << (m - 6)), dtype=np.uint64) for _ in range(count)]
-    lim = (og.h, og.w, og.h, og.w)
     for s in range(0, boxes.shape[0], _CHUNK):
         b = boxes[s : s + _CHUNK]
-        c = [b[:, i : i + 1] + offs[i][None, :] for i in range(4)]
-        inside = (c[0] < lim[0]) & (c[1] < lim[1]) & (c[2] < lim[2]) & (c[3] < lim[3])
-        mask = og.masks(*(np.minimum(c[i], lim[i] - 1) for i in range(4)))
-        mask[~inside] = 0
+        mask = fill.fill(b)
         for j in range(count):
             bits = (mask >> np.uint8(j)) & np.uint8(1)
             words[j][s : s + b.shape[0]] = np.packbits(bits, axis=1, bitorder="little").view("<u8")

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["require_cudd", "bit_names", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
+__all__ = ["few_unique", "require_cudd", "bit_names", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -84,6 +84,22 @@ def from_table(bdd, axis_vars: Sequence[str], table: np.ndarray):
     return builder.build(builder.level_order(table))
 
 
+def few_unique(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for a 1-D array, in ``O(n log u)`` when its
+    ``u`` distinct values are few: the values of a sample, then of what the sample missed."""
+    keys = np.asarray(keys).reshape(-1)
+    if keys.size < 1 << 16:
+        uniq, inv = np.unique(keys, return_inverse=True)
+        return uniq, inv.reshape(-1)
+    uniq = np.unique(keys[:: keys.size >> 12])
+    pos = np.minimum(np.searchsorted(uniq, keys), uniq.size - 1)
+    missed = uniq[pos] != keys
+    if missed.any():
+        uniq = np.union1d(uniq, np.unique(keys[missed]))
+        pos = np.searchsorted(uniq, keys)
+    return uniq, pos
+
+
 def _dedupe_words(words: np.ndarray, full: int) -> tuple[np.ndarray, np.ndarray] | None:
     """``(distinct words, index of each word among them)``; None when all words are 0 or all
     ``full`` (every entry true). Most words of a relation's table are constant: those are
@@ -97,8 +113,8 @@ def _dedupe_words(words: np.ndarray, full: int) -> tuple[np.ndarray, np.ndarray]
     rest = ~const
     if not rest.any():
         return np.array([0, full], dtype=np.uint64), ids
-    uniq, inv = np.unique(words[rest], return_inverse=True)
-    ids[rest] = 2 + inv.reshape(-1)
+    uniq, inv = few_unique(words[rest])
+    ids[rest] = 2 + inv
     return np.r_[np.array([0, full], dtype=np.uint64), uniq], ids
 
 
@@ -165,11 +181,11 @@ class TableBuilder:
             diff = lo != hi
             if diff.any():
                 width = len(nodes)
-                uniq, inv = np.unique(lo[diff] * width + hi[diff], return_inverse=True)
+                uniq, inv = few_unique(lo[diff] * width + hi[diff])
                 var = bdd.var(v)
                 nodes.extend(bdd.ite(var, nodes[k % width], nodes[k // width]) for k in uniq.tolist())
                 lo = lo.copy()
-                lo[diff] = width + inv.reshape(-1)
+                lo[diff] = width + inv
             ids = lo
         return nodes, ids[:, 0]
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.bddops import TableBuilder
+from reachavoid.bddops import TableBuilder, few_unique
 from reachavoid.opengrid import OpenGrid, cone
 
 __all__ = ["security_bdds", "direction_bdds", "LEAF_VARS"]
@@ -200,10 +200,10 @@ def _assemble(bdd, levels: list, codes: list[np.ndarray], nodes: list, ids: np.n
         res = lo.copy()
         if diff.any():
             width = len(nodes)
-            uniq, inv = np.unique(lo[diff] * width + hi[diff], return_inverse=True)
+            uniq, inv = few_unique(lo[diff] * width + hi[diff])
             var = bdd.var(levels[at][2])
             nodes.extend(bdd.ite(var, nodes[k % width], nodes[k // width]) for k in uniq.tolist())
-            res[diff] = width + inv.reshape(-1)
+            res[diff] = width + inv
         code = codes[at]
         vals = ((code >> j) & 1).astype(np.int64)
         vals[code < 0] = res

@@ -16,6 +16,15 @@ with 10% random obstacles, 2 cores):
   obstacles break it (about 5,000 at 64x64 with 10% obstacles, where the
   winning set's BDD reaches 58,000 nodes).
 
+For the game-guided defender the BDD engine's step is dominated by the
+defender's relation instead (the security relations of eq. (17) are far larger
+than ``EnvTrans``): about ``C_GUIDED * S`` seconds with ``S`` the node count of
+``SysTrans``, linear in it (measured 16x16 to 64x64, open, both capture rules:
+5.2-5.4 us per node under one load for all). ``C_GUIDED`` is scaled to the
+explicit engine's constants by the ratio of the two engines measured back to
+back on 32x32 (3.2x for same-cell capture, 6.2x for swap, explicit faster): the
+crossover is near 48x48 for same-cell capture and near 60x60 for swap.
+
 The iteration counts are the same for both, so the predictor compares the two
 per-iteration costs. The explicit engine is also refused when its sets would
 not fit the memory limit. The fit was within a factor of 2 on every measured
@@ -32,7 +41,7 @@ if TYPE_CHECKING:  # the memory model asks for the constants before any BDD exis
     from reachavoid.spec import GR1Spec
 
 __all__ = ["Choice", "choose", "explicit_bytes", "sets_bytes", "require_explicit_memory", "C_EXPLICIT",
-           "C_GATHER", "C_BDD"]
+           "C_GATHER", "C_BDD", "C_GUIDED"]
 
 #: Seconds per bit-pair, attacker move and iteration of the explicit engine (measured).
 C_EXPLICIT = 2.4e-10
@@ -40,6 +49,8 @@ C_EXPLICIT = 2.4e-10
 C_GATHER = 1.6e-8
 #: Seconds per squared EnvTrans node and iteration of the BDD engine (measured).
 C_BDD = 1.25e-8
+#: Seconds per SysTrans node and iteration of the BDD engine for a game-guided defender (measured).
+C_GUIDED = 2.5e-6
 
 
 @dataclass(frozen=True)
@@ -90,14 +101,16 @@ def choose(spec: GR1Spec, memory_limit: int | None = None) -> Choice:
     per_pair = C_EXPLICIT if spec.abstraction.partition.grid is not None else C_GATHER
     t_explicit = per_pair * planes * size * size * moves * factor
     env = len(spec.env_trans)
-    t_bdd = C_BDD * env * env * factor
+    sys_nodes = len(spec.sys_trans) if guided else 0
+    t_bdd = C_GUIDED * sys_nodes if guided else C_BDD * env * env
     need = explicit_bytes(spec.abstraction)
     if need > memory_limit:
         return Choice("fixpoint", f"the explicit engine would need about {need / 2**20:.0f} MB "
                       f"(limit {memory_limit / 2**20:.0f} MB)", t_explicit, t_bdd)
     engine = "explicit" if t_explicit < t_bdd else "fixpoint"
+    rel = f"a {sys_nodes}-node defender relation" if guided else f"a {env}-node transition relation"
     reason = (f"predicted {t_explicit * 1e3:.3g} ms per iteration over {planes * size * size} bit pairs, "
-              f"against {t_bdd * 1e3:.3g} ms for BDDs with a {env}-node transition relation")
+              f"against {t_bdd * 1e3:.3g} ms for BDDs with {rel}")
     return Choice(engine, reason, t_explicit, t_bdd)
 
 

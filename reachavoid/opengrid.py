@@ -165,16 +165,31 @@ class OpenGrid:
 
         return build_band(self)
 
+    @cached_property
+    def displacements(self) -> tuple[np.ndarray, np.ndarray]:
+        """Over every displacement ``(dr, dc)`` of the grid, flat at ``(dr + h - 1) * (2w - 1) + dc + w - 1``:
+        the cone rule's bits (255 in the band, 0 at ``(0, 0)``) and the band's index offsets."""
+        h, w = self.h, self.w
+        dr, dc = np.meshgrid(np.arange(-(h - 1), h), np.arange(-(w - 1), w), indexing="ij")
+        tab = cone(dr, dc)
+        inband = (tab == 0) & ((dr != 0) | (dc != 0))
+        tab[inband] = 255
+        return tab.reshape(-1), np.where(inband, self.band.base, 0).reshape(-1)
+
     def masks(self, ar, ac, dr, dc) -> np.ndarray:
         """Direction bits (uint8) of the pairs at cells ``(dr, dc)`` (defender) and ``(ar, ac)``
         (attacker), coordinates inside the grid; 0 at terminal pairs."""
-        ddr, ddc = dr - ar, dc - ac
-        m = cone(ddr, ddc)
-        rest = (m == 0) & ((ddr != 0) | (ddc != 0))
-        if rest.any():
-            m[rest] = self.band.lookup(ddr[rest], ddc[rest], ar[rest], ac[rest])
+        table, base = self.displacements
+        x = (dr - ar + (self.h - 1)) * (2 * self.w - 1) + (dc - ac + (self.w - 1))
+        m = table.take(x)
+        p = np.flatnonzero(m == 255)
+        if p.size:
+            flat_x = np.broadcast_to(x, m.shape).reshape(-1)[p]
+            a_at = (np.broadcast_to(ar, m.shape).reshape(-1)[p] * self.w + np.broadcast_to(ac, m.shape).reshape(-1)[p])
+            m.reshape(-1)[p] = self.band.vals[base.take(flat_x) + a_at]
         near = np.abs(ar - self.t[0]) + np.abs(ac - self.t[1]) <= 1
         if near.any():
+            near = np.broadcast_to(near, m.shape)
             idx = np.flatnonzero(near.reshape(-1))
             flat = m.reshape(-1)
             cells = self.cell_of[np.broadcast_to(ar, m.shape).reshape(-1)[idx],
@@ -193,12 +208,20 @@ class OpenGrid:
         d_idx = np.asarray(d_idx, dtype=np.int64)
         ar, ac = self.rc[:, 0][None, :], self.rc[:, 1][None, :]
         dr, dc = self.rc[d_idx, 0][:, None], self.rc[d_idx, 1][:, None]
-        m = self.masks(*np.broadcast_arrays(ar, ac, dr, dc))
-        out = np.zeros(m.shape, dtype=np.uint16)
-        sb = self.slot_bit[d_idx]
-        for k in range(5 if self.stay else 4):
-            out |= ((m >> np.uint8(k)) & np.uint8(1)).astype(np.uint16) * sb[:, k][:, None]
-        return out
+        m = self.masks(ar, ac, dr, dc)
+        kind, lut = self.slot_lut
+        return lut.take(kind[d_idx][:, None] * 32 + m)
+
+    @cached_property
+    def slot_lut(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(kind of each cell, table)``: slot bits ``table[kind * 32 + direction bits]`` (cells with the
+        same moves, a handful of kinds on a grid, share a row)."""
+        rows, kind = np.unique(self.slot_bit, axis=0, return_inverse=True)
+        masks = np.arange(32)
+        lut = np.zeros((rows.shape[0], 32), dtype=np.uint16)
+        for k in range(5):
+            lut |= ((masks[None, :] >> k) & 1).astype(np.uint16) * rows[:, k][:, None]
+        return kind.reshape(-1).astype(np.int64), lut.reshape(-1)
 
 
 def _dir_of_slot(ab: Abstraction, rc: np.ndarray, stay: bool) -> np.ndarray | None:
@@ -211,7 +234,7 @@ def _dir_of_slot(ab: Abstraction, rc: np.ndarray, stay: bool) -> np.ndarray | No
         code[valid & (off[..., 0] == sr) & (off[..., 1] == sc)] = k
     if (code[valid] < 0).any():
         return None
-    h, w = ab.partition.grid
+    h, w = ab.partition.grid or (0, 0)
     want = np.zeros(rc.shape[0], dtype=np.int64) + (1 if stay else 0)
     for sr, sc in STEPS[:4]:
         r, c = rc[:, 0] + sr, rc[:, 1] + sc

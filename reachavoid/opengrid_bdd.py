@@ -122,9 +122,9 @@ class _Leaves:
         self.width = 2 * span_c + 1
         self.local = (self.offs[2] - self.offs[0]) * self.width + (self.offs[3] - self.offs[1])
         band = og.band
-        self.band_base = np.zeros(tab.shape, dtype=np.int64)  # the band's index offsets by this table's index
-        self.band_base[inband] = band.base[dr[inband] + og.h - 1, dc[inband] + og.w - 1]
-        self.band_base = self.band_base.reshape(-1)
+        band_base = np.zeros(tab.shape, dtype=np.int64)  # the band's index offsets by this table's index
+        band_base[inband] = band.base[dr[inband] + og.h - 1, dc[inband] + og.w - 1]
+        self.band_base = band_base.reshape(-1)
         self.a_local = self.offs[0] * og.w + self.offs[1]
 
     def fill(self, b: np.ndarray) -> np.ndarray:
@@ -147,8 +147,8 @@ class _Leaves:
             mask[e] = sub
         p = np.flatnonzero(mask == self.BAND)
         if p.size:
-            i, j = p >> self.m, p & ((1 << self.m) - 1)
-            a_at = (b[:, 0] * og.w + b[:, 1])[i] + self.a_local[j]
+            at_box, at_entry = p >> self.m, p & ((1 << self.m) - 1)
+            a_at = (b[:, 0] * og.w + b[:, 1])[at_box] + self.a_local[at_entry]
             mask.reshape(-1)[p] = og.band.vals[self.band_base.take(x.reshape(-1)[p]) + a_at]
         self._near(b, mask)
         return mask

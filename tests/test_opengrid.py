@@ -8,13 +8,13 @@ same bits on every pair, and the same BDDs as the dense rows.
 from __future__ import annotations
 
 import random
+from functools import partial
 
 import numpy as np
 import pytest
 
-from reachavoid import GridArena, Scenario
+from reachavoid import GridArena, Scenario, opengrid
 from reachavoid import games as G
-from reachavoid import opengrid
 from reachavoid.abstraction import build_abstraction
 from reachavoid.encoding import make_encoding
 from reachavoid.opengrid_bdd import direction_bdds, security_bdds
@@ -120,7 +120,7 @@ def test_bdds_by_blocks_equal_the_dense_ones(seed: int) -> None:
         og = table.open_grid()
         enc = make_encoding("integer", ab.partition, False)
         slots = ab.game_moves.shape[1]
-        dense = enc.pairs_blockwise(lambda d: _reference_rows(ab, d), bits=slots)
+        dense = enc.pairs_blockwise(partial(_reference_rows, ab), bits=slots)
         blocks = security_bdds(og, enc, slots)
         if blocks is None:  # fewer than LEAF_VARS levels
             assert direction_bdds(og, enc) is None and 2 * enc.width < 8

@@ -15,7 +15,10 @@ it reuses:
   predicted EnvTrans node; with a game-guided defender the games of every
   (defender, attacker) pair, ``C_GAMES`` times the free cells to the power
   ``GAMES_EXPONENT`` (measured from 32x32 to 256x256: the grid kernel shares
-  its row minima, so the cost grows slower than the n**2 pairs);
+  its row minima, so the cost grows slower than the n**2 pairs); on an open
+  4-neighbour grid (:mod:`reachavoid.opengrid`: a rule for the cones, exact work
+  on the band) ``C_OPEN_GAMES`` times the free cells to the power 1.5, the
+  band's pairs (measured on 256x256, 6 s of CPU on a loaded machine);
 - grid teams (one attacker, k defenders over BDDs): ``C_TEAM`` times the joint
   states to the power ``TEAM_EXPONENT`` (BDDs compress the joint product), per
   attacker;
@@ -38,6 +41,7 @@ C_CELL = 2e-5
 ITER_PER_SIDE = 2.0
 C_GAMES = 6.4e-5
 GAMES_EXPONENT = 1.28
+C_OPEN_GAMES = 3.6e-7
 C_CHECK = 1e-5
 C_OBSTACLE = 5e-7
 C_TEAM = 0.0101
@@ -77,7 +81,8 @@ def _grid(sc, engine: str, limit: float | None) -> float:
     t = T_START + (C_CELL + C_CHECK) * n + ITER_PER_SIDE * side * per_iter
     t += C_OBSTACLE * len(sc.arena.obstacles) * env_nodes(sc)
     if sc.defender_moves == "game":
-        t += C_GAMES * float(n) ** GAMES_EXPONENT
+        open_grid = hasattr(sc.arena, "rows") and not sc.arena.obstacles and sc.neighbours == 4
+        t += C_OPEN_GAMES * float(n) ** 1.5 if open_grid else C_GAMES * float(n) ** GAMES_EXPONENT
     return t
 
 

@@ -133,3 +133,19 @@ def _reference_rows(ab, d: np.ndarray) -> np.ndarray:
     out[:, ab.target] = 0
     out[np.arange(d.size), d] = 0
     return out
+
+
+def test_auto_for_a_game_guided_defender_weighs_the_defender_relation() -> None:
+    """Measured: swap capture at 38x38 game-guided, explicit 23 s against BDDs 127 s; same-cell
+    64x64, BDDs about 2x faster. The choice follows the size of SysTrans, not of EnvTrans."""
+    from reachavoid.engine_choice import choose
+    from reachavoid.spec import build_spec
+
+    def spec(n: int, capture: str):
+        sc = _scenario(n, n, (2, n), False).with_options(capture=capture)
+        ab = build_abstraction(sc)
+        return build_spec(ab, G.build_games(ab))
+
+    swap = choose(spec(38, "swap"))
+    assert swap.engine == "explicit" and "defender relation" in swap.reason
+    assert choose(spec(64, "same-cell")).engine == "fixpoint"

@@ -17,7 +17,11 @@ docs/RESOURCES.md has the table). On a grid or polygon-cell scenario:
   (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`), ``GAME_BLOCK_PAIR_BYTES``
   per pair up to ``GAME_BLOCK_BYTES`` in all, and on grids the rows of row
   minima each worker keeps between blocks (about three grid rows of ``4 n``
-  bytes each, at most ``ROW_CACHE_BYTES``);
+  bytes each, at most ``ROW_CACHE_BYTES``); on an open 4-neighbour grid instead
+  ``OPEN_BAND_FACTOR`` times the band's bytes (:func:`reachavoid.opengrid.band_bytes`:
+  the band itself, the leaf tables and the row images) plus the blocks' term
+  (measured whole-process peaks 157 / 232 / 529 MB at 64x64 / 128x128 / 256x256,
+  modelled 220 / 333 / 662 MB);
 - the engine's sets: for the explicit engine ``EXPLICIT_FACTOR`` times
   :func:`explicit_bytes` (its packed sets and ranks), chosen as
   :func:`reachavoid.engine_choice.choose` would choose it, on a predicted
@@ -53,6 +57,7 @@ GAME_BLOCK_BYTES = 200e6
 ROW_CACHE_BYTES = 256 * 2**20  # reachavoid.games._ROW_CACHE_BYTES
 GAME_WORKERS = 2  # reachavoid.encoding.PAIRS_WORKERS
 EXPLICIT_FACTOR = 1.25
+OPEN_BAND_FACTOR = 3.0
 BDD_OBSTACLE_BYTES = 30e3
 TEAM_BYTES = 55e6
 CHECK_PAIR_BYTES = 80.0
@@ -143,7 +148,7 @@ def estimate(scenario, engine: str = "auto", limit: float | None = None) -> Memo
     parts = [("start-up", BASE), ("cells", PER_CELL * n), ("truth tables", TABLE_BYTES * 2.0**w)]
     pairs = float(n) * n
     if scenario.defender_moves == "game":
-        parts += _game_parts(n, side)
+        parts += _game_parts(n, side, scenario)
     team = scenario.defenders is not None or scenario.attackers is not None
     if team:
         k = len(scenario.defenders) if scenario.defenders is not None else 1
@@ -156,9 +161,18 @@ def estimate(scenario, engine: str = "auto", limit: float | None = None) -> Memo
     return MemoryEstimate(n, tuple(parts))
 
 
-def _game_parts(n: int, side: int | None) -> list[tuple[str, float]]:
-    """The game-guided defender's table, blocks in flight and row cache (module docstring)."""
+def _game_parts(n: int, side: int | None, scenario=None) -> list[tuple[str, float]]:
+    """The game-guided defender's table, blocks in flight and row cache (module docstring);
+    on an open 4-neighbour grid the band and the leaf tables of :mod:`reachavoid.opengrid`."""
     pairs = float(n) * n
+    arena = getattr(scenario, "arena", None)
+    if arena is not None and hasattr(arena, "rows") and not arena.obstacles and scenario.neighbours == 4:
+        from reachavoid.opengrid import BAND_LIMIT, band_bytes
+
+        band = band_bytes(arena.rows, arena.cols)
+        if band <= BAND_LIMIT:  # and the game blocks' term, kept for the larger BDDs (measured 1.3-1.5x over)
+            return [("open grid's band", OPEN_BAND_FACTOR * band),
+                    ("game blocks", min(GAME_BLOCK_BYTES, GAME_BLOCK_PAIR_BYTES * pairs))]
     parts = [("game blocks", min(GAME_BLOCK_BYTES, GAME_BLOCK_PAIR_BYTES * pairs))]
     if pairs <= STORED_PAIRS:
         parts.append(("games table", GAME_PAIR_BYTES * pairs))

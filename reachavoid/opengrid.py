@@ -65,14 +65,23 @@ if TYPE_CHECKING:
     from reachavoid.abstraction import Abstraction
     from reachavoid.games import _Fast
 
-__all__ = ["OpenGrid", "open_grid", "STEPS", "cone"]
+__all__ = ["OpenGrid", "open_grid", "STEPS", "cone", "band_bytes", "BAND_LIMIT"]
 
 #: The steps (row, column) of the direction bits: E, N, W, S, zero (``game_stay``).
 STEPS = ((0, 1), (-1, 0), (0, -1), (1, 0), (0, 0))
 #: Largest ``h^2 + w^2`` of the fast path (the margins of the module docstring).
 Q_LIMIT = 1 << 22
+#: Largest band (bytes, :func:`band_bytes`) of the fast path; larger grids take the general path.
+BAND_LIMIT = 1 << 30
 #: A row below ``best * (1 - _BELOW)`` (squared payoffs) is not a security move.
 _BELOW = 2.2e-9
+
+
+def band_bytes(h: int, w: int) -> int:
+    """Bytes of the band's bits on an ``h x w`` open grid (whole grid rows per displacement)."""
+    dr, dc = np.meshgrid(np.arange(-(h - 1), h), np.arange(-(w - 1), w), indexing="ij")
+    inband = (cone(dr, dc) == 0) & ((dr != 0) | (dc != 0))
+    return int(((h - np.abs(dr[inband])) * w).sum())
 
 
 def cone(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:
@@ -249,7 +258,7 @@ def open_grid(ab: Abstraction, fp: _Fast) -> OpenGrid | None:
     if part.grid is None or part.rowcol is None or part.obstacles or sc.neighbours != 4:
         return None
     h, w = part.grid
-    if h * w != part.size or h * h + w * w > Q_LIMIT or part.size < 2:
+    if h * w != part.size or h * h + w * w > Q_LIMIT or part.size < 2 or band_bytes(h, w) > BAND_LIMIT:
         return None
     rc = part.rowcol.astype(np.int64) - 1
     want = np.stack([rc[:, 1] + 1, -(rc[:, 0] + 1)], axis=1).astype(float)

@@ -120,7 +120,7 @@ class _Leaves:
         tab[inband] = self.BAND
         self.table = tab.reshape(-1)
         self.width = 2 * span_c + 1
-        self.local = (self.offs[2] - self.offs[0]) * self.width + (self.offs[3] - self.offs[1])
+        self.local = ((self.offs[2] - self.offs[0]) * self.width + (self.offs[3] - self.offs[1])).astype(np.int32)
         band = og.band
         band_base = np.zeros(tab.shape, dtype=np.int64)  # the band's index offsets by this table's index
         band_base[inband] = band.base[dr[inband] + og.h - 1, dc[inband] + og.w - 1]
@@ -132,7 +132,7 @@ class _Leaves:
         og = self.og
         b = b.astype(np.int64)
         base = (b[:, 2] - b[:, 0] + self.span[0]) * self.width + (b[:, 3] - b[:, 1] + self.span[1])
-        x = base[:, None] + self.local[None, :]
+        x = base.astype(np.int32)[:, None] + self.local[None, :]
         mask = self.table.take(x)
         edge = (b[:, 0] + self.size[0] > og.h) | (b[:, 1] + self.size[1] > og.w) | \
             (b[:, 2] + self.size[2] > og.h) | (b[:, 3] + self.size[3] > og.w)
@@ -184,7 +184,7 @@ def _leaf_words(og: OpenGrid, levels: list, leaf: int, boxes: np.ndarray, count:
         b = boxes[s : s + _CHUNK]
         mask = fill.fill(b)
         for j in range(count):
-            bits = (mask >> np.uint8(j)) & np.uint8(1)
+            bits = mask & np.uint8(1 << j)  # packbits: nonzero is 1
             words[j][s : s + b.shape[0]] = np.packbits(bits, axis=1, bitorder="little").view("<u8")
     return words
 

@@ -78,10 +78,19 @@ _BELOW = 2.2e-9
 
 
 def band_bytes(h: int, w: int) -> int:
-    """Bytes of the band's bits on an ``h x w`` open grid (whole grid rows per displacement)."""
-    dr, dc = np.meshgrid(np.arange(-(h - 1), h), np.arange(-(w - 1), w), indexing="ij")
-    inband = (cone(dr, dc) == 0) & ((dr != 0) | (dc != 0))
-    return int(((h - np.abs(dr[inband])) * w).sum())
+    """Bytes of the band's bits on an ``h x w`` open grid (whole grid rows per displacement).
+
+    The band lies within ``| |dc| - |dr| | <= 2`` (the cones hold the rest), so only
+    those ten column displacements per row displacement are looked at.
+    """
+    dr = np.arange(-(h - 1), h)[:, None]
+    k = np.abs(dr)
+    cand = k + np.arange(-2, 3)[None, :]  # |dc| candidates
+    dc = np.concatenate([cand, -cand], axis=1)
+    keep = (cand >= 0) & (cand < w)
+    keep = np.concatenate([keep, keep & (cand > 0)], axis=1)  # dc = 0 once
+    inband = keep & (cone(np.broadcast_to(dr, dc.shape), dc) == 0) & ((dr != 0) | (dc != 0))
+    return int((np.broadcast_to((h - k) * w, dc.shape)[inband]).sum())
 
 
 def cone(dr: np.ndarray, dc: np.ndarray) -> np.ndarray:

@@ -48,6 +48,7 @@ def test_fast_path_equals_the_float64_table_on_random_open_grids(seed: int) -> N
         assert fp.open is not None  # the fast path applies on every open 4-neighbour grid
         every = np.arange(ab.partition.size)
         assert np.array_equal(G.security_rows(fp, every), _reference(ab))
+        assert fp.open.band.vals.size == opengrid.band_bytes(fp.open.h, fp.open.w)  # what memmodel counts
 
 
 def test_fast_path_equals_the_float32_pass_on_a_larger_grid() -> None:

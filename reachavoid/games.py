@@ -39,6 +39,10 @@ under ``delta``. Otherwise the float64 table is computed (``_MAX_DELTA``).
 On grids (centres ``(column, -row)``) the pass works on squared payoffs, whose
 ratios of exact integers are within 2 ulp (:class:`_GridKernel`).
 
+On an open 4-neighbour grid :func:`security_rows` takes neither pass:
+:mod:`reachavoid.opengrid` decides most pairs by a proved rule and computes the
+rest exactly, with the same bits.
+
 Large tables are not stored: :class:`GameTable` computes a block of defender
 rows on request, so the specification builds its security relations block by
 block (:meth:`reachavoid.encoding.Encoding.pairs_blockwise`) in bounded memory.

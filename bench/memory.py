@@ -77,8 +77,8 @@ def measure(spec: Path, out: Path) -> tuple[float, float, float]:
 
 
 def estimates(spec: Path) -> tuple[float, float]:
-    """(memory estimate in bytes, time estimate in seconds) of a spec, from reachavoid.common.resources."""
-    from reachavoid.common import resources
+    """(memory estimate in bytes, time estimate in seconds) of a spec, from reachavoid.estimate.resources."""
+    from reachavoid.estimate import resources
     from reachavoid.specfile import load_spec
 
     sc = load_spec(spec, max_memory=1 << 62)

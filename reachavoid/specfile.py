@@ -55,9 +55,9 @@ def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
     :class:`reachavoid.continuous.ContinuousScenario` (the robots' game, whose size
     is bounded by its ``resolution``). For a :class:`Scenario`, before the cells are
     built, the memory it needs is estimated
-    (:func:`reachavoid.common.resources.require_memory`); a scenario that does not fit
+    (:func:`reachavoid.estimate.resources.require_memory`); a scenario that does not fit
     in ``max_memory`` (default: the available memory) is refused with a
-    :class:`~reachavoid.common.resources.ResourceLimitError`.
+    :class:`~reachavoid.estimate.resources.ResourceLimitError`.
     """
     ns = load_module(path)
     src = str(path)
@@ -72,7 +72,7 @@ def load_spec(path: str | Path, max_memory: int | str | None = None) -> Any:
             source=src, field="scenario",
         )
     sc = replace(sc, name=Path(path).stem)
-    from reachavoid.common.resources import require_memory
+    from reachavoid.estimate.resources import require_memory
     from reachavoid.grid.model.partition import (
         build_partition,  # validates cells, target, initial sets
     )

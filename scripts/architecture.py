@@ -6,12 +6,12 @@ line per breach. ``--write`` also regenerates, from the code,
 ``docs/ARCHITECTURE.md`` between its ``generated`` markers (``make docs`` runs it).
 
 Every ``import`` and ``from ... import`` of a ``reachavoid`` module counts, at
-module level or inside a function. The rules:
+module level or inside a function, but those under ``if TYPE_CHECKING:`` (annotations only). The rules:
 
 - no import circle between modules;
 - data flows one way: a module imports only from its own layer or a lower one.
   The layers, lowest first: ``common`` (what every game uses); the games' ``model``,
-  ``specfile`` and ``overrides``; ``solve``; ``check``; ``control``; ``report`` and ``viz``;
+  ``specfile``, ``overrides`` and ``estimate`` (the memory and time models); ``solve``; ``check``; ``control``; ``report`` and ``viz``;
   ``sweep`` and ``view``; ``cli``; the package's ``__init__`` files (the public API).
 """
 
@@ -48,7 +48,7 @@ def imports(mods: dict[str, Path]) -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
     for name, path in mods.items():
         deps = set()
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        for node in _runtime_nodes(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").startswith("reachavoid"):
                 for alias in node.names:
                     sub = f"{node.module}.{alias.name}"
@@ -59,6 +59,18 @@ def imports(mods: dict[str, Path]) -> dict[str, set[str]]:
     return graph
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Every node but those under ``if TYPE_CHECKING:`` (imports for annotations only)."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            typing_only = isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test)
+            if not typing_only:
+                todo.append(child)
+
+
 def layer(name: str) -> int:
     """The module's layer (module docstring); a package's ``__init__`` is the API, on top."""
     parts = name.split(".")[1:]
@@ -67,7 +79,7 @@ def layer(name: str) -> int:
     top = parts[0]
     if top == "common":
         return 0
-    if top in ("specfile", "overrides"):
+    if top in ("specfile", "overrides", "estimate"):
         return 1
     if top in GAMES:
         return 1 + STAGES.index(parts[1])

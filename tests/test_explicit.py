@@ -145,7 +145,7 @@ def test_auto_keeps_bdds_on_open_grids_and_takes_arrays_around_obstacles() -> No
 
 
 def test_explicit_engine_refuses_what_will_not_fit() -> None:
-    from reachavoid.common.resources import ResourceLimitError
+    from reachavoid.estimate.resources import ResourceLimitError
 
     with pytest.raises(ResourceLimitError, match="explicit engine needs about"):
         solve_explicit(_grid_spec(16, 0.1), memory_limit=1 << 10)

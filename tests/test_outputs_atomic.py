@@ -264,7 +264,7 @@ def test_max_time_refuses_an_estimate_above_it_before_anything(tmp_path: Path) -
 
 
 #: the CLI with the up-front refusal switched off, so that the running deadline is what stops it
-_DEADLINE_ONLY = ("import sys, reachavoid.common.resources as r\n"
+_DEADLINE_ONLY = ("import sys, reachavoid.estimate.resources as r\n"
                   "r.require_time = lambda sc, t, **k: r.estimate_seconds(sc, engine=k.get('engine', 'auto'))\n"
                   "from reachavoid.cli import main\nsys.exit(main(sys.argv[1:]))\n")
 

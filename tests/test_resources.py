@@ -9,17 +9,18 @@ from pathlib import Path
 
 import pytest
 
-from reachavoid.common import memlimit, resources
+from reachavoid.common import memlimit
 from reachavoid.common.errors import SpecError
 from reachavoid.common.memlimit import Readings, default_limit
-from reachavoid.common.resources import (
+from reachavoid.continuous.model.scenario import ContinuousScenario
+from reachavoid.estimate import resources
+from reachavoid.estimate.resources import (
     ResourceLimitError,
     estimate,
     estimate_seconds,
     require_memory,
     require_time,
 )
-from reachavoid.continuous.model.scenario import ContinuousScenario
 from reachavoid.grid.model.scenario import GridArena, Scenario
 
 GiB = 1 << 30

@@ -48,7 +48,7 @@ def checked(args: argparse.Namespace, loaded: Any) -> Any:
 
 def _scenario(args: argparse.Namespace, sc: ContinuousScenario) -> ContinuousScenario:
     """The spec with the command line's overrides, refused if it will not fit the memory or time limit."""
-    from reachavoid.common.resources import parse_size, require_memory, require_time
+    from reachavoid.estimate.resources import parse_size, require_memory, require_time
 
     changes = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k, None) is not None}
     try:

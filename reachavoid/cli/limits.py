@@ -1,6 +1,6 @@
 """``--max-memory`` and ``--max-time``: the resource options of every command that solves.
 
-The estimates and refusals are :mod:`reachavoid.common.resources`; the running deadline is
+The estimates and refusals are :mod:`reachavoid.estimate.resources`; the running deadline is
 :mod:`reachavoid.common.abort`. ``sweep`` takes the same two options per case.
 """
 

@@ -14,7 +14,7 @@ from reachavoid.common.errors import SpecError
 
 
 def run(args: argparse.Namespace) -> int:
-    from reachavoid.common.resources import parse_size, require_memory
+    from reachavoid.estimate.resources import parse_size, require_memory
     from reachavoid.grid.control.semantics_table import semantics_table
     from reachavoid.grid.report.screen import format_play
 

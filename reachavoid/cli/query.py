@@ -11,8 +11,8 @@ from reachavoid.common.errors import SpecError
 
 
 def run(args: argparse.Namespace) -> int:
-    from reachavoid.common.resources import parse_size
     from reachavoid.continuous.model.scenario import ContinuousScenario
+    from reachavoid.estimate.resources import parse_size
 
     loaded = load(args, parse_size(args.max_memory) if args.max_memory else None)
     if not isinstance(loaded, ContinuousScenario):

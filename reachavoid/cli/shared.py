@@ -53,7 +53,7 @@ def semantic_options(p: argparse.ArgumentParser) -> None:
 
 
 def grid_scenario(args: argparse.Namespace, loaded: Any = None) -> Scenario:
-    from reachavoid.common.resources import parse_size, require_memory, require_time
+    from reachavoid.estimate.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     sc = loaded if loaded is not None else load(args, limit)

@@ -78,7 +78,7 @@ def _settings(args: argparse.Namespace) -> RunSettings:
 def _check_limits(args: argparse.Namespace, sweep: Sweep) -> None:
     """Every case's memory and time estimates against ``--max-memory`` / ``--max-time``,
     before any cluster starts (one line naming the first case that does not fit)."""
-    from reachavoid.common.resources import parse_size, require_memory, require_time
+    from reachavoid.estimate.resources import parse_size, require_memory, require_time
 
     limit = parse_size(args.max_memory) if getattr(args, "max_memory", None) else None
     for case in sweep.cases:

@@ -21,9 +21,9 @@ from reachavoid.grid.model.scenario import Scenario
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    from reachavoid.common.resources import parse_size
     from reachavoid.common.staging import output_folder
     from reachavoid.continuous.model.scenario import ContinuousScenario
+    from reachavoid.estimate.resources import parse_size
 
     clock = args.clock
     clock.add("imports", time.perf_counter() - t0)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["require_cudd", "bit_names", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
+__all__ = ["few_unique", "require_cudd", "bit_names", "from_table", "TableBuilder", "dump_json", "evaluate", "int_table_bits", "gc_paused"]
 
 #: Up to this many assignments, :func:`evaluate` restricts the BDD in CUDD once per
 #: assignment (about 12 us each) instead of dumping its whole graph to arrays
@@ -86,6 +86,22 @@ def from_table(bdd, axis_vars: Sequence[str], table: np.ndarray):
     return builder.build(builder.level_order(table))
 
 
+def few_unique(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for a 1-D array, in ``O(n log u)`` when its
+    ``u`` distinct values are few: the values of a sample, then of what the sample missed."""
+    keys = np.asarray(keys).reshape(-1)
+    if keys.size < 1 << 16:
+        uniq, inv = np.unique(keys, return_inverse=True)
+        return uniq, inv.reshape(-1)
+    uniq = np.unique(keys[:: keys.size >> 12])
+    pos = np.minimum(np.searchsorted(uniq, keys), uniq.size - 1)
+    missed = uniq[pos] != keys
+    if missed.any():
+        uniq = np.union1d(uniq, np.unique(keys[missed]))
+        pos = np.searchsorted(uniq, keys)
+    return uniq, pos
+
+
 def _dedupe_words(words: np.ndarray, full: int) -> tuple[np.ndarray, np.ndarray] | None:
     """``(distinct words, index of each word among them)``; None when all words are 0 or all
     ``full`` (every entry true). Most words of a relation's table are constant: those are
@@ -99,8 +115,8 @@ def _dedupe_words(words: np.ndarray, full: int) -> tuple[np.ndarray, np.ndarray]
     rest = ~const
     if not rest.any():
         return np.array([0, full], dtype=np.uint64), ids
-    uniq, inv = np.unique(words[rest], return_inverse=True)
-    ids[rest] = 2 + inv.reshape(-1)
+    uniq, inv = few_unique(words[rest])
+    ids[rest] = 2 + inv
     return np.r_[np.array([0, full], dtype=np.uint64), uniq], ids
 
 
@@ -145,6 +161,35 @@ class TableBuilder:
             hit = lo if lo == hi else self.bdd.ite(var, hi, lo)
             self._words[key] = hit
         return hit
+
+    def build_words(self, words: np.ndarray) -> tuple[list, np.ndarray]:
+        """Many tables at once, each given as its ``2**(len(names) - 6)`` packed 64-bit words
+        (``np.packbits(table, bitorder="little")``, in :meth:`level_order`), one table a row.
+
+        Returns ``(nodes, ids)``: row i's BDD is ``nodes[ids[i]]``; ``nodes[0]`` is FALSE and
+        ``nodes[1]`` TRUE, and the nodes are shared between the rows (as in :meth:`build`).
+        """
+        bdd = self.bdd
+        if len(self.names) < _WORD_VARS or words.shape[1] != 1 << (len(self.names) - _WORD_VARS):
+            raise ValueError(f"{words.shape[1]} words per table for {len(self.names)} variables")
+        found = _dedupe_words(words.reshape(-1), (1 << 64) - 1)
+        if found is None:
+            return [bdd.false, bdd.true], np.full(words.shape[0], 1 if words.size and words.flat[0] else 0)
+        uniq, ids = found
+        nodes = [self._word(int(w), _WORD_VARS) for w in uniq.tolist()]
+        ids = ids.reshape(words.shape)
+        for v in reversed(self.names[: len(self.names) - _WORD_VARS]):
+            lo, hi = ids[:, 0::2], ids[:, 1::2]
+            diff = lo != hi
+            if diff.any():
+                width = len(nodes)
+                uniq, inv = few_unique(lo[diff] * width + hi[diff])
+                var = bdd.var(v)
+                nodes.extend(bdd.ite(var, nodes[k % width], nodes[k // width]) for k in uniq.tolist())
+                lo = lo.copy()
+                lo[diff] = width + inv
+            ids = lo
+        return nodes, ids[:, 0]
 
     def build(self, flat: np.ndarray):
         """The BDD of a flat Boolean table in :meth:`level_order`."""

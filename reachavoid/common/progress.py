@@ -57,7 +57,7 @@ def tick(text: str) -> None:
 
 
 def expect(seconds: float) -> None:
-    """The whole command's estimated time (:func:`reachavoid.common.resources.estimate_seconds`), shown with each line."""
+    """The whole command's estimated time (:func:`reachavoid.estimate.resources.estimate_seconds`), shown with each line."""
     _state["expected"] = float(seconds)
 
 

@@ -114,7 +114,7 @@ class ContinuousScenario:
         box; set it to the robots' tracking error if that is larger. Must be < r / 2.
     """
 
-    #: The kind of game, for code below the games (:func:`reachavoid.common.memmodel.is_continuous`).
+    #: The kind of game, for code below the games (:func:`reachavoid.estimate.memmodel.is_continuous`).
     game: ClassVar[str] = "continuous"
 
     domain: Any

@@ -77,7 +77,7 @@ def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | Non
         (default) for arenas of up to :data:`~reachavoid.grid.solve.nearest.NEAREST_LIMIT` cells.
     max_memory
         Memory limit in bytes for the readings searched (default: the available
-        memory); the search is refused (:class:`~reachavoid.common.resources.ResourceLimitError`)
+        memory); the search is refused (:class:`~reachavoid.estimate.resources.ResourceLimitError`)
         if its most expensive reading, the game-guided defender, would not fit.
     """
     if res.realizable:
@@ -97,7 +97,7 @@ def tell(res: SynthesisResult, search: bool | None = None, max_memory: int | Non
                     "unless --game-stay), so it rarely corners the attacker on large grids: "
                     "try --defender-moves free or --game-stay")
         return Story(nearest_skip=why, timings=times, **parts)
-    from reachavoid.common.resources import require_memory
+    from reachavoid.estimate.resources import require_memory
 
     require_memory(res.scenario.with_options(defender_moves="game"), max_memory,
                    source="--nearest (the game-guided readings)")

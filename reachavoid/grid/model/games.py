@@ -39,6 +39,10 @@ under ``delta``. Otherwise the float64 table is computed (``_MAX_DELTA``).
 On grids (centres ``(column, -row)``) the pass works on squared payoffs, whose
 ratios of exact integers are within 2 ulp (:class:`_GridKernel`).
 
+On an open 4-neighbour grid :func:`security_rows` takes neither pass:
+:mod:`reachavoid.grid.model.opengrid` decides most pairs by a proved rule and computes the
+rest exactly, with the same bits.
+
 Large tables are not stored: :class:`GameTable` computes a block of defender
 rows on request, so the specification builds its security relations block by
 block (:meth:`reachavoid.grid.solve.encoding.Encoding.pairs_blockwise`) in bounded memory.
@@ -213,6 +217,7 @@ class _Fast:
     delta: float  # relative margin of the float32 pass (>= 1: float64 only)
     cache: threading.local = field(default_factory=threading.local, repr=False)  # per-thread rows
     grid: _GridKernel | None = None  # the gather-free pass on grids (set by _fast)
+    open: Any = None  # reachavoid.grid.model.opengrid.OpenGrid: the rule and band of an open grid (set by _fast)
 
 
 _U32 = float(np.finfo(np.float32).eps) / 2  # unit roundoff of float32
@@ -253,6 +258,9 @@ def _fast(ab: Abstraction) -> _Fast:
     cx, cy = np.ascontiguousarray(centres[:, 0]), np.ascontiguousarray(centres[:, 1])
     fp = _Fast(centres, cx, cy, num, c32, num32, np.asarray(ab.game_moves), ab.target, _f32_margin(base, c32))
     object.__setattr__(fp, "grid", _grid_kernel(fp, ab))
+    from reachavoid.grid.model.opengrid import open_grid
+
+    object.__setattr__(fp, "open", open_grid(ab, fp, _exact_bits))
     return fp
 
 
@@ -494,8 +502,10 @@ def security_rows(fp: _Fast, d_idx: np.ndarray) -> np.ndarray:
         return np.zeros((0, n), dtype=np.uint16)
     out = np.empty((d_idx.size, n), dtype=np.uint16)
     step = max(1, _FAST_ENTRIES // max(1, n))
-    if fp.delta >= _MAX_DELTA:
-        kernel: Callable[[np.ndarray], np.ndarray] = partial(_exact_rows, fp)
+    if fp.open is not None:
+        kernel: Callable[[np.ndarray], np.ndarray] = fp.open.slot_rows
+    elif fp.delta >= _MAX_DELTA:
+        kernel = partial(_exact_rows, fp)
     elif fp.grid is not None:
         kernel = partial(_grid_bits, fp.grid)
     else:
@@ -620,6 +630,10 @@ class GameTable:
         if self.stored is not None:
             return self.stored[np.asarray(d_idx, dtype=np.int64)]
         return security_rows(self._kernel, d_idx)
+
+    def open_grid(self) -> Any:
+        """The structure of an open grid (:class:`reachavoid.grid.model.opengrid.OpenGrid`), or None: the general path."""
+        return self._kernel.open
 
     def is_terminal(self, d: int, a: int) -> bool:
         """Is (d, a) a pair without a game (captured, or the attacker on the target)?"""

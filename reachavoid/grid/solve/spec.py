@@ -27,7 +27,7 @@ import numpy as np
 
 from reachavoid.grid.model.abstraction import Abstraction
 from reachavoid.grid.model.games import GameTable
-from reachavoid.grid.solve.encoding import Encoding, make_encoding
+from reachavoid.grid.solve.encoding import Encoding, IntegerEncoding, make_encoding
 
 __all__ = ["GR1Spec", "build_spec"]
 
@@ -98,10 +98,19 @@ class GR1Spec:
 
 
 def _security(enc: Encoding, ab: Abstraction, games: GameTable) -> tuple:
-    """Sec_r(d, a) for every row r of the games, from the decision table's bit masks,
+    """Sec_r(d, a) for every row r of the games: on an open grid by blocks of the variable
+    order (:mod:`reachavoid.grid.solve.opengrid_bdd`), else from the decision table's bit masks,
     a block of defender rows at a time (a table that is not stored computes each block
     in a worker thread while the previous one becomes BDDs)."""
-    return tuple(enc.pairs_blockwise(games.security_rows, bits=ab.game_moves.shape[1]))
+    slots = ab.game_moves.shape[1]
+    og = games.open_grid() if isinstance(enc, IntegerEncoding) else None
+    if og is not None:
+        from reachavoid.grid.solve.opengrid_bdd import security_bdds
+
+        built = security_bdds(og, enc, slots)
+        if built is not None:
+            return built
+    return tuple(enc.pairs_blockwise(games.security_rows, bits=slots))
 
 
 def _game_relation(enc: Encoding, ab: Abstraction, security: tuple) -> Any:

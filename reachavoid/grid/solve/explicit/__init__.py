@@ -50,7 +50,7 @@ def solve_explicit(spec: GR1Spec, progress: Progress | None = None,
                    memory_limit: int | None = None) -> ExplicitResult:
     """Solve the game of ``spec`` with the explicit engine (timings ``solve``, ``initial``).
 
-    Refused (:class:`reachavoid.common.resources.ResourceLimitError`) when its sets
+    Refused (:class:`reachavoid.estimate.resources.ResourceLimitError`) when its sets
     would not fit ``memory_limit`` (default: the available memory).
     """
     require_explicit_memory(spec.abstraction, memory_limit)

@@ -10,12 +10,15 @@ it reuses:
   ``C_CHECK`` per free cell; the fixpoint, ``ITER_PER_SIDE`` iterations per
   cell of the larger side (measured: 2 n - 1 on n x n grids), each costing what
   :func:`reachavoid.grid.solve.engine_choice.choose` predicts per iteration for the engine
-  :func:`reachavoid.common.memmodel.predicted_engine` picks; with obstacles, the BDD
+  :func:`reachavoid.estimate.memmodel.predicted_engine` picks; with obstacles, the BDD
   work of the checks and the strategy, ``C_OBSTACLE`` per obstacle and
   predicted EnvTrans node; with a game-guided defender the games of every
   (defender, attacker) pair, ``C_GAMES`` times the free cells to the power
   ``GAMES_EXPONENT`` (measured from 32x32 to 256x256: the grid kernel shares
-  its row minima, so the cost grows slower than the n**2 pairs);
+  its row minima, so the cost grows slower than the n**2 pairs); on an open
+  4-neighbour grid (:mod:`reachavoid.grid.model.opengrid`: a rule for the cones, exact work
+  on the band) ``C_OPEN_GAMES`` times the free cells to the power 1.5, the
+  band's pairs (measured on 256x256, 6 s of CPU on a loaded machine);
 - grid teams (one attacker, k defenders over BDDs): ``C_TEAM`` times the joint
   states to the power ``TEAM_EXPONENT`` (BDDs compress the joint product), per
   attacker;
@@ -31,7 +34,7 @@ from __future__ import annotations
 
 import math
 
-from reachavoid.common.memmodel import is_continuous
+from reachavoid.estimate.memmodel import is_continuous
 
 __all__ = ["estimate_seconds", "T_START"]
 
@@ -40,6 +43,7 @@ C_CELL = 2e-5
 ITER_PER_SIDE = 2.0
 C_GAMES = 6.4e-5
 GAMES_EXPONENT = 1.28
+C_OPEN_GAMES = 3.6e-7
 C_CHECK = 1e-5
 C_OBSTACLE = 5e-7
 C_TEAM = 0.0101
@@ -60,7 +64,7 @@ def estimate_seconds(scenario, engine: str = "auto", limit: float | None = None)
 
 
 def _grid(sc, engine: str, limit: float | None) -> float:
-    from reachavoid.common.memmodel import (
+    from reachavoid.estimate.memmodel import (
         C_BDD,
         C_EXPLICIT,
         C_GATHER,
@@ -84,12 +88,13 @@ def _grid(sc, engine: str, limit: float | None) -> float:
     t = T_START + (C_CELL + C_CHECK) * n + ITER_PER_SIDE * side * per_iter
     t += C_OBSTACLE * len(sc.arena.obstacles) * env_nodes(sc)
     if sc.defender_moves == "game":
-        t += C_GAMES * float(n) ** GAMES_EXPONENT
+        open_grid = hasattr(sc.arena, "rows") and not sc.arena.obstacles and sc.neighbours == 4
+        t += C_OPEN_GAMES * float(n) ** 1.5 if open_grid else C_GAMES * float(n) ** GAMES_EXPONENT
     return t
 
 
 def _team(sc) -> float:
-    from reachavoid.common.memmodel import _cells
+    from reachavoid.estimate.memmodel import _cells
 
     n = max(_cells(sc)[0], 1)
     k = len(sc.defenders) if sc.defenders is not None else 1
@@ -99,7 +104,7 @@ def _team(sc) -> float:
 
 
 def _continuous(sc) -> float:
-    from reachavoid.common.memmodel import continuous_sizes
+    from reachavoid.estimate.memmodel import continuous_sizes
 
     n, k, ra, rd = continuous_sizes(sc)
     words = float(n) ** k * (-(-n // 64))

@@ -1,7 +1,7 @@
 """Resources: refuse, before anything big is allocated, what will not fit the memory or the time.
 
-The models are :mod:`reachavoid.common.memmodel` (peak resident memory of ``reachavoid
-synth``) and :mod:`reachavoid.common.timecost` (its wall time); the default memory
+The models are :mod:`reachavoid.estimate.memmodel` (peak resident memory of ``reachavoid
+synth``) and :mod:`reachavoid.estimate.timecost` (its wall time); the default memory
 limit is :mod:`reachavoid.common.memlimit`'s. docs/RESOURCES.md has the rules, the
 measured points and how close the models come.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 
 from reachavoid.common.errors import SpecError
-from reachavoid.common.memmodel import MemoryEstimate, estimate, is_continuous
+from reachavoid.estimate.memmodel import MemoryEstimate, estimate, is_continuous
 
 __all__ = ["MemoryEstimate", "estimate", "available_memory", "parse_size", "require_memory",
            "ResourceLimitError", "estimate_seconds", "require_time"]
@@ -94,8 +94,8 @@ def require_memory(scenario, max_memory: int | str | None = None, source: str = 
 
 
 def estimate_seconds(scenario, engine: str = "auto", limit: float | None = None) -> float:
-    """Estimated wall seconds of ``reachavoid synth`` (:mod:`reachavoid.common.timecost`), before any build."""
-    from reachavoid.common.timecost import estimate_seconds as seconds
+    """Estimated wall seconds of ``reachavoid synth`` (:mod:`reachavoid.estimate.timecost`), before any build."""
+    from reachavoid.estimate.timecost import estimate_seconds as seconds
 
     return seconds(scenario, engine, limit)
 

@@ -17,7 +17,11 @@ docs/RESOURCES.md has the table). On a grid or polygon-cell scenario:
   (:meth:`reachavoid.grid.solve.encoding.Encoding.pairs_blockwise`), ``GAME_BLOCK_PAIR_BYTES``
   per pair up to ``GAME_BLOCK_BYTES`` in all, and on grids the rows of row
   minima each worker keeps between blocks (about three grid rows of ``4 n``
-  bytes each, at most ``ROW_CACHE_BYTES``);
+  bytes each, at most ``ROW_CACHE_BYTES``); on an open 4-neighbour grid instead
+  ``OPEN_BAND_FACTOR`` times the band's bytes (:func:`reachavoid.grid.model.opengrid.band_bytes`:
+  the band itself, the leaf tables and the row images) plus the blocks' term
+  (measured whole-process peaks 157 / 232 / 529 MB at 64x64 / 128x128 / 256x256,
+  modelled 220 / 333 / 662 MB);
 - the engine's sets: for the explicit engine ``EXPLICIT_FACTOR`` times
   :func:`explicit_bytes` (its packed sets and ranks), chosen as
   :func:`reachavoid.grid.solve.engine_choice.choose` would choose it, on a predicted
@@ -53,6 +57,7 @@ GAME_BLOCK_BYTES = 200e6
 ROW_CACHE_BYTES = 256 * 2**20  # reachavoid.grid.model.games._ROW_CACHE_BYTES
 GAME_WORKERS = 2  # reachavoid.grid.solve.encoding.PAIRS_WORKERS
 EXPLICIT_FACTOR = 1.25
+OPEN_BAND_FACTOR = 3.0
 BDD_OBSTACLE_BYTES = 30e3
 TEAM_BYTES = 55e6
 CHECK_PAIR_BYTES = 80.0
@@ -85,6 +90,8 @@ C_EXPLICIT = 2.4e-10
 C_GATHER = 1.6e-8
 #: Seconds per squared EnvTrans node and iteration of the BDD engine (measured).
 C_BDD = 1.25e-8
+#: Seconds per SysTrans node and iteration of the BDD engine for a game-guided defender (measured).
+C_GUIDED = 2.5e-6
 
 
 def sets_bytes(planes: int, size: int, n: int) -> int:
@@ -150,7 +157,7 @@ def estimate(scenario, engine: str = "auto", limit: float | None = None) -> Memo
     parts = [("start-up", BASE), ("cells", PER_CELL * n), ("truth tables", TABLE_BYTES * 2.0**w)]
     pairs = float(n) * n
     if scenario.defender_moves == "game":
-        parts += _game_parts(n, side)
+        parts += _game_parts(n, side, scenario)
     team = scenario.defenders is not None or scenario.attackers is not None
     if team:
         k = len(scenario.defenders) if scenario.defenders is not None else 1
@@ -163,9 +170,18 @@ def estimate(scenario, engine: str = "auto", limit: float | None = None) -> Memo
     return MemoryEstimate(n, tuple(parts))
 
 
-def _game_parts(n: int, side: int | None) -> list[tuple[str, float]]:
-    """The game-guided defender's table, blocks in flight and row cache (module docstring)."""
+def _game_parts(n: int, side: int | None, scenario=None) -> list[tuple[str, float]]:
+    """The game-guided defender's table, blocks in flight and row cache (module docstring);
+    on an open 4-neighbour grid the band and the leaf tables of :mod:`reachavoid.grid.model.opengrid`."""
     pairs = float(n) * n
+    arena = getattr(scenario, "arena", None)
+    if arena is not None and hasattr(arena, "rows") and not arena.obstacles and scenario.neighbours == 4:
+        from reachavoid.grid.model.opengrid import BAND_LIMIT, band_bytes
+
+        band = band_bytes(arena.rows, arena.cols)
+        if band <= BAND_LIMIT:  # and the game blocks' term, kept for the larger BDDs (measured 1.3-1.5x over)
+            return [("open grid's band", OPEN_BAND_FACTOR * band),
+                    ("game blocks", min(GAME_BLOCK_BYTES, GAME_BLOCK_PAIR_BYTES * pairs))]
     parts = [("game blocks", min(GAME_BLOCK_BYTES, GAME_BLOCK_PAIR_BYTES * pairs))]
     if pairs <= STORED_PAIRS:
         parts.append(("games table", GAME_PAIR_BYTES * pairs))

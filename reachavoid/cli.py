@@ -1,5 +1,5 @@
-"""Command line: ``reachavoid games|synth|query|matrix|simulate SPEC [options]``, ``reachavoid next DIR``,
-``reachavoid sweep SWEEP``.
+"""Command line: ``reachavoid games|synth|query|matrix|simulate|export SPEC [options]``,
+``reachavoid next DIR``, ``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
 ``reachavoid: error: ...`` and exits with status 2. A command's outputs are
@@ -566,6 +566,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_matrix(sub)
     _add_simulate(sub)
     _add_next(sub)
+    from reachavoid.exchange.command import add_parser as add_export
+
+    add_export(sub, _semantic_options)
 
     from reachavoid.sweep.command import add_parser as add_sweep  # dask only inside the command
 

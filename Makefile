@@ -82,8 +82,11 @@ $(BENCH_STAMP): $(STAMP) requirements/bench.txt
 	$(PY) -m pip install -q --require-hashes --no-deps -r requirements/bench.txt
 	touch $(BENCH_STAMP)
 
+# SLUGS=/path/to/slugs (built from its sources, with its tools/ folder): the random set against slugs.
+SLUGS ?=
 bench: $(BENCH_STAMP)
 	$(PY) bench/run.py
+	SLUGS="$(SLUGS)" $(PY) bench/slugs.py
 	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
 	$(PY) bench/continuous.py
 	$(PY) bench/continuous_vs_hj.py

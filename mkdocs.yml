@@ -30,6 +30,7 @@ nav:
   - Teams: teams.md
   - Sweeps: sweeps.md
   - Driving robots: driving.md
+  - Exchange with other tools: exchange.md
   - Checks and theorems:
       - Checks: checks.md
       - The game, precisely: SEMANTICS.md

@@ -20,8 +20,15 @@ from pathlib import Path
 
 import pytest
 from exchange_readers import (
-    gr1c_from_grspec, gr1c_from_slugs, gr1c_from_spectra, slugs_compile, slugs_realizable, slugs_tools,
-    solve_gr1c, tulip_module, winning_pairs,
+    gr1c_from_grspec,
+    gr1c_from_slugs,
+    gr1c_from_spectra,
+    slugs_compile,
+    slugs_realizable,
+    slugs_tools,
+    solve_gr1c,
+    tulip_module,
+    winning_pairs,
 )
 from scenarios import random_grid, some_slow
 

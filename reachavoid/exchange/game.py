@@ -29,7 +29,15 @@ import numpy as np
 from reachavoid.abstraction import Abstraction, build_abstraction
 from reachavoid.errors import SpecError
 from reachavoid.exchange.formula import (
-    FALSE, conj, disj, flag, iff, implies, is_in, neg, same,
+    FALSE,
+    conj,
+    disj,
+    flag,
+    iff,
+    implies,
+    is_in,
+    neg,
+    same,
 )
 from reachavoid.scenario import Scenario
 
@@ -102,7 +110,7 @@ def _attacker(ab: Abstraction, cap: tuple, sink: int | None) -> list:
     rows = [implies(disj([cap, is_in("a", [t]), at_sink]), same("a", "a", False, True))]
     for c in range(n):
         if c != t:
-            dests = [int(x) for x in ab.moves[c] if x >= 0] or [sink]
+            dests = [int(x) for x in ab.moves[c] if x >= 0] or ([sink] if sink is not None else [])
             rows.append(implies(conj([is_in("a", [c]), neg(cap)]), is_in("a", dests, True)))
     return rows
 

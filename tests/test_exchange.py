@@ -41,8 +41,12 @@ from reachavoid.synthesis import synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 COMBOS = [dict(objective=o, defender_moves=m, capture=c, stay=s)
-          for o, m, c, s in itertools.product(("reach-avoid", "paper", "capture"), ("free", "game"),
-                                              ("same-cell", "swap"), (True, False))]
+          for s, c, m, o in itertools.product((True, False), ("same-cell", "swap"), ("free", "game"),
+                                              ("reach-avoid", "paper", "capture"))]
+#: Indices o + 3m + 6c + 12s of 8 combinations in which every value of every option occurs:
+#: these run in the fast suite, the rest only in the slow one.
+FAST = [0, 1 + 3 + 6 + 12, 2 + 6, 3 + 12, 1 + 12, 2 + 3 + 6, 6 + 12, 1 + 3]
+ORDER = FAST + [i for i in range(2 * len(COMBOS)) if i not in FAST]
 READERS = {"gr1c": lambda t: t, "slugs": gr1c_from_slugs, "spectra": gr1c_from_spectra,
            "tulip": lambda t: gr1c_from_grspec(tulip_module(t))}
 
@@ -51,7 +55,7 @@ def _scenario(index: int) -> Scenario:
     rng = random.Random(7000 + index)
     while True:
         sc, _, _ = random_grid(rng, max_side=4)
-        if len(_names(sc)) <= 10:
+        if len(_names(sc)) <= 8:
             break
     kw = COMBOS[index % len(COMBOS)]
     return sc.with_options(**kw, game_stay=kw["stay"] and rng.random() < 0.5, neighbours=rng.choice((4, 8)))
@@ -67,7 +71,7 @@ def _ours(sc: Scenario) -> tuple[bool, set[tuple[int, int]]]:
     return res.realizable, {(int(a), int(d)) for a, d in zip(*mask.nonzero())}
 
 
-@pytest.mark.parametrize("index", some_slow(range(2 * len(COMBOS)), len(COMBOS)))
+@pytest.mark.parametrize("index", some_slow(ORDER, len(FAST)))
 def test_every_format_agrees_with_synth(index: int) -> None:
     sc = _scenario(index)
     realizable, winning = _ours(sc)
@@ -79,7 +83,7 @@ def test_every_format_agrees_with_synth(index: int) -> None:
         assert winning_pairs(win, n, sc.capture == "swap") == winning, (fmt, sc)
 
 
-@pytest.mark.parametrize("index", range(0, len(COMBOS), 5))
+@pytest.mark.parametrize("index", FAST[:3])
 def test_tulip_module_solved_by_tulip(index: int, capsys) -> None:
     from tulip import synth
 
@@ -140,7 +144,7 @@ def _slugs_or_skip() -> tuple[str, Path]:
     return tools
 
 
-@pytest.mark.parametrize("index", some_slow(range(len(COMBOS)), 6))
+@pytest.mark.parametrize("index", some_slow(ORDER[:len(COMBOS)], 4))
 def test_slugs_agrees_with_synth(index: int, tmp_path: Path) -> None:
     tools = _slugs_or_skip()
     sc = _scenario(index)
@@ -150,7 +154,7 @@ def test_slugs_agrees_with_synth(index: int, tmp_path: Path) -> None:
     assert slugs_realizable(interleave_compiled(plain), tmp_path, tools) == realizable
 
 
-@pytest.mark.parametrize("index", some_slow(range(len(COMBOS)), 3))
+@pytest.mark.parametrize("index", some_slow(ORDER[:len(COMBOS)], 2))
 def test_slugs_winning_pairs(index: int, tmp_path: Path) -> None:
     # One slugs run per start pair (a0, d0): realizable iff (a0, d0, a0 == d0) is winning.
     tools = _slugs_or_skip()

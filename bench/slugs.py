@@ -144,6 +144,8 @@ def run_slugs(spec: Path, work: Path, tools: tuple[str, Path], order: str, timeo
 
         plain.write_text(interleave_compiled(plain.read_text()))
     s = timed([tools[0], str(plain)], max(1.0, timeout - c["wall"]))
+    if s.get("error", "").startswith(">"):  # the timeout: a lower bound on slugs' time
+        return {"timeout": max(timeout, c["wall"] + 1.0), "compile": c["wall"]}
     if "error" in s:
         return {"error": f"slugs: {s['error']}", "compile": c["wall"]}
     text = s["stderr"] + s["stdout"]
@@ -160,6 +162,9 @@ def _row(inst: RandomInstance, ours: dict, theirs: dict) -> tuple[str, float | N
     mine = f"ours {ours['wall']:6.2f} s (CPU {ours['cpu']:6.2f}) {ours['engine'][:3]} {'W' if ours['realizable'] else 'L'}"
     if "error" in theirs:
         return f"{head} {mine} | slugs {theirs['error']}", None
+    if "timeout" in theirs:
+        return (f"{head} {mine} | slugs > {theirs['timeout']:.0f} s (stopped; compiler {theirs['compile']:.2f}) "
+                f"| wall > {theirs['timeout'] / ours['wall']:.2f}x"), theirs["timeout"] / ours["wall"]
     ratio = theirs["wall"] / ours["wall"]
     agree = "agrees" if theirs["realizable"] == ours["realizable"] else "DISAGREES"
     return (f"{head} {mine} | slugs {theirs['wall']:7.2f} s (CPU {theirs['cpu']:7.2f}, compiler "
@@ -205,7 +210,8 @@ def _summary(ratios: list[float], losses: list[str], bad: int) -> None:
         print("no instance measured against slugs")
         return
     print(f"\nslugs / reachavoid, wall: median {statistics.median(ratios):.2f}x, best {max(ratios):.2f}x, "
-          f"worst {min(ratios):.2f}x over {len(ratios)} instances (load {os.getloadavg()[0]:.1f} at the end)")
+          f"worst {min(ratios):.2f}x over {len(ratios)} instances (a stopped slugs run counts at its "
+          f"lower bound; load {os.getloadavg()[0]:.1f} at the end)")
     print(f"behind slugs on {len(losses)} of {len(ratios)}" + (": " + ", ".join(losses) if losses else ""))
     if bad:
         print(f"VERDICTS DISAGREE on {bad} instances: this is a bug")

@@ -32,6 +32,8 @@ nav:
   - Sweeps: sweeps.md
   - Driving robots: driving.md
   - The viewer: viewer.md
+
+  - Exchange with other tools: exchange.md
   - Checks and theorems:
       - Checks: checks.md
       - The game, precisely: SEMANTICS.md

@@ -1,4 +1,4 @@
-"""Command line: ``reachavoid games|synth|query|matrix|simulate|view SPEC [options]``, ``reachavoid next DIR``,
+"""Command line: ``reachavoid games|synth|query|matrix|simulate|export|view SPEC [options]``, ``reachavoid next DIR``,
 ``reachavoid sweep SWEEP``.
 
 Bad input (a malformed spec, an unknown cell or option) prints one line
@@ -34,6 +34,10 @@ def _parser() -> argparse.ArgumentParser:
     for command in (games, synth, query, matrix, simulate, next_move):  # one module per command
         command.add(sub)
 
+    from reachavoid.cli.export import add_parser as add_export
+    from reachavoid.cli.shared import semantic_options
+
+    add_export(sub, semantic_options)
     from reachavoid.cli.sweep import add_parser as add_sweep  # dask only inside the command
     from reachavoid.view.server import add_parser as add_view  # starlette only inside the command
 
@@ -41,7 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     add_view(sub)
     from reachavoid.overrides import add_set_option
 
-    for name in ("games", "synth", "query", "matrix", "simulate", "view"):  # every command that takes a SPEC
+    for name in ("games", "synth", "query", "matrix", "simulate", "export", "view"):  # every command that takes a SPEC
         add_set_option(sub.choices[name])
     return p
 

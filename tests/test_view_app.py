@@ -181,7 +181,7 @@ def test_a_grid_edit_toggles_obstacles(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("code,want", [
-    ("from reachavoid.cli import _parser; _parser().parse_args(['view', 'x.py'])", "[]"),
+    ("from reachavoid.cli.parser import _parser; _parser().parse_args(['view', 'x.py'])", "[]"),
     ("import reachavoid.view.app", "['anyio', 'starlette']"),  # the probe sees them when they load
 ])
 def test_the_parser_does_not_import_the_web_libraries(code: str, want: str) -> None:

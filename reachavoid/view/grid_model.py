@@ -104,14 +104,12 @@ class GridModel(_Cells):
 
     def automaton_svg(self) -> bytes:
         """The defender's automaton (Fig. 3) as SVG, node ``s<k>`` for state k."""
-        import graphviz
-
-        from reachavoid.viz.automaton import automaton_dot
+        from reachavoid.viz.automaton import automaton_svg
 
         if self.automaton is None:
             raise RequestError("no automaton here: it is drawn for realizable arenas of up to "
                                f"{AUTOMATON_CELLS} cells", field="automaton")
-        return graphviz.Source(automaton_dot(self.automaton, self.sc.name)).pipe(format="svg")
+        return automaton_svg(self.automaton, self.sc.name)
 
     def describe(self) -> dict[str, Any]:
         a = self.part.cell(self.sc.attacker[0])

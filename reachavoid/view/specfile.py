@@ -39,7 +39,9 @@ def _arguments(obj: Any, skip: tuple[str, ...] = ()) -> list[str]:
     out = []
     for f in fields(obj):
         v = getattr(obj, f.name)
-        if f.name in skip or v == _default(f):
+        if hasattr(v, "items") and not isinstance(v, dict):  # e.g. Scenario.regions, a frozen mapping
+            v = dict(v.items())
+        if f.name in skip or v == _default(f) or (not v and _default(f) is None):
             continue
         out.append(f"{f.name}={_literal(v, f.name)}")
     return out

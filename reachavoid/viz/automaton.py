@@ -209,6 +209,11 @@ def _summary_dot(automaton: Automaton, title: str | None) -> str:
     return g.source
 
 
+def automaton_svg(automaton: Automaton, title: str | None = None) -> bytes:
+    """The automaton of :func:`automaton_dot` as SVG (``dot`` in memory; the viewer's picture)."""
+    return graphviz.Source(automaton_dot(automaton, title)).pipe(format="svg")
+
+
 def render_dot(dot_source: str, png_path: PathLike, fmt: str | None = None) -> Path:
     """Render DOT source with the graphviz ``dot`` binary, atomically; returns the path.
 

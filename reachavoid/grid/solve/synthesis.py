@@ -137,7 +137,7 @@ class CounterStrategy(AttackerQueries):
             out.append(acc)
         return tuple(out)
 
-    def rank_of(self, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> np.ndarray:
+    def _rank(self, a: np.ndarray, d: np.ndarray, k: np.ndarray) -> np.ndarray:
         """The first ring holding each state (-1 in none), by bisection over :attr:`_upto`.
 
         The first i with a state in ``rings[i]`` is the first i with it in
@@ -173,7 +173,7 @@ class CounterStrategy(AttackerQueries):
         bdd = enc.bdd
         a, d = np.asarray(a, dtype=np.int64), np.asarray(d, dtype=np.int64)
         k = (a == d) if k is None else np.asarray(k, dtype=bool)
-        ring = self.rank_of(a, d, k)
+        ring = self._rank(a, d, k)
         cand = candidates(ab)
         flags = (False, True) if enc.with_flag else (None,)
         out = np.full(len(a), -1, dtype=np.int64)

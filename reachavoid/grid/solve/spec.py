@@ -153,23 +153,7 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
     env_trans = enc.typed("a", True) & bdd.ite(
         captured | at_target, enc.stay("a"), _moves(enc, "a", ab.moves)
     )
-    # defender: (17) or free moves, (18), game over on the target (not under `paper`)
-    free = _moves(enc, "d", ab.moves)
-    security: tuple = ()
-    if sc.defender_moves == "game":
-        if games is None:
-            raise ValueError("defender_moves='game' needs the game table")
-        security = _security(enc, ab, games)
-        allowed = bdd.ite(at_target, free, _game_relation(enc, ab, security))
-    else:
-        allowed = free
-    stop = captured | (at_target if sc.objective != "paper" else bdd.false)
-    hold = enc.stay("d")
-    if swap:
-        k_next = enc.equal(True, True) | (enc.equal(True, False) & enc.equal(False, True))
-        hold &= bdd.apply("<=>", enc.flag(True), enc.flag())
-        allowed &= bdd.apply("<=>", enc.flag(True), k_next)
-    sys_trans = enc.typed("d", True) & bdd.ite(stop, hold, allowed)
+    sys_trans, security = _defender(enc, ab, games, captured, at_target, swap)
 
     env_init = enc.in_set("a", init_mask["a"])
     sys_init = enc.in_set("d", init_mask["d"])
@@ -199,6 +183,29 @@ def build_spec(ab: Abstraction, games: GameTable | None = None) -> GR1Spec:
     )
     _configure(spec, swap)
     return spec
+
+
+def _defender(enc: Encoding, ab: Abstraction, games: GameTable | None, captured: Any, at_target: Any,
+              swap: bool) -> tuple[Any, tuple]:
+    """SysTrans: (17) or free moves, (18), game over on the target (not under `paper`); and the
+    security relations of a game-guided defender."""
+    sc, bdd = ab.scenario, enc.bdd
+    free = _moves(enc, "d", ab.moves)
+    security: tuple = ()
+    if sc.defender_moves == "game":
+        if games is None:
+            raise ValueError("defender_moves='game' needs the game table")
+        security = _security(enc, ab, games)
+        allowed = bdd.ite(at_target, free, _game_relation(enc, ab, security))
+    else:
+        allowed = free
+    stop = captured | (at_target if sc.objective != "paper" else bdd.false)
+    hold = enc.stay("d")
+    if swap:
+        k_next = enc.equal(True, True) | (enc.equal(True, False) & enc.equal(False, True))
+        hold &= bdd.apply("<=>", enc.flag(True), enc.flag())
+        allowed &= bdd.apply("<=>", enc.flag(True), k_next)
+    return enc.typed("d", True) & bdd.ite(stop, hold, allowed), security
 
 
 def _formulas(sc: Any, enc: Encoding, part: Any, captured: Any) -> Any:

@@ -8,6 +8,7 @@ for P33 says ``◯d33``; (17) is the table itself, grouped per defender cell.
 from __future__ import annotations
 
 from collections import defaultdict
+from typing import Any
 
 import numpy as np
 
@@ -74,7 +75,6 @@ def spec_text(spec: GR1Spec) -> str:
         raise SizeLimitError(f"{n} cells: formulas are written out up to {TEXT_LIMIT} cells")
     A = [proposition("a", x) for x in part.names]
     D = [proposition("d", x) for x in part.names]
-    t = ab.target
     out: list[str] = []
     put = out.append
     put(f"Specification of {sc.name}: phi = phi_a {IMPLIES} phi_d   (eqs. (5), (6))")
@@ -87,6 +87,16 @@ def spec_text(spec: GR1Spec) -> str:
     if spec.encoding.name == "integer":
         put("BDD variables: one integer per player (a, d); the propositions below are a = P, d = P.")
     put("")
+    out += _attacker_text(ab, A)
+    out += _defender_text(spec, A, D)
+    return "\n".join(out) + "\n"
+
+
+def _attacker_text(ab: Any, A: list[str]) -> list[str]:
+    """(8), (11)-(14): the attacker's pieces, in the paper's notation."""
+    sc, n, t = ab.scenario, ab.partition.size, ab.target
+    out: list[str] = []
+    put = out.append
     put("== Attacker (environment) ==")
     starts_a = ab.initial("attacker")
     put("(8)  phi_i^a = " + f" {OR} ".join(f"({_one_hot(A, k)})" for k in starts_a))
@@ -102,6 +112,15 @@ def spec_text(spec: GR1Spec) -> str:
     put(f"(13) phi_r^a = {_mutex(A)}")
     put(f"(14) phi_g^a = {EVENTUALLY}True")
     put("")
+    return out
+
+
+def _defender_text(spec: GR1Spec, A: list[str], D: list[str]) -> list[str]:
+    """(15), (17)-(20) and the safety goal: the defender's pieces, in the paper's notation."""
+    ab = spec.abstraction
+    sc, n, t = ab.scenario, ab.partition.size, ab.target
+    out: list[str] = []
+    put = out.append
     put("== Defender (system) ==")
     starts_d = ab.initial("defender")
     put("(15) phi_i^d = " + f" {OR} ".join(f"({_one_hot(D, k)})" for k in starts_d))
@@ -133,7 +152,7 @@ def spec_text(spec: GR1Spec) -> str:
     if sc.objective in ("reach-avoid", "capture"):
         caught = "k" if sc.capture == "swap" else D[t]
         put(f"safety: {ALWAYS}{NOT}({A[t]} {AND} {NOT}{caught})   (never the attacker on the target uncaptured)")
-    return "\n".join(out) + "\n"
+    return out
 
 
 def to_grspec(spec: GR1Spec, limit: int = 64):

@@ -181,18 +181,8 @@ def to_grspec(spec: GR1Spec, limit: int = 64):
     for c in range(n):
         env_safety.append(f"((a = {c}) & !{cap} & !(a = {t})) -> {one_of(chr(97) + chr(39), _cells(ab.moves[c]))}")
     env_safety.append(f"({cap} | (a = {t})) -> (a' = a)")
-    sys_safety = []
     stop = f"({cap} | (a = {t}))" if sc.objective != "paper" else cap
-    games = spec.games
-    for d in range(n):
-        if sc.defender_moves == "game" and games is not None:
-            for a in range(n):
-                if a == t or a == d:
-                    continue
-                sys_safety.append(f"((d = {d}) & (a = {a}) & !{stop}) -> {one_of(chr(100) + chr(39), games.security_cells(d, a))}")
-            sys_safety.append(f"((d = {d}) & (a = {t}) & !{stop}) -> {one_of(chr(100) + chr(39), _cells(ab.moves[d]))}")
-        else:
-            sys_safety.append(f"((d = {d}) & !{stop}) -> {one_of(chr(100) + chr(39), _cells(ab.moves[d]))}")
+    sys_safety = _grspec_moves(spec, stop, one_of)
     sys_safety.append(f"{stop} -> (d' = d)")
     if swap:
         sys_safety.append("k -> k'")
@@ -222,3 +212,20 @@ def to_grspec(spec: GR1Spec, limit: int = 64):
     g.plus_one = False
     g.qinit = "\\A \\E"
     return g
+
+
+def _grspec_moves(spec: GR1Spec, stop: str, one_of: Any) -> list[str]:
+    """The defender's moves of :func:`to_grspec` while the game goes on: (17) or free moves."""
+    ab = spec.abstraction
+    sc, n, t, games = ab.scenario, ab.partition.size, ab.target, spec.games
+    sys_safety = []
+    for d in range(n):
+        if sc.defender_moves == "game" and games is not None:
+            for a in range(n):
+                if a == t or a == d:
+                    continue
+                sys_safety.append(f"((d = {d}) & (a = {a}) & !{stop}) -> {one_of(chr(100) + chr(39), games.security_cells(d, a))}")
+            sys_safety.append(f"((d = {d}) & (a = {t}) & !{stop}) -> {one_of(chr(100) + chr(39), _cells(ab.moves[d]))}")
+        else:
+            sys_safety.append(f"((d = {d}) & !{stop}) -> {one_of(chr(100) + chr(39), _cells(ab.moves[d]))}")
+    return sys_safety

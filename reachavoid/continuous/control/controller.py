@@ -376,22 +376,7 @@ class DefenderController:
         if not 0.0 < frac <= 1.0:
             raise ControlError(f"guard: budget must be in (0, 1], got {budget!r}")
         R = self.reach * frac
-        if region is None:
-            if self.arena is not None and not self.arena.segment_free(p, a):
-                raise ControlError(f"guard: the segment {p.tolist()} -> {a.tolist()} is not free")
-            prog = self._program("segment", 0)
-            prog.params["d"].value = a - p
-        else:
-            A, b = _hs(region, "region")
-            scale = _scale(region, region, p)
-            if np.max(A @ p - b) > _REL * scale:
-                raise ControlError(f"guard: position {p.tolist()} is not in the region")
-            if self.arena is not None and not self.arena.polygon_free(np.asarray(region)):
-                raise ControlError("guard: the region meets an obstacle")
-            # Tightened like the cell move; p itself stays feasible (the hold term).
-            Ap, bp = _padded(A, np.maximum(b - 100 * _REL * scale, A @ p))
-            prog = self._program("region", len(bp))
-            prog.params["A"].value, prog.params["b"].value = Ap, bp
+        prog, A, b, scale = self._guard_program(p, a, region)
         prog.params["p"].value, prog.params["g"].value = p, a
         # The segment's answer is clipped to the reach exactly; the region's is tightened.
         prog.params["hold"].value = float(hold)
@@ -409,6 +394,29 @@ class DefenderController:
         return _motion([p, q], t0, self.tau * frac, self.speed, self.norm, "guard", status, start)
 
     # ------------------------------------------------------------ internals
+
+    def _guard_program(self, p: np.ndarray, a: np.ndarray, region: np.ndarray | None) -> tuple:
+        """The guard's program, on the free segment ``[p, a]`` or in the convex ``region``; the
+        region's half-planes and scale (None on the segment)."""
+        A = b = scale = None
+        if region is None:
+            if self.arena is not None and not self.arena.segment_free(p, a):
+                raise ControlError(f"guard: the segment {p.tolist()} -> {a.tolist()} is not free")
+            prog = self._program("segment", 0)
+            prog.params["d"].value = a - p
+        else:
+            A, b = _hs(region, "region")
+            scale = _scale(region, region, p)
+            if np.max(A @ p - b) > _REL * scale:
+                raise ControlError(f"guard: position {p.tolist()} is not in the region")
+            if self.arena is not None and not self.arena.polygon_free(np.asarray(region)):
+                raise ControlError("guard: the region meets an obstacle")
+            # Tightened like the cell move; p itself stays feasible (the hold term).
+            Ap, bp = _padded(A, np.maximum(b - 100 * _REL * scale, A @ p))
+            prog = self._program("region", len(bp))
+            prog.params["A"].value, prog.params["b"].value = Ap, bp
+        return prog, A, b, scale
+
 
     def _ok(self, q: np.ndarray, p: np.ndarray, A: np.ndarray, b: np.ndarray, scale: float) -> bool:
         inside = np.max(A @ q - b) <= _REL * scale

@@ -1,5 +1,7 @@
 # reachavoid: make synth SPEC=example1 | make test
 SPEC ?= example1
+SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 PY := .venv/bin/python
 RA := $(PY) -m reachavoid.cli
 STAMP := .venv/.installed
@@ -89,26 +91,32 @@ $(BENCH_STAMP): $(STAMP) requirements/bench.txt
 
 # SLUGS=/path/to/slugs (built from its sources, with its tools/ folder): the random set against slugs.
 SLUGS ?=
+# What the run prints is also written to docs/bench-last.md (bench/page.py), with the machine and load.
+BENCH_LOG := build/bench/output.txt
 bench: $(BENCH_STAMP)
-	$(PY) bench/run.py
-	SLUGS="$(SLUGS)" $(PY) bench/slugs.py
-	$(PY) bench/controller.py specs/example1.py specs/hexagon.py
-	$(PY) bench/continuous.py
-	$(PY) bench/continuous_vs_hj.py
-	$(PY) bench/teams.py
-	$(PY) bench/memory.py
-	$(PY) bench/view_startup.py
+	$(PY) bench/page.py start $(BENCH_LOG) make bench
+	$(PY) bench/run.py 2>&1 | tee -a $(BENCH_LOG)
+	SLUGS="$(SLUGS)" $(PY) bench/slugs.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/controller.py specs/example1.py specs/hexagon.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/continuous.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/continuous_vs_hj.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/teams.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/memory.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/view_startup.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/page.py finish $(BENCH_LOG) docs/bench-last.md
 
 bench-teams: $(STAMP)
 	$(PY) bench/teams.py --long
 
 bench-quick: $(BENCH_STAMP)
-	$(PY) bench/run.py --quick
-	$(PY) bench/controller.py specs/example1.py
-	$(PY) bench/continuous.py --quick
-	$(PY) bench/continuous_vs_hj.py --quick
-	$(PY) bench/teams.py --quick
-	$(PY) bench/view_startup.py --repeat 1 specs/example1.py specs/continuous_open.py
+	$(PY) bench/page.py start $(BENCH_LOG) make bench-quick
+	$(PY) bench/run.py --quick 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/controller.py specs/example1.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/continuous.py --quick 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/continuous_vs_hj.py --quick 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/teams.py --quick 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/view_startup.py --repeat 1 specs/example1.py specs/continuous_open.py 2>&1 | tee -a $(BENCH_LOG)
+	$(PY) bench/page.py finish $(BENCH_LOG) docs/bench-last.md
 
 clean:
 	rm -rf build

@@ -40,4 +40,5 @@ nav:
   - Architecture: ARCHITECTURE.md
   - Resources: RESOURCES.md
   - Performance: performance.md
+  - The last bench run: bench-last.md
   - API reference: api.md

@@ -95,7 +95,8 @@ def synth(args: argparse.Namespace, spec: ContinuousScenario) -> int:
              f"{p['states']} states, {p['winning_states']} winning, {p['iterations']} iterations"]
     lines += class_lines(classes, data["obstructions"])
     if value is not None:
-        lines.append("value at the start: " + value_text(value) + " (values.npz, values.png)")
+        pics = ", values.png" if getattr(args, "figures", True) else ""
+        lines.append("value at the start: " + value_text(value) + f" (values.npz{pics})")
     return print_summary(args, data, st.out, "CERTIFIED: the defender wins", "\n  ".join(lines))
 
 

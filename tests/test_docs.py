@@ -218,7 +218,7 @@ def test_make_docs_builds_without_warnings(site) -> None:
     api = out / "api"
     assert run.returncode == 0, run.stderr[-3000:]
     assert "Warning" not in run.stderr, run.stderr[-3000:]
-    page = (api / "reachavoid" / "export.html").read_text()
+    page = (api / "reachavoid" / "grid" / "control" / "export.html").read_text()
     assert "load_strategy" in page and "SavedStrategy" in page
     assert (api / "index.html").exists()
     pages = {p.relative_to(api).with_suffix("").as_posix().replace("/", ".")

@@ -199,6 +199,7 @@ def test_planned_dilation_equals_the_plain_one(name: str) -> None:
 
 
 @pytest.mark.parametrize("moore", [True, False])
+@pytest.mark.slow
 def test_solver_matches_omegas_generic_moore_solver(moore: bool) -> None:
     """The same finite game in omega (a Moore system, aut.moore = True), solved by gr1.solve_streett_game.
 

@@ -131,6 +131,7 @@ def test_attacker_stencil_and_touch_are_outer(tau) -> None:
     assert (k, k) in offs
 
 
+@pytest.mark.slow
 def test_defender_box_moves_are_feasible_from_every_vertex() -> None:
     from reachavoid.continuous.control.closed_loop import arena_from_scenario, box_polygon
     from reachavoid.continuous.control.controller import DefenderController

@@ -286,6 +286,7 @@ def test_cli_next_on_a_missing_folder_exits_2(tmp_path: Path) -> None:
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "no saved strategy" in p.stderr
 
 
+@pytest.mark.slow
 def test_cli_next_on_a_team_folder_needs_every_defender(tmp_path: Path) -> None:
     from reachavoid.cli import main
 

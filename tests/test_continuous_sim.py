@@ -330,6 +330,7 @@ ATTACKER_POLICIES = (
 )
 
 
+@pytest.mark.slow
 def test_guard_defender_wins_against_every_attacker_where_the_guard_criterion_holds() -> None:
     tau = 0.25
     played = 0
@@ -348,6 +349,7 @@ def test_guard_defender_wins_against_every_attacker_where_the_guard_criterion_ho
     assert played == 96
 
 
+@pytest.mark.slow
 def test_straight_attacker_wins_against_every_defender_where_it_escapes_every_reach() -> None:
     tau = 0.25
     played = 0
@@ -474,6 +476,7 @@ def _obstacle_games(kind: str, count: int, seed: int):
     return out
 
 
+@pytest.mark.slow
 def test_closed_loop_around_obstacles_against_geodesic_criteria() -> None:
     tau = 0.25
     for k, (xa, xd, c, vd, r, rho) in enumerate(_obstacle_games("guard", 8, seed=31)):

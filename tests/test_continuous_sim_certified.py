@@ -31,6 +31,7 @@ def _scenario():
     )
 
 
+@pytest.mark.slow
 def test_certified_defender_wins_in_closed_loop_against_every_attacker() -> None:
     res = result_mod.solve_continuous(_scenario())
     rng = np.random.default_rng(0)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from continuous_cases import random_rectangle
 from continuous_oracle import attacker_surely_wins, defender_surely_wins
+from scenarios import some_slow
 from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
 
@@ -150,7 +151,7 @@ WALLED = dict(domain=(0.0, 0.0, 10.0, 10.0), obstacles=[[(4.0, 4.0), (6.0, 4.0),
               target=(7.0, 6.0), target_radius=0.3, capture_radius=0.8, attacker=(1.0, 1.0), defender=(3.0, 5.0))
 
 
-@pytest.mark.parametrize("ratio", RATIOS)
+@pytest.mark.parametrize("ratio", some_slow(RATIOS, 1))
 def test_closed_loop_strategy_never_loses(ratio: float) -> None:
     res = solve_continuous(ContinuousScenario(**WALLED, defender_speed=ratio, resolution=24))
     rng = np.random.default_rng(7)

@@ -149,6 +149,7 @@ def test_bad_input_and_refusal():
     assert e.value.field == "resolution"
 
 
+@pytest.mark.slow
 def test_cli_synth_and_query(tmp_path, capsys):
     spec = "specs/continuous_two_defenders.py"
     assert main(["synth", spec, "--out", str(tmp_path / "o"), "--json"]) == 0

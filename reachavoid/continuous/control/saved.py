@@ -91,10 +91,15 @@ def load_continuous(meta: dict[str, Any], path: Path) -> Any:
 
 def result_from_files(meta: dict[str, Any], path: Path) -> Any:
     """The ContinuousResult of ``strategy.json`` (read as ``meta``, at ``path``) and its data file."""
+    return read_saved(meta, path, ("spec", "data_file", "grid", "tau", "guard", "iterations", "seconds"), _result)
+
+
+def read_saved(meta: dict[str, Any], path: Path, need: tuple[str, ...], build: Any) -> Any:
+    """``build(scenario, meta, arrays)`` from a saved continuous strategy (one defender or a team),
+    every damage (a missing key, a scenario that does not load, a bad data file) one SpecError."""
     from reachavoid.continuous.model.scenario import ContinuousScenario
 
     src = str(path)
-    need = ("spec", "data_file", "grid", "tau", "guard", "iterations", "seconds")
     missing = [k for k in need if k not in meta]
     if missing:
         raise SpecError(f"a damaged saved strategy: missing {', '.join(missing)}; run `reachavoid synth` "
@@ -114,11 +119,10 @@ def result_from_files(meta: dict[str, Any], path: Path) -> Any:
     except Exception as exc:  # numpy's reader raises what it meets; all of it means a bad file
         raise SpecError(f"cannot read the data file: {exc}", source=str(data)) from None
     try:
-        return _result(sc, meta, arrays)
-    except (KeyError, ValueError, TypeError) as exc:
+        return build(sc, meta, arrays)
+    except (KeyError, ValueError, TypeError, IndexError) as exc:
         raise SpecError(f"a damaged data file: {exc!r}; run `reachavoid synth` again",
                         source=str(data)) from None
-
 
 def _result(sc: Any, meta: dict[str, Any], z: dict[str, np.ndarray]) -> Any:
     from reachavoid.continuous.solve.abstraction import Abstraction, Grid

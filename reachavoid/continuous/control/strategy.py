@@ -59,25 +59,11 @@ def _query_error(msg: str, field: str | None = None) -> SpecError:
     return QueryError(msg, field=field)
 
 
-@dataclass(frozen=True)
-class Command:
-    """The defender's command for one period ``[t, t + tau]`` (module docstring).
+class Legs:
+    """The motion of a command as straight legs: ``times`` and ``points`` of its corners."""
 
-    ``mode``: ``"move"`` (the finite game's cell move into ``cell``), ``"guard"``,
-    ``"intercept"`` or ``"captured"``; ``times``/``points``: the committed motion's
-    breakpoints (straight legs at constant velocity, the last one at ``t + tau``);
-    ``verdict``/``margin``: the current pair's three-valued verdict; ``state``: pass
-    it to the next call.
-    """
-
-    mode: str
-    t: float
     times: tuple[float, ...]
     points: tuple[tuple[float, float], ...]
-    cell: int | None
-    verdict: str
-    margin: float
-    state: dict[str, Any]
 
     def legs(self) -> list[tuple[float, float, float, float]]:
         """``(t0, t1, vx, vy)`` for each leg of the motion (zero velocity where the robot holds)."""
@@ -98,6 +84,27 @@ class Command:
     def end(self) -> tuple[float, float]:
         """Where the defender is at ``t + tau``."""
         return self.points[-1]
+
+
+@dataclass(frozen=True)
+class Command(Legs):
+    """The defender's command for one period ``[t, t + tau]`` (module docstring).
+
+    ``mode``: ``"move"`` (the finite game's cell move into ``cell``), ``"guard"``,
+    ``"intercept"`` or ``"captured"``; ``times``/``points``: the committed motion's
+    breakpoints (straight legs at constant velocity, the last one at ``t + tau``);
+    ``verdict``/``margin``: the current pair's three-valued verdict; ``state``: pass
+    it to the next call.
+    """
+
+    mode: str
+    t: float
+    times: tuple[float, ...]
+    points: tuple[tuple[float, float], ...]
+    cell: int | None
+    verdict: str
+    margin: float
+    state: dict[str, Any]
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready: the command, its path as ``[t, x, y]`` rows, the first leg's velocity, the state."""

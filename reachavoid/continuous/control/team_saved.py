@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from reachavoid.common.errors import SpecError
-
 __all__ = ["FORMAT", "save_continuous_team", "load_continuous_team", "team_result_from_files"]
 
 #: Format tag of a continuous team's ``strategy.json``.
@@ -82,31 +80,10 @@ def load_continuous_team(meta: dict[str, Any], path: Path) -> Any:
 
 def team_result_from_files(meta: dict[str, Any], path: Path) -> Any:
     """The TeamResult of ``strategy.json`` (read as ``meta``, at ``path``) and its data file."""
-    from reachavoid.continuous.model.scenario import ContinuousScenario
+    from reachavoid.continuous.control.saved import read_saved
 
-    src = str(path)
-    missing = [k for k in ("spec", "data_file", "grid", "tau", "parts", "k", "iterations", "seconds") if k not in meta]
-    if missing:
-        raise SpecError(f"a damaged saved strategy: missing {', '.join(missing)}; run `reachavoid synth` again",
-                        source=src)
-    try:
-        sc = ContinuousScenario(**meta["spec"])
-    except (SpecError, TypeError) as exc:
-        raise SpecError(f"a damaged saved strategy: its scenario does not load ({exc})", source=src,
-                        field="spec") from None
-    data = path.with_name(str(meta["data_file"]))
-    try:
-        with np.load(data, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except FileNotFoundError:
-        raise SpecError("the data file is missing (synth writes it beside strategy.json)", source=str(data)) from None
-    except Exception as exc:  # numpy's reader raises what it meets; all of it means a bad file
-        raise SpecError(f"cannot read the data file: {exc}", source=str(data)) from None
-    try:
-        return _result(sc, meta, arrays)
-    except (KeyError, ValueError, TypeError, IndexError) as exc:
-        raise SpecError(f"a damaged data file: {exc!r}; run `reachavoid synth` again", source=str(data)) from None
-
+    need = ("spec", "data_file", "grid", "tau", "parts", "k", "iterations", "seconds")
+    return read_saved(meta, path, need, _result)
 
 def _part(sc: Any, grid: Any, tau: float, pm: dict[str, Any], z: dict[str, np.ndarray], i: int,
           touch: np.ndarray) -> Any:

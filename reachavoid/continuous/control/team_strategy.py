@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from reachavoid.common.errors import SpecError, VerificationError
+from reachavoid.continuous.control.strategy import Legs
 
 __all__ = ["DefenderCommand", "TeamCommand", "SavedTeamStrategy"]
 
@@ -47,32 +48,12 @@ def _error(msg: str, field: str) -> SpecError:
 
 
 @dataclass(frozen=True)
-class DefenderCommand:
+class DefenderCommand(Legs):
     """One defender's motion for the period: breakpoints ``times`` and ``points``, straight in between."""
 
     mode: str
     times: tuple[float, ...]
     points: tuple[tuple[float, float], ...]
-
-    def legs(self) -> list[tuple[float, float, float, float]]:
-        """``(t0, t1, vx, vy)`` per leg (zero velocity where the robot holds)."""
-        out = []
-        for k in range(len(self.times) - 1):
-            (t0, t1), (p, q) = self.times[k:k + 2], self.points[k:k + 2]
-            dt = t1 - t0
-            out.append((t0, t1, (q[0] - p[0]) / dt if dt > 0 else 0.0, (q[1] - p[1]) / dt if dt > 0 else 0.0))
-        return out
-
-    @property
-    def velocity(self) -> tuple[float, float]:
-        """The first leg's velocity (valid until ``times[1]``)."""
-        legs = self.legs()
-        return (legs[0][2], legs[0][3]) if legs else (0.0, 0.0)
-
-    @property
-    def end(self) -> tuple[float, float]:
-        """The waypoint: where the defender is at ``t + tau``."""
-        return self.points[-1]
 
     def to_json(self) -> dict[str, Any]:
         legs = self.legs()

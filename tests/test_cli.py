@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from reachavoid.cli import main
 
 
@@ -55,6 +57,7 @@ def test_synth_unrealizable_reports_counterstrategy(tmp_path: Path, capsys) -> N
     assert summary["check"]["counterstrategy"] is True
 
 
+@pytest.mark.slow
 def test_simulate_json_paper_path(tmp_path: Path, capsys) -> None:
     argv = ["simulate", "specs/example1.py", "--attacker-path", "P11,P12,P22,P32,P33",
             "--objective", "reach-avoid", "--defender-moves", "free", "--out", str(tmp_path), "--json"]

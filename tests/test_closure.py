@@ -131,6 +131,7 @@ def test_initial_verdict_is_checked() -> None:
     assert flipped_some == 6
 
 
+@pytest.mark.slow
 def test_move_by_move_cpre_equals_the_relational_one() -> None:
     """The check's two CPre forms (game-guided defender) give the same sets on random games."""
     from reachavoid.grid.check.closure import _Ops

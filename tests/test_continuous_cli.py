@@ -35,6 +35,7 @@ def test_shipped_continuous_spec(path: Path) -> None:
         assert got["certified_by"] == "finite game"
 
 
+@pytest.mark.slow
 def test_synth_writes_summary_and_pictures(tmp_path: Path, capsys) -> None:
     argv = ["synth", "specs/continuous_obstacles.py", "--resolution", "24", "--out", str(tmp_path), "--json"]
     assert main(argv) == 0
@@ -179,6 +180,7 @@ def test_start_regions_verdict_holds_pointwise(tmp_path: Path) -> None:
     assert verdict(solve_continuous(far))["defender_wins"] is False
 
 
+@pytest.mark.slow
 def test_simulate_plays_the_certified_defender(tmp_path: Path, capsys) -> None:
     out = tmp_path / "sim"
     args = ["simulate", "specs/continuous_obstacles.py", "--attacker-policy", "adversarial", "--out", str(out)]

@@ -248,6 +248,7 @@ def folder(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_cli_next_json_equals_the_loaded_strategy_and_continues_with_state(folder: Path) -> None:
     strat = reachavoid.load_strategy(folder)
     p = _run("next", str(folder), "--attacker-at", "1,1", "--defender-at", "3,5", "--json", cwd=folder.parent)

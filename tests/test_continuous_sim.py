@@ -62,6 +62,7 @@ def _m1_oracle(D: np.ndarray, C: np.ndarray, rng: np.random.Generator) -> float:
 # ---------------------------------------------------------------- controller: cell move
 
 
+@pytest.mark.slow
 def test_cell_move_precondition_and_feasibility_on_random_convex_pairs() -> None:
     rng = np.random.default_rng(1)
     accepted = rejected = 0

@@ -247,6 +247,7 @@ def _play(res, rng, greedy):
     return 40
 
 
+@pytest.mark.slow
 def test_closed_loop_team_strategy_keeps_the_attacker_out():
     from reachavoid import load_spec
 

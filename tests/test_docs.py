@@ -192,6 +192,7 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.Com
     return out, mk, api
 
 
+@pytest.mark.slow
 def test_site_builds_strict(site) -> None:
     out, mk, _ = site
     assert mk.returncode == 0, mk.stdout[-2000:] + mk.stderr[-3000:]
@@ -200,6 +201,7 @@ def test_site_builds_strict(site) -> None:
             "RESOURCES.html", "performance.html", "api.html"} <= pages
 
 
+@pytest.mark.slow
 def test_strict_build_rejects_a_broken_anchor(tmp_path: Path) -> None:
     """The negative control: the same configuration fails on a link to a missing heading."""
     shutil.copytree(ROOT / "docs", tmp_path / "docs")
@@ -212,6 +214,7 @@ def test_strict_build_rejects_a_broken_anchor(tmp_path: Path) -> None:
     assert run.returncode != 0 and "no-such-heading" in run.stdout + run.stderr
 
 
+@pytest.mark.slow
 def test_make_docs_builds_without_warnings(site) -> None:
     """The API reference (pdoc, warnings are errors): every public module imports cleanly."""
     out, _, run = site
@@ -227,6 +230,7 @@ def test_make_docs_builds_without_warnings(site) -> None:
             "reachavoid.grid.control.simulate", "reachavoid.cli"} <= pages  # every public module is imported
 
 
+@pytest.mark.slow
 def test_site_links_into_the_api_reference_resolve(site) -> None:
     """The site's raw links into api/ (which mkdocs does not check) name pdoc's pages."""
     out, mk, api = site

@@ -117,6 +117,7 @@ BDD_CASES = [
 
 @pytest.mark.parametrize("rows, cols, holes, options", BDD_CASES, ids=lambda x: str(x) if not isinstance(x, dict)
                          else "-".join(str(v) for v in x.values()))
+@pytest.mark.slow
 def test_past_one_block_equals_bdd_engine(rows, cols, holes, options) -> None:
     _equal_to_bdd_engine(_grid(rows, cols, holes, 11, options))
 
@@ -298,6 +299,7 @@ OPEN38 = ('scenario = Scenario(arena=GridArena(38, 38), target="P19_19", attacke
 
 
 @pytest.mark.parametrize("engine", ["explicit", "auto"])
+@pytest.mark.slow
 def test_cli_open_38x38_swap(engine: str, tmp_path: Path, capsys) -> None:
     """The report's repro: an open 38x38 grid, capture="swap" (the explicit engine crashed in the swap
     merge); `auto` takes the BDDs here. Both give the verdict and W of the BDD engine."""

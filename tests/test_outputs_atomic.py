@@ -187,6 +187,7 @@ def test_refused_runs_leave_out_absent_or_unchanged(tmp_path: Path) -> None:
     assert _snapshot(old) == before and _beside(old) == []
 
 
+@pytest.mark.slow
 def test_a_rerun_leaves_exactly_its_own_files(tmp_path: Path) -> None:
     """Unrealizable first (counterstrategy, nearest reading), then realizable: no old file stays."""
     out = tmp_path / "ex1"
@@ -204,6 +205,7 @@ def test_a_rerun_leaves_exactly_its_own_files(tmp_path: Path) -> None:
     assert _beside(out) == []
 
 
+@pytest.mark.slow
 def test_simulate_json_lists_its_files(tmp_path: Path) -> None:
     out = tmp_path / "sim"
     run = _run("simulate", str(SPECS / "example1.py"), "--objective", "reach-avoid", "--no-stay",
@@ -269,6 +271,7 @@ _DEADLINE_ONLY = ("import sys, reachavoid.estimate.resources as r\n"
                   "from reachavoid.cli import main\nsys.exit(main(sys.argv[1:]))\n")
 
 
+@pytest.mark.slow
 def test_max_time_stops_a_running_command_with_one_line_and_leaves_nothing(tmp_path: Path) -> None:
     spec = str(_grid_spec(tmp_path, 80))  # about 10 s or more
     out = tmp_path / "out"

@@ -253,6 +253,7 @@ def test_progress_line_only_on_a_terminal(monkeypatch, tty: bool, quiet: bool, s
     assert "after" not in err.text
 
 
+@pytest.mark.slow
 def test_quiet_synth_writes_nothing_to_stderr(tmp_path: Path) -> None:
     p = _cli(["synth", "specs/continuous_two_defenders.py", "--quiet", "--out", str(tmp_path / "o")])
     assert p.returncode == 0 and p.stderr == ""

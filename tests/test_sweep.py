@@ -381,6 +381,7 @@ def test_worker_killed_mid_sweep_every_case_once(tmp_path: Path) -> None:
     assert not orphans  # the killed worker's fork server and attempt died with it
 
 
+@pytest.mark.slow
 def test_interrupt_then_rerun_runs_only_the_missing_cases(tmp_path: Path, running: str, capsys) -> None:
     path = _file(tmp_path, SLOW)
     out = tmp_path / "out"

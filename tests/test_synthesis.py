@@ -74,6 +74,7 @@ def test_random_scenario_matches_oracle(seed: int) -> None:
         assert np.array_equal(_mask(g.winning, names, part), mask)
 
 
+@pytest.mark.slow
 def test_random_set_covers_every_combination() -> None:
     seen = set()
     for seed in range(N_RANDOM):

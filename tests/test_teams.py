@@ -109,6 +109,7 @@ def test_checks_pass_and_catch_a_wrong_winning_set() -> None:
     assert caught >= 8
 
 
+@pytest.mark.slow
 def test_pincer_two_defenders_stop_what_neither_stops_alone() -> None:
     sc = load_spec("specs/pincer.py")
     arena, names = grid_arena(sc.arena.rows, sc.arena.cols)
@@ -129,6 +130,7 @@ def test_pincer_two_defenders_stop_what_neither_stops_alone() -> None:
     assert play.outcome == "captured"
 
 
+@pytest.mark.slow
 def test_no_pincers_under_reach_avoid_with_stay() -> None:
     """SEMANTICS.md, Teams: with stay and free moves, k defenders win iff one of them wins alone."""
     rng = random.Random(8)

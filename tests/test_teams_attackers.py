@@ -157,6 +157,7 @@ def test_cli_bad_team_spec_is_one_line(tmp_path: Path, capsys) -> None:
     assert len(err) == 1 and "defenders[1]" in err[0] and "P99" in err[0] and str(spec) in err[0]
 
 
+@pytest.mark.slow
 def test_cli_synth_defenders_summary(tmp_path: Path, capsys) -> None:
     assert main(["synth", "specs/pincer.py", "--out", str(tmp_path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -167,6 +168,7 @@ def test_cli_synth_defenders_summary(tmp_path: Path, capsys) -> None:
         assert (tmp_path / name).stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_cli_synth_attackers_summary(tmp_path: Path, capsys) -> None:
     assert main(["synth", "specs/teams_2v2.py", "--out", str(tmp_path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

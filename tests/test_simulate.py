@@ -227,7 +227,7 @@ def legal_play(res: SynthesisResult, tr: Trajectory) -> None:
 MAX_ROUNDS = 30
 
 
-@pytest.mark.parametrize("n_random", [12, pytest.param(40, marks=pytest.mark.slow), pytest.param(200, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("n_random", [40, pytest.param(200, marks=pytest.mark.slow)])
 def test_random_realizable_scenarios_are_never_lost(n_random: int):
     rng = np.random.default_rng(20240601)
     outcomes: dict[str, int] = {}

@@ -8,6 +8,7 @@ that the lock forgets, shows up here.
 from __future__ import annotations
 
 import re
+import sysconfig
 from importlib import metadata
 from pathlib import Path
 
@@ -34,7 +35,9 @@ def _locked() -> dict[str, str]:
 def test_every_installed_package_is_locked_at_its_version() -> None:
     locked = _locked()
     allowed = {**_pins("bench.txt"), **locked}  # make bench adds its own lock's packages
-    installed = {_norm(d.metadata["Name"]): d.version for d in metadata.distributions()}
+    # the venv's own site-packages: setuptools puts its vendored packages on sys.path once imported
+    site = sorted({sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]})
+    installed = {_norm(d.metadata["Name"]): d.version for d in metadata.distributions(path=site)}
     floating = {n: v for n, v in installed.items()
                 if n not in NOT_LOCKED and allowed.get(n) != v}
     assert not floating, f"installed but not at the locked version: {floating}"

@@ -140,3 +140,15 @@ def strategy_answers(res, a, d, k):
         ok = an >= 0
         out.append(res.strategy.next_many(a[ok], d[ok], an[ok], k[ok]))
     return out
+
+
+def json_close(a, b, tol: float = 1e-6) -> bool:
+    """Equal JSON, numbers to ``tol``: a controller's cvxpy solves end within the solver's tolerance,
+    and two processes (one warm-started) need not agree in the last bits; the discrete parts must."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(json_close(a[k], b[k], tol) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(json_close(x, y, tol) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and abs(a - b) <= tol
+    return a == b

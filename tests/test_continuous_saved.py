@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scenarios import json_close
 
 import reachavoid
 from reachavoid.common.errors import QueryError
@@ -254,7 +255,7 @@ def test_cli_next_json_equals_the_loaded_strategy_and_continues_with_state(folde
     p = _run("next", str(folder), "--attacker-at", "1,1", "--defender-at", "3,5", "--json", cwd=folder.parent)
     assert p.returncode == 0, p.stderr
     ans = json.loads(p.stdout)
-    assert ans == json.loads(json.dumps(strat.next(1.0, 1.0, 3.0, 5.0).to_json()))
+    assert json_close(ans, json.loads(json.dumps(strat.next(1.0, 1.0, 3.0, 5.0).to_json())))
     assert ans["mode"] == "move" and ans["verdict"] == "defender"
     (folder.parent / "a1.json").write_text(p.stdout)
     x, y = ans["end"]
@@ -262,7 +263,7 @@ def test_cli_next_json_equals_the_loaded_strategy_and_continues_with_state(folde
               "--time", repr(ans["until"]), "--state", "a1.json", "--json", cwd=folder.parent)
     assert p2.returncode == 0, p2.stderr
     want = strat.next(1.5, 1.2, x, y, t=ans["until"], state=ans["state"]).to_json()
-    assert json.loads(p2.stdout) == json.loads(json.dumps(want))
+    assert json_close(json.loads(p2.stdout), json.loads(json.dumps(want)))
 
 
 @pytest.mark.parametrize("argv, words", [

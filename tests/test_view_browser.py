@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scenarios import some_slow
+from scenarios import json_close, some_slow
 from view_browser import (
     MISSING,
     ROOT,
@@ -234,15 +234,8 @@ def _check_slice(res: Any, st: dict[str, Any]) -> None:
 
 
 def _same(a: Any, b: Any) -> bool:
-    """Equal JSON, numbers to 1e-6: the guard's and the cell move's controller (cvxpy) solves to a
-    tolerance, and two processes need not agree in the last bits (the discrete parts must be equal)."""
-    if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    if isinstance(a, list):
-        return isinstance(b, list) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
-    if isinstance(a, float) or isinstance(b, float):
-        return isinstance(a, (int, float)) and isinstance(b, (int, float)) and abs(a - b) <= 1e-6
-    return a == b
+    """Equal JSON, numbers to 1e-6 (:func:`scenarios.json_close`)."""
+    return json_close(a, b)
 
 
 def check_continuous(driver, st: dict[str, Any], spec: str, tmp: Path, capsys) -> None:

@@ -377,6 +377,9 @@ class DefenderController:
             raise ControlError(f"guard: budget must be in (0, 1], got {budget!r}")
         R = self.reach * frac
         prog, A, b, scale = self._guard_program(p, a, region)
+        if float(np.hypot(*(a - p))) <= hold:  # within hold of the aim: the program's minimiser is p itself
+            self._check_leg(p, p, "guard")  # (solved, the tiny weight on |q - p| leaves ~1e-4 of play)
+            return _motion([p, p], t0, self.tau * frac, self.speed, self.norm, "guard", "hold", start)
         prog.params["p"].value, prog.params["g"].value = p, a
         # The segment's answer is clipped to the reach exactly; the region's is tightened.
         prog.params["hold"].value = float(hold)

@@ -69,6 +69,7 @@ def test_loaded_arrays_and_verdicts_equal_the_in_memory_ones(pair) -> None:
     assert set(a.names().tolist()) >= {"defender", "attacker"}  # both certified classes are exercised
 
 
+@pytest.mark.slow
 def test_first_actions_and_next_equal_the_in_memory_ones(pair) -> None:
     res, strat, want = pair
     P = _random_pairs(res, 3000, 1)
@@ -155,6 +156,7 @@ def test_commands_equal_the_certified_defenders_along_its_plays(pair) -> None:
     assert seen >= want
 
 
+@pytest.mark.slow
 def test_a_loop_driven_by_the_saved_strategy_wins_from_certified_starts(pair) -> None:
     res, strat, want = pair
     arena = arena_from_scenario(res.scenario)

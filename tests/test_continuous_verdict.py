@@ -191,6 +191,7 @@ def test_attacker_claims_agree_with_the_independent_oracle(vd) -> None:
         assert sampled_margin(path, P[k, 2:], vd, 0.6) >= mk - 1e-12 >= delta - 1e-12
 
 
+@pytest.mark.slow
 def test_synth_counts_classes_and_names_what_rules_out_a_claim(tmp_path, capsys) -> None:
     import json
 

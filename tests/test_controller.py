@@ -192,6 +192,7 @@ def controllers() -> dict[tuple[str, str], TransitionController]:
 
 @pytest.mark.parametrize("input_set", INPUT_SETS)
 @pytest.mark.parametrize("partition", list(PARTITIONS))
+@pytest.mark.slow
 def test_every_transition_every_start(controllers, partition, input_set):
     part = PARTITIONS[partition]
     ctrl = controllers[(partition, input_set)]

@@ -326,10 +326,8 @@ def simulate(
     attacker_start: str | None = None,
     controller: TransitionController | None = None,
 ) -> Trajectory:
-    """Play the synthesized defender against an attacker policy, in continuous space.
-
-    See the module docstring for the round structure, the outcomes and what
-    ``plan_violations`` counts.
+    """Play the synthesized defender against an attacker policy, in continuous space: a
+    :class:`Trajectory` (the module docstring: rounds, outcomes, ``plan_violations``).
 
     Parameters
     ----------
@@ -352,10 +350,6 @@ def simulate(
     controller
         A controller built by :func:`controller_for` for the same scenario, to
         share its program cache between simulations; default a new one.
-
-    Returns
-    -------
-    Trajectory
 
     Raises
     ------
